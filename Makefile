@@ -1,0 +1,41 @@
+# The two set-up commands of the README: `make demo` and `make test`.
+# Both install what is missing first (system packages, .venv, the package),
+# so each works as written on a fresh Debian machine.
+SHELL := /bin/bash
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+SYSTEM_PKGS := libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri libglu1-mesa
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+# pyrender pins PyOpenGL==3.1.0, which has no OSMesaCreateContextAttribs and
+# so cannot create an OSMesa context; we install pyrender without its pins
+# and PyOpenGL 3.1.10 (from pyproject.toml) beside it.
+PYRENDER := pyrender==0.1.45
+
+.PHONY: demo test install system-deps clean
+
+install: $(STAMP)
+
+system-deps:
+	@missing=""; for p in $(SYSTEM_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing system packages:$$missing"; \
+	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $$missing; \
+	fi
+
+$(STAMP): pyproject.toml Makefile | system-deps
+	@[ -x $(BIN)/python ] || $(PY) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -e .
+	$(BIN)/pip install -q --no-deps $(PYRENDER)
+	@touch $(STAMP)
+
+demo: system-deps $(STAMP)
+	$(BIN)/python -m harness.demo
+
+test: system-deps $(STAMP)
+	PYOPENGL_PLATFORM=osmesa $(BIN)/python -m pytest -q
+
+clean:
+	rm -rf $(VENV) reports/runs

@@ -1,0 +1,80 @@
+"""The episode spec: everything that defines one landing, and nothing else.
+
+An episode is fully determined by its EpisodeSpec: the campaign sampler writes
+one per episode and stores it (as JSON) with the result row, so any row can be
+replayed. Random streams come from ``Streams(episode_seed(root_seed, index))``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+
+from harness.config import from_dict, spec_field, to_dict
+from harness.dynamics.wind import WindSpec
+
+
+@dataclass(frozen=True)
+class StartSpec:
+    """Initial pose of the vehicle relative to the pad centre (NED world frame).
+
+    alt_m: height above ground, m. north_m, east_m: horizontal offset of the
+    vehicle from the pad centre, m. yaw_deg: heading, deg clockwise from north.
+    """
+
+    alt_m: float = spec_field(10.0, lo=1.0, hi=50.0)
+    north_m: float = spec_field(0.0, lo=-20.0, hi=20.0)
+    east_m: float = spec_field(0.0, lo=-20.0, hi=20.0)
+    yaw_deg: float = spec_field(0.0, lo=-360.0, hi=360.0)
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """One landing.
+
+    site: a site name from scenes/ (L1..L5, ...) or a path to a site TOML.
+    detector / estimator / controller: built-in name or 'module:Class'
+    (harness.plugins); *_options: that implementation's options table.
+    illumination: 1 (dark) .. 10 (bright); None keeps the site's own.
+    occlusion: share of the pad hidden by an extra occluder, 0..0.9.
+    pad_scale: multiplies the pad's length and width.
+    root_seed, index: the episode's seed is SeedSequence(root_seed, spawn_key=(index,)).
+    timeout_s: simulated time limit, s.
+    """
+
+    site: str = "L3"
+    detector: str = "frcnn"
+    detector_options: dict = field(default_factory=dict)
+    estimator: str = "kalman"
+    estimator_options: dict = field(default_factory=dict)
+    controller: str = "paper"
+    controller_options: dict = field(default_factory=dict)
+    illumination: float | None = spec_field(None, lo=1.0, hi=10.0)
+    occlusion: float = spec_field(0.0, lo=0.0, hi=0.9)
+    pad_scale: float = spec_field(1.0, lo=0.2, hi=5.0)
+    wind: WindSpec = field(default_factory=WindSpec)
+    start: StartSpec = field(default_factory=StartSpec)
+    timeout_s: float = spec_field(120.0, lo=1.0, hi=3600.0)
+    root_seed: int = spec_field(0, lo=0)
+    index: int = spec_field(0, lo=0)
+    physics_hz: int = spec_field(240, lo=1, hi=10000)
+    control_hz: int = spec_field(20, lo=1, hi=1000)
+    aircraft: str = "f450"
+    gl: str = spec_field("osmesa", choices=("osmesa", "egl"))
+
+    def __post_init__(self):
+        if self.physics_hz % self.control_hz:
+            raise ValueError(
+                f"control_hz {self.control_hz} does not divide physics_hz {self.physics_hz}"
+            )
+
+    def to_json(self) -> str:
+        return json.dumps(to_dict(self), sort_keys=True)
+
+    @staticmethod
+    def from_json(text: str, source: str = "<stored spec>") -> "EpisodeSpec":
+        return from_dict(EpisodeSpec, json.loads(text), source=source)
+
+    def replace(self, **changes) -> "EpisodeSpec":
+        return dataclasses.replace(self, **changes)

@@ -1,0 +1,191 @@
+"""Data contracts shared by every role of the closed loop.
+
+Frames and units follow DESIGN.md: SI everywhere; world frame NED with its
+origin at the landing-site centre on the ground (altitude h is z = -h); body
+frame FRD; camera frame OpenCV (x right, y down, z along the optical axis);
+image coordinates in pixels with pixel centres at integers.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class VehicleState:
+    """Truth state of the vehicle at time ``t_s``.
+
+    pos_ned_m: position of the body origin (centre of gravity) in NED, metres.
+    vel_ned_mps: inertial velocity in NED, m/s (ground speed, not airspeed).
+    euler_rad: (roll, pitch, yaw), rad, with R_WB = Rz(yaw) Ry(pitch) Rx(roll).
+    rates_frd_rps: body rates (p, q, r) about FRD axes, rad/s.
+    on_ground: any skid contact is compressed.
+    """
+
+    t_s: float
+    pos_ned_m: np.ndarray
+    vel_ned_mps: np.ndarray
+    euler_rad: np.ndarray
+    rates_frd_rps: np.ndarray
+    on_ground: bool = False
+
+    @property
+    def alt_m(self) -> float:
+        """Height of the centre of gravity above the ground plane, m."""
+        return float(-self.pos_ned_m[2])
+
+    @property
+    def yaw_rad(self) -> float:
+        return float(self.euler_rad[2])
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """A command to the autopilot (PX4 offboard velocity mode).
+
+    vel_ned_mps: velocity setpoint in NED, m/s (z positive down).
+    yaw_rate_rps: yaw-rate setpoint about NED down, rad/s.
+    land: hand over to the autopilot's own landing (descend at its landing
+    speed, hold horizontal velocity at zero, disarm on touchdown).
+    """
+
+    vel_ned_mps: np.ndarray
+    yaw_rate_rps: float = 0.0
+    land: bool = False
+
+    @staticmethod
+    def hold() -> "Setpoint":
+        return Setpoint(np.zeros(3), 0.0, False)
+
+
+@dataclass(frozen=True)
+class FrameTruth:
+    """Exact ground truth of one camera frame.
+
+    corners_px: (4, 2) projected pad corners (x, y) in pixels, in the pad's
+    own corner order (front-left, front-right, back-right, back-left in the
+    pad frame); may lie outside the image.
+    bbox_xyxy: axis-aligned box of the projected corners, pixels (unclipped).
+    bbox_clipped_xyxy: the same box clipped to the image, or None when the
+    pad is wholly out of frame.
+    in_frame_fraction: share of the pad's area that projects inside the image.
+    visible_fraction: share of the pad's area that is in frame and not hidden
+    by occluders.
+    """
+
+    corners_px: np.ndarray
+    bbox_xyxy: np.ndarray
+    bbox_clipped_xyxy: np.ndarray | None
+    in_frame_fraction: float
+    visible_fraction: float
+
+    @property
+    def visible(self) -> bool:
+        return self.bbox_clipped_xyxy is not None and self.visible_fraction > 0.0
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """A pinhole camera rigidly mounted on the body.
+
+    K: 3x3 intrinsics (DESIGN.md convention: cx = (W-1)/2, cy = (H-1)/2).
+    R_BC: 3x3 rotation, columns are the camera axes in body axes.
+    t_BC_m: camera origin in the body frame (FRD), metres.
+    """
+
+    width_px: int
+    height_px: int
+    K: np.ndarray
+    R_BC: np.ndarray
+    t_BC_m: np.ndarray
+    rate_hz: float = 20.0
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One camera frame: the image (or None where the detector needs none),
+    the pose it was taken from and its exact ground truth.
+
+    image: (H, W, 3) uint8 RGB, or None when not rendered.
+    state: the vehicle's truth state at the time of exposure.
+    """
+
+    t_s: float
+    image: np.ndarray | None
+    state: VehicleState
+    camera: CameraModel
+    truth: FrameTruth
+
+
+@dataclass(frozen=True)
+class Detection:
+    """A landing-site detection in one image.
+
+    corners_px: (4, 2) pad corners in pixels. A plain-box detector gives the
+    box's own corners (x0,y0), (x1,y0), (x1,y1), (x0,y1); an oriented one the
+    pad's corners, in order around the pad.
+    bbox_xyxy: axis-aligned box, pixels.
+    score: confidence in [0, 1].
+    """
+
+    corners_px: np.ndarray
+    bbox_xyxy: np.ndarray
+    score: float = 1.0
+
+    @staticmethod
+    def from_box(bbox_xyxy, score: float = 1.0) -> "Detection":
+        x0, y0, x1, y1 = (float(v) for v in bbox_xyxy)
+        corners = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=float)
+        return Detection(corners, np.array([x0, y0, x1, y1], dtype=float), float(score))
+
+
+@dataclass(frozen=True)
+class ImageStates:
+    """The paper's image states of the landing site.
+
+    xc_px, yc_px: centroid, pixels. theta_rad: angle of the pad's edge to the
+    image horizontal, folded into [-pi/4, pi/4). w_px, h_px: mean lengths of
+    the parallel edges, pixels.
+    """
+
+    xc_px: float
+    yc_px: float
+    theta_rad: float
+    w_px: float
+    h_px: float
+
+    def as_array(self) -> np.ndarray:
+        return np.array([self.xc_px, self.yc_px, self.theta_rad, self.w_px, self.h_px])
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """The estimator's belief about the landing site's image states.
+
+    states: filtered ImageStates, or None before the first detection.
+    rates: d/dt of (xc, yc, theta, w, h) per second.
+    age_s: time since the last accepted measurement, s.
+    accepted: whether this step's measurement was accepted (not gated).
+    """
+
+    states: ImageStates | None
+    rates: np.ndarray = field(default_factory=lambda: np.zeros(5))
+    age_s: float = float("inf")
+    accepted: bool = False
+
+    @property
+    def valid(self) -> bool:
+        return self.states is not None
+
+
+class Outcome(str, enum.Enum):
+    """How an episode ended. TIMEOUT is a truncation; the others terminate."""
+
+    LANDED = "LANDED"
+    CRASHED = "CRASHED"
+    TIMEOUT = "TIMEOUT"
+    TARGET_LOST = "TARGET_LOST"
+    ERROR = "ERROR"
