@@ -1,0 +1,249 @@
+"""Baseline detectors behind the same Detector interface as the Faster R-CNN.
+
+- ``oracle``: ground truth (FrameTruth.corners_px) plus Gaussian pixel noise
+  and random dropouts. No image.
+- ``gps``: GPS-based landing, the paper's Table III baseline. No camera: the
+  pad's known corners (world NED) are projected from the position the GPS
+  believes (truth + a Gauss-Markov error) with the true attitude.
+- ``aruco``: OpenCV's ArUco detector on the rendered image of a marked pad.
+
+Every detection gives pad corners in pixels (image frame, pixel centres at
+integers, in order around the pad; they may lie outside the image) and an
+axis-aligned box ``bbox_xyxy`` of those corners clipped to the image.
+Randomness comes only from the episode's streams: ``"detector"`` (oracle) and
+``"gps"`` (gps).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from harness.config import spec_field
+from harness.errors import HarnessError
+from harness.frames import camera_pose_world, project_world
+from harness.plugins import EpisodeContext
+from harness.types import CameraModel, Detection, Frame
+
+
+def clipped_box(corners_px: np.ndarray, width_px: int, height_px: int) -> np.ndarray | None:
+    """Axis-aligned box of ``corners_px`` clipped to the image, or None when
+    it does not overlap the image. Edges at -0.5 and W-0.5 (pixel borders)."""
+    c = np.asarray(corners_px, float)
+    if not np.all(np.isfinite(c)):
+        return None
+    x0, y0 = c.min(axis=0)
+    x1, y1 = c.max(axis=0)
+    x0, x1 = max(x0, -0.5), min(x1, width_px - 0.5)
+    y0, y1 = max(y0, -0.5), min(y1, height_px - 0.5)
+    if x1 <= x0 or y1 <= y0:
+        return None
+    return np.array([x0, y0, x1, y1], dtype=float)
+
+
+def pad_corners_world(ctx: EpisodeContext) -> np.ndarray:
+    """(4, 3) pad corners in world NED, m: the scene's own when it has them,
+    else a pad of ``ctx.pad_size_m`` centred on the origin, aligned to north."""
+    corners = getattr(ctx.site, "pad_corners_ned_m", None)
+    if corners is not None:
+        c = np.asarray(corners, float)
+        if c.shape != (4, 3):
+            raise HarnessError(f"site pad_corners_ned_m must be (4, 3), got {c.shape}")
+        return c
+    length_m, width_m = ctx.pad_size_m
+    hl, hw = length_m / 2.0, width_m / 2.0
+    # front-left, front-right, back-right, back-left with "front" = north
+    return np.array([[hl, -hw, 0.0], [hl, hw, 0.0], [-hl, hw, 0.0], [-hl, -hw, 0.0]])
+
+
+# --- oracle -------------------------------------------------------------------
+class OracleDetector:
+    """Ground-truth corners with Gaussian pixel noise and dropouts."""
+
+    needs_image = False
+
+    @dataclass(frozen=True)
+    class Options:
+        noise_px: float = spec_field(1.0, lo=0.0, hi=100.0, doc="std of the Gaussian noise on each corner coordinate, px")
+        dropout: float = spec_field(0.0, lo=0.0, hi=1.0, doc="probability that a frame gives no detection")
+        min_visible_fraction: float = spec_field(
+            0.05, lo=0.0, hi=1.0, doc="below this share of the pad visible, nothing is detected"
+        )
+
+    def __init__(self, options: "OracleDetector.Options | None" = None):
+        self.options = options or OracleDetector.Options()
+        self._rng: np.random.Generator | None = None
+        self._camera: CameraModel | None = None
+
+    def reset(self, ctx: EpisodeContext) -> None:
+        self._rng = ctx.streams.rng("detector")
+        self._camera = ctx.camera
+
+    def detect(self, frame: Frame) -> Detection | None:
+        if self._rng is None:
+            raise HarnessError("oracle detector used before reset(ctx)")
+        o = self.options
+        # Draw the same numbers every frame, so one frame's visibility never
+        # shifts the draws of the frames after it.
+        drop = self._rng.random()
+        noise = self._rng.normal(0.0, 1.0, size=(4, 2)) * o.noise_px
+        truth = frame.truth
+        if not truth.visible or truth.visible_fraction < max(o.min_visible_fraction, 1e-12) or drop < o.dropout:
+            return None
+        corners = np.asarray(truth.corners_px, float) + noise
+        cam = frame.camera
+        box = clipped_box(corners, cam.width_px, cam.height_px)
+        if box is None:
+            return None
+        return Detection(corners, box, 1.0)
+
+
+# --- GPS ----------------------------------------------------------------------
+class GaussMarkov:
+    """First-order Gauss-Markov error per axis: stationary std ``sigma_m`` and
+    correlation time ``tau_s``; e[k+1] = phi e[k] + sqrt(1 - phi^2) sigma w,
+    phi = exp(-dt / tau), w ~ N(0, 1). Starts from the stationary law."""
+
+    def __init__(self, sigma_m: np.ndarray, tau_s: float, rng: np.random.Generator):
+        self.sigma_m = np.asarray(sigma_m, float)
+        self.tau_s = float(tau_s)
+        self.rng = rng
+        self.error_m = self.sigma_m * rng.normal(size=self.sigma_m.shape)
+
+    def step(self, dt_s: float) -> np.ndarray:
+        w = self.rng.normal(size=self.sigma_m.shape)
+        if dt_s > 0.0:
+            phi = math.exp(-dt_s / self.tau_s)
+            self.error_m = phi * self.error_m + math.sqrt(1.0 - phi * phi) * self.sigma_m * w
+        return self.error_m
+
+
+class GpsDetector:
+    """GPS-based landing: the pad's surveyed corners seen from where the GPS
+    says the vehicle is.
+
+    The position error is a first-order Gauss-Markov process per axis (north,
+    east, down) with std ``sigma_horizontal_m`` (default 1.5 m per axis, so a
+    horizontal radial error of about 1.9 m rms, inside the paper's 1-3 m) and
+    correlation time ``tau_s`` (default 30 s: consumer GPS errors wander over
+    tens of seconds, so over one landing they act mostly as a bias). The
+    vertical error defaults to 0 because the autopilot's height comes from its
+    barometer/range finder, not from GPS.
+    """
+
+    needs_image = False
+
+    @dataclass(frozen=True)
+    class Options:
+        sigma_horizontal_m: float = spec_field(1.5, lo=0.0, hi=50.0, doc="std of the north and east error, m")
+        sigma_vertical_m: float = spec_field(0.0, lo=0.0, hi=50.0, doc="std of the down error, m")
+        tau_s: float = spec_field(30.0, lo=0.01, hi=1e5, doc="correlation time of the error, s")
+
+    def __init__(self, options: "GpsDetector.Options | None" = None):
+        self.options = options or GpsDetector.Options()
+        self._gm: GaussMarkov | None = None
+        self._pad_w: np.ndarray | None = None
+        self._t_prev: float | None = None
+
+    def reset(self, ctx: EpisodeContext) -> None:
+        o = self.options
+        sigma = np.array([o.sigma_horizontal_m, o.sigma_horizontal_m, o.sigma_vertical_m])
+        self._gm = GaussMarkov(sigma, o.tau_s, ctx.streams.rng("gps"))
+        self._pad_w = pad_corners_world(ctx)
+        self._t_prev = None
+
+    @property
+    def error_ned_m(self) -> np.ndarray:
+        """The current GPS position error (believed minus true), NED, m."""
+        if self._gm is None:
+            raise HarnessError("gps detector used before reset(ctx)")
+        return self._gm.error_m.copy()
+
+    def detect(self, frame: Frame) -> Detection | None:
+        if self._gm is None:
+            raise HarnessError("gps detector used before reset(ctx)")
+        dt = 0.0 if self._t_prev is None else frame.t_s - self._t_prev
+        self._t_prev = frame.t_s
+        err = self._gm.step(dt)
+        s, cam = frame.state, frame.camera
+        believed = np.asarray(s.pos_ned_m, float) + err
+        R_WC, t_WC = camera_pose_world(believed, s.euler_rad, cam.R_BC, cam.t_BC_m)
+        corners = project_world(self._pad_w, cam.K, R_WC, t_WC)
+        if not np.all(np.isfinite(corners)):
+            return None  # the pad is behind the camera plane
+        box = clipped_box(corners, cam.width_px, cam.height_px)
+        if box is None:
+            # GPS knows where the pad is even when the camera could not see
+            # it: report the unclipped box so a controller can steer to it.
+            box = np.concatenate([corners.min(axis=0), corners.max(axis=0)])
+        return Detection(corners, box, 1.0)
+
+
+# --- ArUco --------------------------------------------------------------------
+ARUCO_DICTS = (
+    "DICT_4X4_50", "DICT_4X4_100", "DICT_5X5_50", "DICT_5X5_100", "DICT_6X6_50", "DICT_6X6_250",
+    "DICT_7X7_50", "DICT_ARUCO_ORIGINAL", "DICT_APRILTAG_36h11",
+)
+
+
+class ArucoDetector:
+    """OpenCV ArUco marker detection on the rendered image.
+
+    Returns the marker's four corners (OpenCV order: the marker's top-left,
+    top-right, bottom-right, bottom-left, so they carry its orientation). When
+    the site says how large the marker is relative to the pad
+    (``scene.site.marker_fraction``, marker side / pad side) and
+    ``expand_to_pad`` is on, the corners are scaled about the marker centre to
+    the pad's extent. ``marker_id`` -1 accepts any marker (the largest wins).
+    """
+
+    needs_image = True
+
+    @dataclass(frozen=True)
+    class Options:
+        dictionary: str = spec_field("DICT_4X4_50", choices=ARUCO_DICTS, doc="OpenCV predefined dictionary")
+        marker_id: int = spec_field(-1, lo=-1, hi=1023, doc="the marker id to accept; -1 accepts any")
+        expand_to_pad: bool = spec_field(True, doc="scale marker corners to the pad when the site gives the ratio")
+
+    def __init__(self, options: "ArucoDetector.Options | None" = None):
+        self.options = options or ArucoDetector.Options()
+        dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, self.options.dictionary))
+        params = cv2.aruco.DetectorParameters()
+        params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+        self._detector = cv2.aruco.ArucoDetector(dictionary, params)
+        self._scale = 1.0
+
+    def reset(self, ctx: EpisodeContext) -> None:
+        self._scale = 1.0
+        site = getattr(ctx.site, "site", ctx.site)
+        frac = getattr(site, "marker_fraction", None)
+        if self.options.expand_to_pad and frac:
+            self._scale = 1.0 / float(frac)
+
+    def detect(self, frame: Frame) -> Detection | None:
+        if frame.image is None:
+            raise HarnessError("aruco detector needs a rendered image (frame.image is None)")
+        img = frame.image
+        gray = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY) if img.ndim == 3 else img
+        corners, ids, _ = self._detector.detectMarkers(gray)
+        if ids is None or len(ids) == 0:
+            return None
+        best, best_area = None, 0.0
+        for c, i in zip(corners, ids.ravel()):
+            if self.options.marker_id >= 0 and int(i) != self.options.marker_id:
+                continue
+            area = abs(cv2.contourArea(c.reshape(4, 2).astype(np.float32)))
+            if area > best_area:
+                best, best_area = c.reshape(4, 2).astype(float), area
+        if best is None:
+            return None
+        if self._scale != 1.0:
+            centre = best.mean(axis=0)
+            best = centre + (best - centre) * self._scale
+        box = clipped_box(best, gray.shape[1], gray.shape[0])
+        if box is None:
+            return None
+        return Detection(best, box, 1.0)
