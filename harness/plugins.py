@@ -39,6 +39,8 @@ class EpisodeContext:
     control_dt_s: period of the detector/estimator/controller loop, s.
     streams: this episode's named random streams; each role takes its own
     (``streams.rng("detector")``), never a global RNG.
+    cg_height_m: height of the vehicle's centre of gravity above the ground
+    when it rests on its skids, m (height above the skids = alt_m - cg_height_m).
     """
 
     site: Any
@@ -46,6 +48,7 @@ class EpisodeContext:
     pad_size_m: tuple[float, float]
     control_dt_s: float
     streams: Streams
+    cg_height_m: float = 0.0
 
 
 @runtime_checkable

@@ -1,0 +1,234 @@
+"""State controllers: the paper's PID state controller and an improved one.
+
+Both turn the estimator's image states into a Setpoint for the PX4-like
+autopilot (NED velocity, yaw rate, land flag) at the control rate.
+
+Image-to-body axes (DESIGN.md camera mounting): image x (right) is body right,
+image y (down) is body backward; a pad to the right of the image centre needs
+a velocity to the right. theta (angle of the pad's edge to the image
+horizontal) equals minus the vehicle's yaw relative to the pad, folded, so a
+yaw-rate command of +k * theta aligns the vehicle.
+
+Heights: ``h_m`` below is the height of the skids above the ground,
+``state.alt_m - ctx.cg_height_m``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from harness.config import spec_field
+from harness.frames import R_WB_from_euler
+from harness.plugins import EpisodeContext
+from harness.types import Estimate, Setpoint, VehicleState
+
+
+class Pid:
+    """A PID on a scalar error with output clamp and anti-windup (integrator
+    frozen while the output saturates). Gains per unit of error."""
+
+    def __init__(self, kp: float, ki: float, kd: float, limit: float, dt_s: float):
+        self.kp, self.ki, self.kd, self.limit, self.dt = kp, ki, kd, limit, dt_s
+        self.i = 0.0
+        self.prev: float | None = None
+
+    def reset(self) -> None:
+        self.i, self.prev = 0.0, None
+
+    def __call__(self, err: float) -> float:
+        d = 0.0 if self.prev is None else (err - self.prev) / self.dt
+        self.prev = err
+        u = self.kp * err + self.ki * self.i + self.kd * d
+        if abs(u) < self.limit:
+            self.i += err * self.dt
+        return max(-self.limit, min(self.limit, u))
+
+
+def body_to_ned(v_fwd: float, v_right: float, yaw_rad: float) -> tuple[float, float]:
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    return c * v_fwd - s * v_right, s * v_fwd + c * v_right
+
+
+def _clamp(x: float, lo: float, hi: float) -> float:
+    return max(lo, min(hi, x))
+
+
+class PaperController:
+    """The paper's state controller ("Kalman Filter based Controller"), faithfully.
+
+    - PID on Xc - Xic and Yc - Yic (pixels) -> horizontal velocity setpoints.
+    - PID on theta -> yaw-rate setpoint.
+    - Altitude by the paper's rule: Z_e = K |W - H|; while the condition holds
+      the target altitude steps down by Z_f: Z_pos = Z_i - Z_f. The paper does
+      not state the condition exactly; we read it as "the vehicle is aligned
+      with the site (centroid and theta within tolerance), the previous step
+      has been reached, and Z_i > Z_e". The altitude target is flown by a
+      proportional vertical-velocity command (PX4 would fly a position
+      setpoint the same way).
+    - Final landing sequence: once aligned below ``final_alt_m`` (0.3 m), stop
+      commanding and let the autopilot descend at ``land_speed_mps``.
+    - Without a valid estimate (none yet, or older than ``hold_after_s``):
+      hold position and altitude.
+    """
+
+    @dataclass(frozen=True)
+    class Options:
+        kp_xy: float = spec_field(0.0025, lo=0.0, doc="(m/s) per px")
+        ki_xy: float = spec_field(0.0002, lo=0.0, doc="(m/s) per px s")
+        kd_xy: float = spec_field(0.0004, lo=0.0, doc="(m/s) per px/s")
+        kp_yaw: float = spec_field(0.8, lo=0.0, doc="(rad/s) per rad")
+        ki_yaw: float = spec_field(0.05, lo=0.0)
+        kd_yaw: float = spec_field(0.05, lo=0.0)
+        max_speed_xy_mps: float = spec_field(1.0, lo=0.0, lo_open=True)
+        max_yaw_rate_rps: float = spec_field(0.6, lo=0.0, lo_open=True)
+        k_alt_m_per_px: float = spec_field(1e-4, lo=0.0, doc="K of Z_e = K |W - H|, m/px")
+        z_step_m: float = spec_field(0.5, lo=0.0, lo_open=True, doc="Z_f, m")
+        z_reached_m: float = spec_field(0.15, lo=0.0, lo_open=True, doc="a step counts as reached within this, m")
+        kz_per_s: float = spec_field(0.8, lo=0.0, lo_open=True, doc="vertical speed per metre of altitude error, 1/s")
+        max_descent_mps: float = spec_field(0.5, lo=0.0, lo_open=True)
+        align_tol_px: float = spec_field(40.0, lo=0.0, lo_open=True)
+        align_tol_theta_rad: float = spec_field(0.15, lo=0.0, lo_open=True)
+        final_alt_m: float = spec_field(0.3, lo=0.0)
+        land_speed_mps: float = spec_field(0.25, lo=0.0, lo_open=True)
+        hold_after_s: float = spec_field(0.5, lo=0.0)
+
+    def __init__(self, options: "PaperController.Options | None" = None):
+        self.opt = options or PaperController.Options()
+
+    def reset(self, ctx: EpisodeContext) -> None:
+        o, dt = self.opt, ctx.control_dt_s
+        self.ctx = ctx
+        self.cx = float(ctx.camera.K[0, 2])
+        self.cy = float(ctx.camera.K[1, 2])
+        self.pid_x = Pid(o.kp_xy, o.ki_xy, o.kd_xy, o.max_speed_xy_mps, dt)
+        self.pid_y = Pid(o.kp_xy, o.ki_xy, o.kd_xy, o.max_speed_xy_mps, dt)
+        self.pid_yaw = Pid(o.kp_yaw, o.ki_yaw, o.kd_yaw, o.max_yaw_rate_rps, dt)
+        self.z_target_m: float | None = None
+        self.landing = False
+
+    def _vertical(self, h_m: float) -> float:
+        o = self.opt
+        return _clamp(o.kz_per_s * (h_m - self.z_target_m), -o.max_descent_mps, o.max_descent_mps)
+
+    def step(self, t_s: float, estimate: Estimate, state: VehicleState) -> Setpoint:
+        o = self.opt
+        h_m = state.alt_m - self.ctx.cg_height_m
+        if self.z_target_m is None:
+            self.z_target_m = h_m
+        if self.landing:
+            return Setpoint(np.array([0.0, 0.0, o.land_speed_mps]), 0.0, land=True)
+        if not estimate.valid or estimate.age_s > o.hold_after_s:
+            self.pid_x.reset(), self.pid_y.reset(), self.pid_yaw.reset()
+            return Setpoint(np.array([0.0, 0.0, self._vertical(h_m)]), 0.0)
+        s = estimate.states
+        ex, ey = s.xc_px - self.cx, s.yc_px - self.cy
+        v_right = self.pid_x(ex)
+        v_fwd = -self.pid_y(ey)
+        yaw_rate = self.pid_yaw(s.theta_rad)
+        aligned = abs(ex) < o.align_tol_px and abs(ey) < o.align_tol_px and abs(s.theta_rad) < o.align_tol_theta_rad
+        if aligned and h_m < o.final_alt_m:
+            self.landing = True
+            return Setpoint(np.array([0.0, 0.0, o.land_speed_mps]), 0.0, land=True)
+        z_e = o.k_alt_m_per_px * abs(s.w_px - s.h_px)
+        if aligned and h_m > z_e and abs(h_m - self.z_target_m) < o.z_reached_m:
+            self.z_target_m = max(h_m - o.z_step_m, 0.0)  # Z_pos = Z_i - Z_f
+        vn, ve = body_to_ned(v_fwd, v_right, state.yaw_rad)
+        return Setpoint(np.array([vn, ve, self._vertical(h_m)]), yaw_rate)
+
+
+class ImprovedController:
+    """Our controller: metric errors from the estimate, attitude-compensated.
+
+    - The pad centre's ray (from Xc, Yc and the intrinsics) is rotated by the
+      vehicle's attitude into the level frame and intersected with the ground
+      at the skids' height, giving the pad's horizontal offset in metres (NED):
+      no coupling of tilt into position error, and gains that do not change
+      with altitude (the paper's pixel gains do, by f / h).
+    - The height is the mean of the autopilot's and the one the box size and
+      the known pad size give (h = f sqrt(L W_pad / (W H))) where the two
+      agree within 30%; the autopilot's alone where they do not (a pad cut by
+      the image edge looks too small).
+    - PD on metric offset with the KF's image-rate feed-forward; yaw by PID
+      on theta.
+    - Continuous descent inside a cone: descend at a speed that falls off with
+      the horizontal error (fast high, slow near the ground), hold while the
+      error exceeds the cone; final landing below ``final_alt_m``.
+    """
+
+    @dataclass(frozen=True)
+    class Options:
+        kp_pos_per_s: float = spec_field(0.9, lo=0.0, doc="(m/s) per m of offset")
+        kd_pos: float = spec_field(0.1, lo=0.0)
+        kp_yaw: float = spec_field(0.8, lo=0.0)
+        max_speed_xy_mps: float = spec_field(1.5, lo=0.0, lo_open=True)
+        max_yaw_rate_rps: float = spec_field(0.6, lo=0.0, lo_open=True)
+        descent_high_mps: float = spec_field(0.7, lo=0.0, lo_open=True, doc="descent speed above slow_alt_m")
+        descent_low_mps: float = spec_field(0.3, lo=0.0, lo_open=True, doc="descent speed below slow_alt_m")
+        slow_alt_m: float = spec_field(2.0, lo=0.0)
+        cone_m_per_m: float = spec_field(0.15, lo=0.0, lo_open=True, doc="allowed offset per metre of height")
+        cone_min_m: float = spec_field(0.06, lo=0.0, lo_open=True)
+        final_alt_m: float = spec_field(0.3, lo=0.0)
+        land_speed_mps: float = spec_field(0.3, lo=0.0, lo_open=True)
+        land_tol_m: float = spec_field(0.05, lo=0.0, lo_open=True)
+        hold_after_s: float = spec_field(0.5, lo=0.0)
+
+    def __init__(self, options: "ImprovedController.Options | None" = None):
+        self.opt = options or ImprovedController.Options()
+
+    def reset(self, ctx: EpisodeContext) -> None:
+        self.ctx = ctx
+        self.Kinv = np.linalg.inv(ctx.camera.K)
+        self.R_BC = ctx.camera.R_BC
+        self.pad_area_m2 = float(ctx.pad_size_m[0] * ctx.pad_size_m[1])
+        self.f = float(ctx.camera.K[0, 0])
+        self.prev_err: np.ndarray | None = None
+        self.yaw_pid = Pid(self.opt.kp_yaw, 0.05, 0.05, self.opt.max_yaw_rate_rps, ctx.control_dt_s)
+        self.landing = False
+        self.hold_alt_m: float | None = None
+
+    def pad_offset_ned_m(self, xc: float, yc: float, state: VehicleState, h_cam_m: float) -> np.ndarray:
+        """Horizontal (north, east) offset of the pad centre from the camera, m."""
+        ray_c = self.Kinv @ np.array([xc, yc, 1.0])
+        ray_w = R_WB_from_euler(*state.euler_rad) @ (self.R_BC @ ray_c)
+        if ray_w[2] <= 1e-6:
+            return np.zeros(2)
+        return ray_w[:2] * (h_cam_m / ray_w[2])
+
+    def step(self, t_s: float, estimate: Estimate, state: VehicleState) -> Setpoint:
+        o = self.opt
+        h_m = state.alt_m - self.ctx.cg_height_m
+        if self.landing:
+            return Setpoint(np.array([0.0, 0.0, o.land_speed_mps]), 0.0, land=True)
+        if not estimate.valid or estimate.age_s > o.hold_after_s:
+            self.prev_err = None
+            self.hold_alt_m = h_m if self.hold_alt_m is None else self.hold_alt_m
+            return Setpoint(np.array([0.0, 0.0, _clamp(0.8 * (h_m - self.hold_alt_m), -0.5, 0.5)]), 0.0)
+        self.hold_alt_m = None
+        s = estimate.states
+        h_cam = state.alt_m  # camera sits at the CG; pad top is at the ground
+        if s.w_px > 4 and s.h_px > 4:
+            h_box = self.f * math.sqrt(self.pad_area_m2 / (s.w_px * s.h_px))
+            # a pad cut by the image edge looks smaller, so the box height is an
+            # upper bound; trust it only where it agrees with navigation
+            if 0.7 * h_cam < h_box < 1.3 * h_cam:
+                h_cam = 0.5 * (h_cam + h_box)
+        err = self.pad_offset_ned_m(s.xc_px, s.yc_px, state, h_cam)
+        derr = np.zeros(2) if self.prev_err is None else (err - self.prev_err) / self.ctx.control_dt_s
+        self.prev_err = err
+        v = o.kp_pos_per_s * err + o.kd_pos * derr
+        speed = float(np.hypot(*v))
+        if speed > o.max_speed_xy_mps:
+            v *= o.max_speed_xy_mps / speed
+        yaw_rate = self.yaw_pid(s.theta_rad)
+        e = float(np.hypot(*err))
+        cone = max(o.cone_min_m, o.cone_m_per_m * h_m)
+        if h_m < o.final_alt_m and e < max(o.land_tol_m, cone) and abs(s.theta_rad) < 0.15:
+            self.landing = True
+            return Setpoint(np.array([0.0, 0.0, o.land_speed_mps]), 0.0, land=True)
+        base = o.descent_high_mps if h_m > o.slow_alt_m else o.descent_low_mps
+        # below the final-landing height an unaligned vehicle holds and re-centres
+        vz = base * max(0.0, 1.0 - e / cone) if h_m > o.final_alt_m else 0.0
+        return Setpoint(np.array([v[0], v[1], vz]), yaw_rate)

@@ -1,0 +1,135 @@
+"""Estimators: the paper's Kalman filter over the image states, and a passthrough.
+
+KalmanEstimator (filterpy): state x = [Xc, Yc, theta, W, H, dXc, dYc, dtheta, dW, dH]
+(px, px, rad, px, px and their rates per second), a constant-velocity model
+at the control period dt, measurement z = [Xc, Yc, theta, W, H] from the
+detection's corners (harness.guidance.states).
+
+- A missed detection (None) is a predict-only step: the estimate coasts on its
+  rates and its covariance grows.
+- An outlier is gated: a measurement whose squared Mahalanobis distance to the
+  prediction exceeds ``gate_chi2`` (chi-square, 5 dof; 20.5 is p = 0.001) is
+  rejected, so a distractor that appears for a few frames cannot yank the
+  estimate. Only when no measurement has been accepted for ``reacquire_s``
+  does the filter re-initialise on a new one.
+- theta's innovation is folded into [-pi/4, pi/4) (a box has 90 deg symmetry).
+
+Noise values (defaults, documented in Options): measurement sigma 3 px for the
+centroid, 0.05 rad for theta, 4 px for W and H; process noise as white
+acceleration with sigma 150 px/s^2 (centroid: the vehicle's own motion moves
+the pad across the image), 0.5 rad/s^2 (theta) and 40 px/s^2 (size).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+
+from harness.config import spec_field
+from harness.guidance.states import fold_quarter, states_from_corners
+from harness.plugins import EpisodeContext
+from harness.types import Detection, Estimate, ImageStates
+
+N_STATES = 5
+
+
+class KalmanEstimator:
+    """The paper's Kalman filter over (Xc, Yc, theta, W, H)."""
+
+    @dataclass(frozen=True)
+    class Options:
+        meas_sigma_xy_px: float = spec_field(3.0, lo=0.0, lo_open=True)
+        meas_sigma_theta_rad: float = spec_field(0.05, lo=0.0, lo_open=True)
+        meas_sigma_size_px: float = spec_field(4.0, lo=0.0, lo_open=True)
+        accel_sigma_xy_pxps2: float = spec_field(150.0, lo=0.0, lo_open=True)
+        accel_sigma_theta_radps2: float = spec_field(0.5, lo=0.0, lo_open=True)
+        accel_sigma_size_pxps2: float = spec_field(40.0, lo=0.0, lo_open=True)
+        gate_chi2: float = spec_field(20.5, lo=0.0, lo_open=True, doc="Mahalanobis gate, chi-square 5 dof")
+        reacquire_s: float = spec_field(3.0, lo=0.0, doc="re-initialise after this long without an accepted measurement")
+
+    def __init__(self, options: "KalmanEstimator.Options | None" = None):
+        self.opt = options or KalmanEstimator.Options()
+        self.kf: KalmanFilter | None = None
+        self.dt_s = 0.05
+        self.last_accept_t_s = -np.inf
+        self.t_s = 0.0
+
+    def reset(self, ctx: EpisodeContext) -> None:
+        self.dt_s = ctx.control_dt_s
+        self.kf = None
+        self.last_accept_t_s = -np.inf
+
+    def _make_filter(self, z: np.ndarray) -> KalmanFilter:
+        o, dt = self.opt, self.dt_s
+        kf = KalmanFilter(dim_x=2 * N_STATES, dim_z=N_STATES)
+        kf.F = np.eye(2 * N_STATES)
+        kf.F[:N_STATES, N_STATES:] = dt * np.eye(N_STATES)
+        kf.H = np.hstack([np.eye(N_STATES), np.zeros((N_STATES, N_STATES))])
+        meas = np.array([o.meas_sigma_xy_px, o.meas_sigma_xy_px, o.meas_sigma_theta_rad,
+                         o.meas_sigma_size_px, o.meas_sigma_size_px])
+        kf.R = np.diag(meas**2)
+        acc = np.array([o.accel_sigma_xy_pxps2, o.accel_sigma_xy_pxps2, o.accel_sigma_theta_radps2,
+                        o.accel_sigma_size_pxps2, o.accel_sigma_size_pxps2])
+        # white-acceleration (piecewise constant) process noise per axis
+        q = np.zeros((2 * N_STATES, 2 * N_STATES))
+        for i, a in enumerate(acc):
+            q[i, i] = a**2 * dt**4 / 4
+            q[i, i + N_STATES] = q[i + N_STATES, i] = a**2 * dt**3 / 2
+            q[i + N_STATES, i + N_STATES] = a**2 * dt**2
+        kf.Q = q
+        kf.x = np.concatenate([z, np.zeros(N_STATES)])
+        kf.P = np.diag(np.concatenate([meas**2, (acc * 0.5) ** 2]))
+        return kf
+
+    def _estimate(self, accepted: bool) -> Estimate:
+        x = self.kf.x
+        states = ImageStates(float(x[0]), float(x[1]), fold_quarter(float(x[2])), float(x[3]), float(x[4]))
+        return Estimate(states, x[N_STATES:].copy(), self.t_s - self.last_accept_t_s, accepted)
+
+    def update(self, t_s: float, detection: Detection | None) -> Estimate:
+        self.t_s = t_s
+        z = None if detection is None else states_from_corners(detection.corners_px).as_array()
+        if self.kf is None:
+            if z is None:
+                return Estimate(None)
+            self.kf = self._make_filter(z)
+            self.last_accept_t_s = t_s
+            return self._estimate(True)
+        self.kf.predict()
+        self.kf.x[2] = fold_quarter(self.kf.x[2])
+        if z is None:
+            return self._estimate(False)
+        y = z - self.kf.H @ self.kf.x
+        y[2] = fold_quarter(y[2])
+        S = self.kf.H @ self.kf.P @ self.kf.H.T + self.kf.R
+        d2 = float(y @ np.linalg.solve(S, y))
+        if d2 > self.opt.gate_chi2:
+            if t_s - self.last_accept_t_s >= self.opt.reacquire_s:
+                self.kf = self._make_filter(z)
+                self.last_accept_t_s = t_s
+                return self._estimate(True)
+            return self._estimate(False)
+        # feed the folded innovation through filterpy's update
+        self.kf.update(self.kf.H @ self.kf.x + y)
+        self.kf.x[2] = fold_quarter(self.kf.x[2])
+        self.last_accept_t_s = t_s
+        return self._estimate(True)
+
+
+class PassthroughEstimator:
+    """No filter: the last detection's states, held while detections are missing."""
+
+    def __init__(self):
+        self.last: ImageStates | None = None
+        self.last_t_s = -np.inf
+
+    def reset(self, ctx: EpisodeContext) -> None:
+        self.last, self.last_t_s = None, -np.inf
+
+    def update(self, t_s: float, detection: Detection | None) -> Estimate:
+        if detection is not None:
+            self.last, self.last_t_s = states_from_corners(detection.corners_px), t_s
+            return Estimate(self.last, np.zeros(N_STATES), 0.0, True)
+        return Estimate(self.last, np.zeros(N_STATES), t_s - self.last_t_s, False)

@@ -1,0 +1,57 @@
+import math
+
+import numpy as np
+import pytest
+
+from harness.guidance.controller import ImprovedController, PaperController
+from harness.types import Estimate, ImageStates, VehicleState
+
+
+def state(alt=5.0, yaw=0.0):
+    return VehicleState(0.0, np.array([0, 0, -alt]), np.zeros(3), np.array([0, 0, yaw]), np.zeros(3))
+
+
+def est(xc, yc, theta=0.0, w=100.0, h=80.0):
+    return Estimate(ImageStates(xc, yc, theta, w, h), np.zeros(5), 0.0, True)
+
+
+@pytest.mark.parametrize("cls", [PaperController, ImprovedController])
+def test_moves_towards_pad_and_aligns_yaw(ctx, cls):
+    c = cls()
+    c.reset(ctx)
+    sp = c.step(0.0, est(419.5, 239.5), state())  # pad right of centre -> east at yaw 0
+    assert sp.vel_ned_mps[1] > 0 and abs(sp.vel_ned_mps[0]) < 1e-9
+    c.reset(ctx)
+    sp = c.step(0.0, est(319.5, 139.5), state(yaw=math.pi / 2))  # pad above centre = ahead = east at yaw 90
+    assert sp.vel_ned_mps[1] > 0 and abs(sp.vel_ned_mps[0]) < 1e-9
+    c.reset(ctx)
+    sp = c.step(0.0, est(319.5, 239.5, theta=0.2), state())
+    assert sp.yaw_rate_rps > 0
+
+
+@pytest.mark.parametrize("cls", [PaperController, ImprovedController])
+def test_final_landing_sequence_below_0_3_m(ctx, cls):
+    c = cls()
+    c.reset(ctx)
+    sp = c.step(0.0, est(319.5, 239.5), state(alt=0.1 + 0.25))
+    assert sp.land and sp.vel_ned_mps[2] > 0
+    # latched: keeps landing whatever the estimate says next
+    assert c.step(0.05, Estimate(None), state(alt=0.3)).land
+
+
+@pytest.mark.parametrize("cls", [PaperController, ImprovedController])
+def test_holds_without_estimate(ctx, cls):
+    c = cls()
+    c.reset(ctx)
+    sp = c.step(0.0, Estimate(None), state(alt=5.0))
+    assert np.allclose(sp.vel_ned_mps, 0.0) and not sp.land
+
+
+def test_paper_descends_stepwise_only_when_aligned(ctx):
+    c = PaperController()
+    c.reset(ctx)
+    off = c.step(0.0, est(500, 239.5), state(alt=5.1))
+    assert off.vel_ned_mps[2] == pytest.approx(0.0)  # not aligned: hold altitude
+    on = c.step(0.05, est(319.5, 239.5), state(alt=5.1))
+    assert c.z_target_m == pytest.approx(5.0 - 0.5)  # Z_pos = Z_i - Z_f
+    assert on.vel_ned_mps[2] > 0
