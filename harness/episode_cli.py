@@ -1,0 +1,171 @@
+"""`harness run` (one episode, or a replay of a stored one) and `harness bench episode`."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+import click
+
+from harness.config import ConfigError, from_dict, read_toml
+from harness.errors import HarnessError
+from harness.scenario import EpisodeSpec
+
+
+def load_episode_spec(site_or_spec: str) -> EpisodeSpec:
+    """A site name (L1..L5, ...) gives the default episode at that site; a
+    .toml path gives the [episode] table of that file."""
+    p = Path(site_or_spec)
+    if p.suffix == ".toml":
+        data = read_toml(p)
+        extra = sorted(set(data) - {"episode"})
+        if extra:
+            raise ConfigError(p.name, extra[0], "unknown key (expected only [episode])")
+        return from_dict(EpisodeSpec, data.get("episode", {}), source=p.name, path="episode")
+    return EpisodeSpec(site=site_or_spec)
+
+
+def stored_spec(run_dir: str, episode_id: str) -> tuple[EpisodeSpec, dict]:
+    """The recorded spec and row of one episode of a campaign run."""
+    from harness.campaign.store import load_rows
+
+    rows = load_rows(Path(run_dir))
+    if rows is None or len(rows) == 0:
+        raise HarnessError(f"{run_dir}: no stored episodes")
+    match = rows[rows["episode_id"].astype(str) == str(episode_id)]
+    if len(match) == 0:
+        some = ", ".join(map(str, rows["episode_id"].head(5)))
+        raise HarnessError(f"{run_dir}: no episode {episode_id!r} (e.g. {some})")
+    row = match.iloc[0].to_dict()
+    return EpisodeSpec.from_json(row["spec_json"], source=f"{run_dir}:{episode_id}"), row
+
+
+def _print_row(row: dict, as_json: bool) -> None:
+    if as_json:
+        click.echo(json.dumps({k: _jsonable(v) for k, v in row.items() if k not in ("spec_json", "traceback")}))
+        return
+    def f(v, fmt):
+        return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
+    click.echo(
+        f"{row['site']} {row['detector']}/{row['controller']} seed {row['root_seed']}:{row['index']}: "
+        f"{row['outcome']} ({row['reason']}); error {f(row['landing_error_m'], '.3f')} m, "
+        f"time {f(row['landing_time_s'], '.1f')} s, descent {f(row['mean_descent_speed_mps'], '.2f')} m/s, "
+        f"touchdown {f(row['touchdown_speed_mps'], '.2f')} m/s, detection {f(row['detection_accuracy'], '.1%')}, "
+        f"{f(row['mean_frame_ms'], '.1f')} ms/frame; sim {row['sim_time_s']:.1f} s in {row['wall_time_s']:.1f} s wall"
+    )
+
+
+def _jsonable(v):
+    if isinstance(v, float) and math.isnan(v):
+        return None
+    if hasattr(v, "item"):
+        return v.item()
+    return v
+
+
+def write_outputs(out, out_dir: Path, video: bool) -> list[Path]:
+    """Telemetry (Parquet + CSV), the result row (JSON), and optionally a video
+    of the frames with detections, truth and estimates, and a trajectory plot."""
+    from harness.media import trajectory_plot, write_video
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    out.telemetry.to_parquet(out_dir / "telemetry.parquet", index=False)
+    out.telemetry.to_csv(out_dir / "telemetry.csv", index=False)
+    (out_dir / "result.json").write_text(json.dumps({k: _jsonable(v) for k, v in out.row.items()}, indent=1))
+    written += [out_dir / "telemetry.parquet", out_dir / "result.json"]
+    if video and out.frames:
+        written.append(write_video(out.frames, out_dir / "episode.mp4"))
+    written.append(trajectory_plot(out.telemetry, out.row, out_dir / "trajectory.png"))
+    return written
+
+
+@click.command("run")
+@click.argument("site_or_spec", required=False)
+@click.option("--detector", help="frcnn | aruco | gps | oracle | module:Class  [default: the spec's, frcnn]")
+@click.option("--controller", help="paper | improved | module:Class  [default: the spec's, paper]")
+@click.option("--seed", type=click.IntRange(min=0), help="root seed of the episode's streams")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), help="write telemetry, result and media here")
+@click.option("--video/--no-video", default=None, help="write episode.mp4 with overlays (default: on for --from)")
+@click.option("--from", "from_dir", type=click.Path(exists=True, file_okay=False), help="replay an episode of this campaign run")
+@click.option("--episode", "episode_id", help="the episode_id to replay (with --from)")
+@click.option("--json", "as_json", is_flag=True, help="print the result row as one JSON object")
+def run_cmd(site_or_spec, detector, controller, seed, out_dir, video, from_dir, episode_id, as_json):
+    """Fly one landing episode (SITE_OR_SPEC: a site name or an episode TOML), or replay a stored one."""
+    from harness.episode import run_episode
+    from harness.result import comparable
+
+    stored = None
+    if from_dir:
+        if not episode_id:
+            raise HarnessError("--from needs --episode ID")
+        if site_or_spec:
+            raise HarnessError("give either SITE_OR_SPEC or --from, not both")
+        spec, stored = stored_spec(from_dir, episode_id)
+        out_dir = out_dir or str(Path(from_dir) / "replay" / str(episode_id))
+        video = True if video is None else video
+    else:
+        if not site_or_spec:
+            raise HarnessError("give a site name (e.g. L3), an episode TOML, or --from RUN_DIR --episode ID")
+        spec = load_episode_spec(site_or_spec)
+    changes = {}
+    if detector:
+        changes["detector"], changes["detector_options"] = detector, {}
+    if controller:
+        changes["controller"], changes["controller_options"] = controller, {}
+    if seed is not None:
+        changes["root_seed"] = seed
+    if changes:
+        if stored is not None:
+            raise HarnessError("a replay runs the stored spec as it was: drop --detector/--controller/--seed")
+        spec = spec.replace(**changes)
+    from harness import plugins
+
+    for role in ("detector", "estimator", "controller"):  # fail fast on a bad plug-in name
+        cls = plugins.resolve_class(role, getattr(spec, role), path=role)
+        plugins.validate_options(cls, getattr(spec, f"{role}_options"), path=f"{role}_options")
+    out = run_episode(spec, record_frames=bool(video))
+    _print_row(out.row, as_json)
+    if out_dir:
+        paths = write_outputs(out, Path(out_dir), bool(video))
+        if not as_json:
+            click.echo(f"wrote {', '.join(str(p) for p in paths)}")
+    if stored is not None:
+        same = comparable({k: _jsonable(v) for k, v in out.row.items()}) == comparable(
+            {k: _jsonable(stored.get(k)) for k in out.row})
+        if not as_json:
+            click.echo("replay matches the stored row" if same else "replay DIFFERS from the stored row")
+        if not same:
+            raise SystemExit(1)
+
+
+@click.command("episode")
+@click.option("--site", default="L3", show_default=True)
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0))
+@click.option("--json", "as_json", is_flag=True, help="print one JSON object")
+def bench_episode_cmd(site, seed, as_json):
+    """Real-time factor of one full-perception (render + Faster R-CNN) and one oracle episode, one core."""
+    import torch
+
+    from harness.episode import run_episode
+
+    torch.set_num_threads(1)
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    res = {}
+    for name, det in (("oracle", "oracle"), ("full", "frcnn")):
+        spec = EpisodeSpec(site=site, detector=det, root_seed=seed)
+        if det == "frcnn":  # warm the per-process model and renderer caches outside the timing
+            run_episode(spec.replace(timeout_s=1.0))
+        row = run_episode(spec).row
+        res[f"{name}_real_time_factor"] = row["sim_time_s"] / row["wall_time_s"]
+        res[f"{name}_sim_time_s"] = row["sim_time_s"]
+        res[f"{name}_wall_time_s"] = row["wall_time_s"]
+        res[f"{name}_outcome"] = row["outcome"]
+        res[f"{name}_mean_frame_ms"] = row["mean_frame_ms"]
+    if as_json:
+        click.echo(json.dumps(res))
+    else:
+        for k, v in res.items():
+            click.echo(f"{k:28s} {v:.3f}" if isinstance(v, float) else f"{k:28s} {v}")
