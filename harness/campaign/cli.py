@@ -1,0 +1,42 @@
+"""``harness campaign SPEC``: run a Monte-Carlo campaign and write its report."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import click
+
+from harness.campaign.executors import EXECUTORS
+from harness.campaign.runner import run_campaign
+from harness.campaign.spec import load_campaign
+
+
+@click.command("campaign")
+@click.argument("spec", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Run directory (default: reports/runs/<campaign name>).")
+@click.option("--workers", type=click.IntRange(1, 1024), default=os.cpu_count() or 1, show_default=True,
+              help="Worker processes (pool and local Dask).")
+@click.option("--executor", type=click.Choice(EXECUTORS), default="pool", show_default=True)
+@click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
+              help="Use an existing Dask cluster (implies --executor dask).")
+@click.option("--resume", is_flag=True, help="Run only the episodes that have no stored row yet.")
+@click.option("--no-report", is_flag=True, help="Store rows only; skip report.html.")
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, no_report, quiet):
+    """Run campaign SPEC (a TOML file) and write its results and report."""
+    cspec = load_campaign(spec)  # a malformed spec stops here, before anything is written
+    if scheduler:
+        executor = "dask"
+    run = run_campaign(cspec, out_dir, executor=executor, workers=workers, scheduler=scheduler,
+                       resume=resume, spec_text=spec.read_text(), progress=not quiet)
+    t = run.table
+    landed = int((t["outcome"] == "LANDED").sum())
+    click.echo(f"{run.run_dir}: {len(t)}/{run.n_episodes} episodes stored ({run.n_ran} run now in {run.wall_s:.1f} s), "
+               f"{landed} landed, {int((t['outcome'] == 'ERROR').sum())} errors")
+    if not no_report:
+        from harness.report.build import write_report
+
+        path = write_report(run.run_dir)
+        click.echo(f"report: {path}")

@@ -1,0 +1,116 @@
+"""Run a campaign: sample its episodes, run the missing ones, store every row.
+
+``run_campaign(spec, out_dir)`` is what ``harness campaign`` calls and what the
+tests call directly. It writes the run manifest, runs the episodes that have
+no stored row yet (all of them on a fresh run), stores each row as it arrives,
+shows a progress bar with ETA and live success rate, and finally merges the
+rows into episodes.parquet / episodes.csv.
+"""
+
+from __future__ import annotations
+
+import platform
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import pandas as pd
+from tqdm import tqdm
+
+from harness import __version__
+from harness.campaign.executors import TaskResult, execute, run_task
+from harness.campaign.sampler import sample_episodes
+from harness.campaign.spec import CampaignSpec
+from harness.campaign.store import RunStore
+from harness.config import to_dict
+from harness.errors import HarnessError
+from harness.result import episode_id
+from harness.types import Outcome
+
+
+@dataclass
+class CampaignRun:
+    """What a campaign run did: where, how many episodes in all, how many it ran now."""
+
+    run_dir: Path
+    n_episodes: int
+    n_ran: int
+    wall_s: float
+    table: pd.DataFrame
+
+
+def manifest_for(spec: CampaignSpec, spec_text: str | None = None) -> dict:
+    episodes = sample_episodes(spec)
+    return {
+        "campaign": spec.name,
+        "campaign_hash": spec.hash(),
+        "campaign_spec": to_dict(spec),
+        "campaign_source": spec.source,
+        "campaign_text": spec_text,
+        "root_seed": spec.root_seed,
+        "n_episodes": len(episodes),
+        "episode_ids": [episode_id(e) for e in episodes],
+        "version": __version__,
+        "python": sys.version.split()[0],
+        "host": platform.node(),
+        "created_unix_s": time.time(),
+    }
+
+
+def default_run_dir(spec: CampaignSpec) -> Path:
+    return Path("reports") / "runs" / spec.name
+
+
+def run_campaign(
+    spec: CampaignSpec,
+    out_dir: str | Path | None = None,
+    executor: str = "pool",
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    task: Callable[[object], TaskResult] = run_task,
+    spec_text: str | None = None,
+    progress: bool = True,
+) -> CampaignRun:
+    """Run (or resume) campaign ``spec`` into ``out_dir``."""
+    run_dir = Path(out_dir) if out_dir is not None else default_run_dir(spec)
+    store = RunStore(run_dir)
+    episodes = sample_episodes(spec)
+    if store.exists():
+        old = store.manifest()
+        if not resume:
+            raise HarnessError(f"{run_dir} already holds a run of {old.get('campaign')!r}; pass --resume to finish it or choose another --out")
+        if old.get("campaign_hash") != spec.hash():
+            raise HarnessError(
+                f"{run_dir} holds campaign {old.get('campaign')!r} with hash {old.get('campaign_hash')}, "
+                f"not this spec ({spec.hash()}); --resume needs the same campaign"
+            )
+    elif run_dir.exists() and any(run_dir.iterdir()):
+        raise HarnessError(f"{run_dir} exists and is not a campaign run; choose another --out")
+    else:
+        store.create(manifest_for(spec, spec_text))
+
+    done = store.done_ids()
+    todo = [e for e in episodes if episode_id(e) not in done]
+    ok = sum(1 for r in store.rows() if r["outcome"] == Outcome.LANDED.value) if done else 0
+    finished = len(episodes) - len(todo)
+    bar = tqdm(total=len(episodes), initial=finished, desc=spec.name, unit="ep", disable=not progress,
+               file=sys.stderr, dynamic_ncols=True, smoothing=0.1)
+    counts = {"ok": ok, "n": finished}
+
+    def on_result(res: TaskResult) -> None:
+        store.put(res.row, res.telemetry)
+        counts["n"] += 1
+        counts["ok"] += res.row.get("outcome") == Outcome.LANDED.value
+        bar.set_postfix_str(f"landed {100.0 * counts['ok'] / counts['n']:.0f}%", refresh=False)
+        bar.update(1)
+
+    t0 = time.perf_counter()
+    try:
+        execute(executor, todo, on_result, task=task, workers=workers, scheduler=scheduler)
+    finally:
+        bar.close()
+        table = store.merge()
+    return CampaignRun(run_dir, len(episodes), len(todo), time.perf_counter() - t0, table)

@@ -1,0 +1,71 @@
+"""Campaign spec + root seed -> one EpisodeSpec per episode.
+
+Episode ``i`` gets ``root_seed`` = the campaign's root seed and ``index`` = i.
+Its cell (site, detector, estimator, controller, grid point) follows from i
+alone: cells are enumerated in a fixed order and ``episodes`` consecutive
+indices share a cell. Every random draw of episode i comes from
+``Streams(episode_seed(root_seed, i)).rng("scenario")``, in the sorted order of
+parameter names, so an episode's parameters never depend on the others or on
+the order in which episodes run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+
+from harness.campaign.spec import PARAMS, CampaignSpec
+from harness.scenario import EpisodeSpec
+from harness.seeding import Streams, episode_seed
+
+
+def cells(spec: CampaignSpec) -> list[dict]:
+    """The campaign's cells in index order: each a dict of its fixed choices."""
+    grid = spec.grid_params
+    out = []
+    for site, det, est, ctl, *gvals in itertools.product(
+        spec.sites, spec.detectors, spec.estimators, spec.controllers,
+        *(spec.params[k].values for k in grid),
+    ):
+        out.append({"site": site, "detector": det, "estimator": est, "controller": ctl, "grid": dict(zip(grid, gvals))})
+    return out
+
+
+def episode_spec(spec: CampaignSpec, index: int, cell_table: list[dict] | None = None) -> EpisodeSpec:
+    """The EpisodeSpec of episode ``index`` of campaign ``spec``."""
+    if not 0 <= index < spec.n_episodes:
+        raise IndexError(f"episode {index} is outside 0..{spec.n_episodes - 1}")
+    cell = (cell_table or cells(spec))[index // spec.episodes]
+    rng = Streams(episode_seed(spec.root_seed, index)).rng("scenario")
+    values = dict(cell["grid"])
+    for name in sorted(spec.params):
+        dist = spec.params[name]
+        if dist.kind != "grid":
+            values[name] = dist.sample(rng)
+    top, wind, start = {}, {}, {}
+    for name, value in values.items():
+        _, fname, where = PARAMS[name]
+        {"": top, "wind": wind, "start": start}[where][fname] = value
+    base = EpisodeSpec()
+    return EpisodeSpec(
+        site=cell["site"],
+        detector=cell["detector"].name,
+        detector_options=dict(cell["detector"].options),
+        estimator=cell["estimator"].name,
+        estimator_options=dict(cell["estimator"].options),
+        controller=cell["controller"].name,
+        controller_options=dict(cell["controller"].options),
+        wind=dataclasses.replace(base.wind, **wind),
+        start=dataclasses.replace(base.start, **start),
+        timeout_s=spec.timeout_s,
+        gl=spec.gl,
+        root_seed=spec.root_seed,
+        index=index,
+        **top,
+    )
+
+
+def sample_episodes(spec: CampaignSpec) -> list[EpisodeSpec]:
+    """All episodes of the campaign, in index order."""
+    table = cells(spec)
+    return [episode_spec(spec, i, table) for i in range(spec.n_episodes)]

@@ -1,0 +1,286 @@
+"""Campaign spec: which landings to fly, how many, and how their parameters vary.
+
+A campaign TOML has one ``[campaign]`` table::
+
+    [campaign]
+    name = "quick"
+    root_seed = 1
+    episodes = 8                      # per cell (see below)
+    sites = ["L3", "L4"]
+    detectors = ["oracle", {name = "mypkg.det:MyDet", options = {thresh = 0.4}}]
+    estimators = ["kalman"]           # optional, default ["kalman"]
+    controllers = ["paper"]
+    timeout_s = 120.0                 # simulated time limit per episode, s
+    [campaign.params]
+    illumination = {uniform = [2, 9]}
+    wind_speed_mps = {choice = [0, 2, 4]}
+    occlusion = {grid = [0.0, 0.3]}
+
+Cells and counting: a *cell* is one combination of site x detector x
+estimator x controller x every ``grid`` value (grids are crossed with each
+other). ``episodes`` is the number of episodes **per cell**; the campaign has
+``episodes * cells`` episodes in total, indexed 0.. in cell order.
+
+Distributions (one per parameter): a plain value (fixed), ``{choice = [...]}``,
+``{uniform = [lo, hi]}``, ``{normal = [mu, sigma], clip = [lo, hi]}`` (``clip``
+defaults to the parameter's own allowed range) or ``{grid = [...]}``. Every
+value a distribution can produce is checked against the parameter's range in
+EpisodeSpec / WindSpec / StartSpec when the spec is loaded.
+
+Parameters and units: see PARAMS. A detector/estimator/controller entry is a
+built-in name or an import path ``module:Class`` (harness.plugins); it is
+imported and its options validated at load time, so a bad plug-in is one
+ConfigError before anything runs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from harness.config import ConfigError, check_value, config_hash, from_dict, read_toml, spec_field
+from harness.dynamics.wind import WindSpec
+from harness.plugins import resolve_class, validate_options
+from harness.scenario import EpisodeSpec, StartSpec
+
+# Campaign parameter -> (dataclass that owns it, field name in it, where it sits in EpisodeSpec).
+PARAMS: dict[str, tuple[type, str, str]] = {
+    "illumination": (EpisodeSpec, "illumination", ""),          # 1 (dark) .. 10 (bright)
+    "occlusion": (EpisodeSpec, "occlusion", ""),                # share of the pad hidden, 0..0.9
+    "pad_scale": (EpisodeSpec, "pad_scale", ""),                # multiplies pad length and width
+    "wind_speed_mps": (WindSpec, "speed_mps", "wind"),
+    "wind_from_deg": (WindSpec, "from_deg", "wind"),            # blows from, deg clockwise from north
+    "turbulence": (WindSpec, "turbulence", "wind"),             # none | light | moderate | severe
+    "gust_mps": (WindSpec, "gust_mps", "wind"),
+    "gust_start_s": (WindSpec, "gust_start_s", "wind"),
+    "start_alt_m": (StartSpec, "alt_m", "start"),
+    "start_north_m": (StartSpec, "north_m", "start"),
+    "start_east_m": (StartSpec, "east_m", "start"),
+    "start_yaw_deg": (StartSpec, "yaw_deg", "start"),
+}
+DISTRIBUTIONS = ("choice", "uniform", "normal", "grid")
+
+
+@dataclass(frozen=True)
+class ImplSpec:
+    """One implementation of a role: built-in name or 'module:Class', and its options."""
+
+    name: str
+    options: dict = field(default_factory=dict)
+
+    @property
+    def label(self) -> str:
+        return self.name
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """How one parameter varies. kind: fixed | choice | uniform | normal | grid.
+
+    values: the fixed value (1-tuple), the choices or the grid points;
+    lo, hi: uniform bounds; mu, sigma, lo, hi: normal and its clip range.
+    """
+
+    kind: str
+    values: tuple = ()
+    lo: float = math.nan
+    hi: float = math.nan
+    mu: float = math.nan
+    sigma: float = math.nan
+
+    def sample(self, rng) -> Any:
+        """One draw (not for grids, whose values come from the cell)."""
+        if self.kind == "fixed":
+            return self.values[0]
+        if self.kind == "choice":
+            return self.values[int(rng.integers(len(self.values)))]
+        if self.kind == "uniform":
+            return float(rng.uniform(self.lo, self.hi))
+        if self.kind == "normal":
+            return float(min(max(rng.normal(self.mu, self.sigma), self.lo), self.hi))
+        raise ValueError(f"a {self.kind} distribution is not sampled")
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    """A Monte-Carlo campaign (see the module docstring for the TOML form).
+
+    name: label of the campaign and default run-folder name.
+    root_seed: the campaign's root seed; episode i is seeded SeedSequence(root_seed, (i,)).
+    episodes: episodes per cell (site x detector x estimator x controller x grid point).
+    timeout_s: simulated time limit of each episode, s.
+    """
+
+    name: str = spec_field("campaign")
+    root_seed: int = spec_field(0, lo=0)
+    episodes: int = spec_field(1, lo=1, hi=1_000_000)
+    sites: tuple[str, ...] = ("L3",)
+    detectors: tuple[ImplSpec, ...] = (ImplSpec("frcnn"),)
+    estimators: tuple[ImplSpec, ...] = (ImplSpec("kalman"),)
+    controllers: tuple[ImplSpec, ...] = (ImplSpec("paper"),)
+    timeout_s: float = spec_field(120.0, lo=1.0, hi=3600.0)
+    gl: str = spec_field("osmesa", choices=("osmesa", "egl"))
+    params: dict = field(default_factory=dict)  # name -> Distribution
+    source: str = field(default="<spec>", compare=False)
+
+    @property
+    def grid_params(self) -> list[str]:
+        return [k for k in sorted(self.params) if self.params[k].kind == "grid"]
+
+    @property
+    def n_cells(self) -> int:
+        n = len(self.sites) * len(self.detectors) * len(self.estimators) * len(self.controllers)
+        for k in self.grid_params:
+            n *= len(self.params[k].values)
+        return n
+
+    @property
+    def n_episodes(self) -> int:
+        return self.n_cells * self.episodes
+
+    def hash(self) -> str:
+        return config_hash({f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "source"})
+
+
+def _impl_list(raw: Any, role: str, source: str, path: str) -> tuple[ImplSpec, ...]:
+    if isinstance(raw, (str, dict)):
+        raw = [raw]
+    if not isinstance(raw, list) or not raw:
+        raise ConfigError(source, path, f"expected a non-empty list of {role} names or tables")
+    out = []
+    for i, item in enumerate(raw):
+        p = f"{path}[{i}]"
+        name_path = p if isinstance(item, str) else f"{p}.name"
+        if isinstance(item, str):
+            item = {"name": item}
+        if not isinstance(item, dict):
+            raise ConfigError(source, p, f"expected a name or a table {{name = ..., options = {{...}}}}, got {item!r}")
+        impl = from_dict(ImplSpec, item, source=source, path=p)
+        cls = resolve_class(role, impl.name, source, name_path)
+        validate_options(cls, impl.options, source, f"{p}.options")
+        out.append(impl)
+    labels = [i.name for i in out]
+    dup = sorted({n for n in labels if labels.count(n) > 1})
+    if dup:
+        raise ConfigError(source, path, f"{role} {dup[0]!r} is listed twice")
+    return tuple(out)
+
+
+def _check_support(name: str, values: list, source: str, path: str) -> list:
+    owner, fname, _ = PARAMS[name]
+    return [check_value(owner, fname, v, source, path) for v in values]
+
+
+def _field_range(name: str) -> tuple[float, float]:
+    owner, fname, _ = PARAMS[name]
+    meta = {f.name: f for f in dataclasses.fields(owner)}[fname].metadata
+    lo, hi = meta.get("lo"), meta.get("hi")
+    return (-math.inf if lo is None else lo, math.inf if hi is None else hi)
+
+
+def parse_distribution(name: str, raw: Any, source: str, path: str) -> Distribution:
+    """A Distribution for parameter ``name`` from its TOML value, fully checked."""
+    if not isinstance(raw, dict):
+        return Distribution("fixed", tuple(_check_support(name, [raw], source, path)))
+    kinds = [k for k in raw if k in DISTRIBUTIONS]
+    extra = [k for k in raw if k not in DISTRIBUTIONS and k != "clip"]
+    if extra:
+        hint = difflib.get_close_matches(extra[0], DISTRIBUTIONS + ("clip",), n=1)
+        more = f" (did you mean {hint[0]!r}?)" if hint else ""
+        raise ConfigError(source, f"{path}.{extra[0]}", f"unknown distribution{more}; use one of {', '.join(DISTRIBUTIONS)}")
+    if len(kinds) != 1:
+        raise ConfigError(source, path, f"expected exactly one of {', '.join(DISTRIBUTIONS)}, got {sorted(raw) or 'an empty table'}")
+    kind = kinds[0]
+    args = raw[kind]
+    p = f"{path}.{kind}"
+    if "clip" in raw and kind != "normal":
+        raise ConfigError(source, f"{path}.clip", "clip applies only to a normal distribution")
+    if not isinstance(args, list) or not args:
+        raise ConfigError(source, p, f"expected a non-empty list, got {args!r}")
+    if kind in ("choice", "grid"):
+        vals = _check_support(name, args, source, p)
+        if kind == "grid" and len(set(map(repr, vals))) != len(vals):
+            raise ConfigError(source, p, "grid values must be distinct")
+        return Distribution(kind, tuple(vals))
+    if len(args) != 2:
+        raise ConfigError(source, p, f"expected 2 numbers, got {len(args)}")
+    a, b = (_check_number(v, source, f"{p}[{i}]") for i, v in enumerate(args))
+    if kind == "uniform":
+        if a > b:
+            raise ConfigError(source, p, f"lower bound {a} is above upper bound {b}")
+        _check_support(name, [a, b], source, p)
+        return Distribution("uniform", lo=a, hi=b)
+    if b < 0:
+        raise ConfigError(source, p, f"sigma must be >= 0, got {b}")
+    lo, hi = _field_range(name)
+    if "clip" in raw:
+        clip = raw["clip"]
+        if not isinstance(clip, list) or len(clip) != 2:
+            raise ConfigError(source, f"{path}.clip", f"expected [lo, hi], got {clip!r}")
+        lo, hi = (_check_number(v, source, f"{path}.clip[{i}]") for i, v in enumerate(clip))
+        if lo > hi:
+            raise ConfigError(source, f"{path}.clip", f"lower bound {lo} is above upper bound {hi}")
+        _check_support(name, [lo, hi], source, f"{path}.clip")
+    elif not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ConfigError(source, path, "a normal distribution of an unbounded parameter needs clip = [lo, hi]")
+    _check_support(name, [min(max(a, lo), hi)], source, p)
+    return Distribution("normal", lo=lo, hi=hi, mu=a, sigma=b)
+
+
+def _check_number(v: Any, source: str, path: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ConfigError(source, path, f"expected a finite number, got {v!r}")
+    return float(v)
+
+
+def campaign_from_dict(data: dict, source: str = "<spec>") -> CampaignSpec:
+    """Build and validate a CampaignSpec from a parsed TOML document."""
+    if set(data) - {"campaign"}:
+        extra = sorted(set(data) - {"campaign"})[0]
+        hint = difflib.get_close_matches(extra, ["campaign"], n=1)
+        more = f" (did you mean {hint[0]!r}?)" if hint else " (expected only [campaign])"
+        raise ConfigError(source, extra, f"unknown key{more}")
+    if "campaign" not in data:
+        raise ConfigError(source, "campaign", "missing required table")
+    if not isinstance(data["campaign"], dict):
+        raise ConfigError(source, "campaign", "expected a table")
+    raw = dict(data["campaign"])
+    roles = {"detectors": "detector", "estimators": "estimator", "controllers": "controller"}
+    special = {k: raw.pop(k) for k in list(raw) if k in roles or k == "params"}
+    if "source" in raw:
+        raise ConfigError(source, "campaign.source", "unknown key")
+    base = from_dict(CampaignSpec, raw, source=source, path="campaign")
+    if not base.sites:
+        raise ConfigError(source, "campaign.sites", "expected at least one site")
+    if len(set(base.sites)) != len(base.sites):
+        raise ConfigError(source, "campaign.sites", "a site is listed twice")
+    changes: dict[str, Any] = {"source": source}
+    for key, role in roles.items():
+        if key in special:
+            changes[key] = _impl_list(special[key], role, source, f"campaign.{key}")
+        else:
+            default = getattr(base, key)
+            for i, impl in enumerate(default):
+                resolve_class(role, impl.name, source, f"campaign.{key}[{i}]")
+    params_raw = special.get("params", {})
+    if not isinstance(params_raw, dict):
+        raise ConfigError(source, "campaign.params", "expected a table")
+    params = {}
+    for k, v in params_raw.items():
+        if k not in PARAMS:
+            hint = difflib.get_close_matches(k, list(PARAMS), n=1)
+            more = f" (did you mean {hint[0]!r}?)" if hint else f"; known: {', '.join(PARAMS)}"
+            raise ConfigError(source, f"campaign.params.{k}", f"unknown key{more}")
+        params[k] = parse_distribution(k, v, source, f"campaign.params.{k}")
+    changes["params"] = params
+    return dataclasses.replace(base, **changes)
+
+
+def load_campaign(path: str | Path) -> CampaignSpec:
+    """Read and validate a campaign TOML file; any problem is one ConfigError."""
+    p = Path(path)
+    return campaign_from_dict(read_toml(p), source=p.name)

@@ -1,0 +1,139 @@
+"""Results store of one campaign run: append-only, atomic, resumable.
+
+Layout of a run directory::
+
+    RUN_DIR/manifest.json              campaign spec, its hash, version, root seed, episode ids
+    RUN_DIR/rows/<episode_id>.json     one finished episode's row (harness.result.COLUMNS)
+    RUN_DIR/telemetry/<episode_id>.parquet   its 20 Hz telemetry (when it produced any)
+    RUN_DIR/episodes.parquet, episodes.csv   all rows merged, in index order
+
+Every file is written to a temporary name in the same folder and then
+``os.replace``d, so a killed process leaves either the whole file or none: a
+row file that exists is a finished episode, and ``--resume`` runs exactly the
+episodes without one. Telemetry is written before the row, so a row never
+points at missing telemetry. Floats are stored as JSON ``repr``s, which
+round-trip bit-exactly.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from harness.errors import HarnessError
+from harness.result import COLUMNS
+
+MANIFEST = "manifest.json"
+
+
+def _plain(v):
+    if isinstance(v, np.generic):
+        return v.item()
+    raise TypeError(f"not a row scalar: {type(v).__name__} {v!r}")
+
+
+def atomic_write_bytes(path: Path, data: bytes, fsync: bool = True) -> None:
+    """Write ``data`` to ``path`` so that readers see the old file, or the whole new one."""
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    with open(tmp, "wb") as fh:
+        fh.write(data)
+        if fsync:
+            fh.flush()
+            os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+class RunStore:
+    """The files of one campaign run under ``run_dir``."""
+
+    def __init__(self, run_dir: str | Path):
+        self.dir = Path(run_dir)
+        self.rows_dir = self.dir / "rows"
+        self.telemetry_dir = self.dir / "telemetry"
+
+    # -- manifest -----------------------------------------------------------------
+    def exists(self) -> bool:
+        return (self.dir / MANIFEST).is_file()
+
+    def create(self, manifest: dict) -> None:
+        self.rows_dir.mkdir(parents=True, exist_ok=True)
+        self.telemetry_dir.mkdir(parents=True, exist_ok=True)
+        atomic_write_bytes(self.dir / MANIFEST, json.dumps(manifest, indent=1, sort_keys=True).encode())
+
+    def manifest(self) -> dict:
+        p = self.dir / MANIFEST
+        if not p.is_file():
+            raise HarnessError(f"{self.dir}: not a campaign run (no {MANIFEST})")
+        try:
+            return json.loads(p.read_text())
+        except json.JSONDecodeError as e:
+            raise HarnessError(f"{p}: corrupt manifest: {e}") from None
+
+    # -- rows -----------------------------------------------------------------------
+    def row_path(self, episode_id: str) -> Path:
+        return self.rows_dir / f"{episode_id}.json"
+
+    def telemetry_path(self, episode_id: str) -> Path:
+        return self.telemetry_dir / f"{episode_id}.parquet"
+
+    def put(self, row: dict, telemetry: pd.DataFrame | None = None) -> None:
+        """Store one finished episode (telemetry first, then the row that marks it done)."""
+        eid = row["episode_id"]
+        if telemetry is not None and len(telemetry):
+            atomic_write_bytes(self.telemetry_path(eid), telemetry.to_parquet(index=False), fsync=False)
+        atomic_write_bytes(self.row_path(eid), json.dumps(row, default=_plain, sort_keys=True).encode())
+
+    def done_ids(self) -> set[str]:
+        if not self.rows_dir.is_dir():
+            return set()
+        return {p.stem for p in self.rows_dir.glob("*.json") if not p.name.startswith(".")}
+
+    def rows(self) -> list[dict]:
+        """All stored rows, in episode-index order."""
+        out = []
+        for eid in self.done_ids():
+            p = self.row_path(eid)
+            try:
+                out.append(json.loads(p.read_text()))
+            except json.JSONDecodeError as e:  # cannot happen with atomic writes; say so if it does
+                raise HarnessError(f"{p}: corrupt row: {e}") from None
+        out.sort(key=lambda r: (r["root_seed"], r["index"]))
+        return out
+
+    def telemetry(self, episode_id: str) -> pd.DataFrame | None:
+        p = self.telemetry_path(episode_id)
+        return pd.read_parquet(p) if p.is_file() else None
+
+    def merge(self) -> pd.DataFrame:
+        """Write episodes.parquet and episodes.csv from the stored rows; return the table."""
+        df = rows_frame(self.rows())
+        atomic_write_bytes(self.dir / "episodes.parquet", df.to_parquet(index=False), fsync=False)
+        atomic_write_bytes(self.dir / "episodes.csv", df.to_csv(index=False).encode(), fsync=False)
+        return df
+
+
+def rows_frame(rows: list[dict]) -> pd.DataFrame:
+    """Rows as a DataFrame with the schema's columns first (None -> NaN for numbers)."""
+    extra = sorted({k for r in rows for k in r} - set(COLUMNS))
+    df = pd.DataFrame.from_records(rows, columns=list(COLUMNS) + extra)
+    for c in ("traceback", "reason", "spec_json"):
+        df[c] = df[c].astype("object")
+    return df
+
+
+def rows_equal(a: dict, b: dict) -> bool:
+    """Equality of two rows where NaN equals NaN (floats compared bit-exactly)."""
+    if a.keys() != b.keys():
+        return False
+    for k in a:
+        x, y = a[k], b[k]
+        if isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y):
+            continue
+        if x != y:
+            return False
+    return True

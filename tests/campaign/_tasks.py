@@ -1,0 +1,56 @@
+"""A small real, picklable episode function for executor and store tests.
+
+``seeded_episode`` computes a row from the episode's own random stream (no
+physics), so determinism across executors, errors and kills can be tested in
+milliseconds. ``HARNESS_TEST_SLEEP_S`` slows each episode down (kill tests);
+``HARNESS_TEST_RAISE="3,5"`` makes those episode indices raise.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import time
+from types import SimpleNamespace
+
+import numpy as np
+import pandas as pd
+
+from harness.campaign.executors import run_task
+from harness.result import empty_metrics, provenance_columns, spec_columns
+from harness.seeding import Streams, episode_seed
+
+
+def seeded_episode(spec) -> SimpleNamespace:
+    sleep_s = float(os.environ.get("HARNESS_TEST_SLEEP_S", "0"))
+    if sleep_s:
+        time.sleep(sleep_s)
+    if spec.index in {int(i) for i in os.environ.get("HARNESS_TEST_RAISE", "").split(",") if i}:
+        raise RuntimeError(f"episode {spec.index} asked to fail")
+    rng = Streams(episode_seed(spec.root_seed, spec.index)).rng("sensor")
+    err_n, err_e = rng.normal(0.0, 0.1 + 0.02 * spec.wind.speed_mps, 2)
+    landed = bool(rng.random() < 0.85)
+    row = spec_columns(spec, spec.illumination)
+    m = empty_metrics()
+    m.update(
+        outcome="LANDED" if landed else "TIMEOUT", reason="touchdown" if landed else "time limit",
+        landing_error_m=float(np.hypot(err_n, err_e)), landing_error_north_m=float(err_n),
+        landing_error_east_m=float(err_e), heading_error_rad=float(rng.normal(0, 0.05)),
+        touchdown_speed_mps=float(rng.uniform(0.1, 0.4)), mean_descent_speed_mps=float(rng.uniform(0.2, 0.3)),
+        landing_time_s=float(rng.uniform(35, 50)), detection_accuracy=float(rng.uniform(0.85, 1.0)),
+        false_detections=0, frames=800, frames_visible=790, mean_frame_ms=1.0, cpu_percent=50.0,
+        sim_time_s=40.0, wall_time_s=0.01,
+    )
+    row.update(m)
+    row.update(provenance_columns(spec))
+    t = np.arange(0.0, 2.0, 0.05)
+    tel = pd.DataFrame({
+        "t_s": t,
+        "pos_n_m": spec.start.north_m * (1 - t / 2) + err_n * t / 2,
+        "pos_e_m": spec.start.east_m * (1 - t / 2) + err_e * t / 2,
+        "alt_m": spec.start.alt_m * (1 - t / 2),
+    })
+    return SimpleNamespace(row=row, telemetry=tel)
+
+
+seeded_task = functools.partial(run_task, episode_fn=seeded_episode)

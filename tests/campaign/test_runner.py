@@ -1,0 +1,154 @@
+"""Store, resume, error rows and the three executors, with a seeded (non-flying) episode.
+
+The episode function (tests/campaign/_tasks.py) is real and picklable: rows are
+computed from each episode's own seed stream, so these tests check the
+campaign machinery itself; tests/campaign/test_campaign_episodes.py repeats
+the key checks with real JSBSim episodes.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+
+from _tasks import seeded_task
+from harness.campaign.runner import run_campaign
+from harness.campaign.spec import campaign_from_dict
+from harness.campaign.store import RunStore, rows_equal
+from harness.errors import HarnessError
+from harness.result import COLUMNS, comparable
+
+HERE = Path(__file__).parent
+
+
+def make_spec(episodes=4, **kw):
+    c = {"name": "t", "root_seed": 11, "episodes": episodes, "sites": ["L3", "L4"], "detectors": ["oracle"],
+         "controllers": ["paper"], "params": {"wind_speed_mps": {"choice": [0, 3]}, "illumination": {"uniform": [2, 9]},
+                                               "start_north_m": {"normal": [0, 2]}}}
+    c.update(kw)
+    return campaign_from_dict({"campaign": c})
+
+
+def test_serial_store_and_rows(tmp_path):
+    spec = make_spec()
+    run = run_campaign(spec, tmp_path / "run", executor="serial", task=seeded_task, progress=False)
+    assert run.n_episodes == 8 and run.n_ran == 8 and len(run.table) == 8
+    rows = RunStore(run.run_dir).rows()
+    assert [r["index"] for r in rows] == list(range(8))
+    assert set(rows[0]) == set(COLUMNS)
+    man = json.loads((run.run_dir / "manifest.json").read_text())
+    assert man["campaign_hash"] == spec.hash() and man["root_seed"] == 11 and len(man["episode_ids"]) == 8
+    assert (run.run_dir / "episodes.parquet").is_file() and (run.run_dir / "episodes.csv").is_file()
+    assert (run.run_dir / "telemetry" / f"{rows[0]['episode_id']}.parquet").is_file()
+    # provenance in every row
+    assert all(r["config_hash"] and r["version"] and r["spec_json"] for r in rows)
+    # a second run into the same folder without --resume is refused, with one line
+    with pytest.raises(HarnessError, match="pass --resume"):
+        run_campaign(spec, tmp_path / "run", executor="serial", task=seeded_task, progress=False)
+    # resume with a different campaign is refused
+    with pytest.raises(HarnessError, match="needs the same campaign"):
+        run_campaign(make_spec(root_seed=12), tmp_path / "run", executor="serial", task=seeded_task, resume=True, progress=False)
+
+
+def test_resume_runs_only_missing(tmp_path):
+    spec = make_spec()
+    run = run_campaign(spec, tmp_path / "run", executor="serial", task=seeded_task, progress=False)
+    store = RunStore(run.run_dir)
+    full = store.rows()
+    for eid in ("11-00002", "11-00005"):
+        store.row_path(eid).unlink()
+    again = run_campaign(spec, tmp_path / "run", executor="serial", task=seeded_task, resume=True, progress=False)
+    assert again.n_ran == 2 and len(again.table) == 8
+    assert all(rows_equal(comparable(a), comparable(b)) for a, b in zip(full, store.rows()))
+
+
+def test_error_rows_do_not_stop_the_campaign(tmp_path, monkeypatch):
+    monkeypatch.setenv("HARNESS_TEST_RAISE", "1,6")
+    run = run_campaign(make_spec(), tmp_path / "run", executor="pool", workers=2, task=seeded_task, progress=False)
+    t = run.table
+    assert len(t) == 8
+    err = t[t.outcome == "ERROR"]
+    assert list(err["index"]) == [1, 6]
+    assert all("RuntimeError: episode" in r for r in err["reason"])
+    assert all("Traceback" in tb and "asked to fail" in tb for tb in err["traceback"])
+
+
+def test_serial_pool_dask_identical(tmp_path):
+    spec = make_spec(episodes=3)
+    rows = {}
+    for ex in ("serial", "pool", "dask"):
+        run = run_campaign(spec, tmp_path / ex, executor=ex, workers=2, task=seeded_task, progress=False)
+        rows[ex] = [comparable(r) for r in RunStore(run.run_dir).rows()]
+    assert len(rows["serial"]) == 6
+    for ex in ("pool", "dask"):
+        assert all(rows_equal(a, b) for a, b in zip(rows["serial"], rows[ex])), ex
+
+
+KILL_SCRIPT = """
+import sys
+sys.path.insert(0, {here!r})
+from _tasks import seeded_task
+from test_runner import make_spec
+from harness.campaign.runner import run_campaign
+from harness.errors import HarnessError
+try:
+    run_campaign(make_spec(episodes=10), {out!r}, executor="pool", workers=2, task=seeded_task,
+                 resume={resume}, progress=False)
+except HarnessError as e:
+    print("error:", e)
+    sys.exit(e.exit_code)
+"""
+
+
+def _resume_and_check(out: str, n: int = 20):
+    done = subprocess.run([sys.executable, "-c", KILL_SCRIPT.format(here=str(HERE), out=out, resume=True)],
+                          env=dict(os.environ), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stdout + done.stderr
+    rows = RunStore(out).rows()
+    ids = [r["episode_id"] for r in rows]
+    assert len(rows) == n and len(set(ids)) == n
+    assert sorted(r["index"] for r in rows) == list(range(n))
+    import pandas as pd
+    assert len(pd.read_parquet(Path(out) / "episodes.parquet")) == n
+
+
+def test_ctrl_c_then_resume(tmp_path):
+    out = str(tmp_path / "run")
+    env = dict(os.environ, HARNESS_TEST_SLEEP_S="0.4")
+    proc = subprocess.Popen([sys.executable, "-c", KILL_SCRIPT.format(here=str(HERE), out=out, resume=False)],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    store = RunStore(out)
+    deadline = time.time() + 60
+    while len(store.done_ids()) < 3 and time.time() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=60)
+    assert proc.returncode != 0
+    assert 3 <= len(store.done_ids()) < 20
+    _resume_and_check(out)
+
+
+def test_sigkill_worker_then_resume(tmp_path):
+    out = str(tmp_path / "run")
+    env = dict(os.environ, HARNESS_TEST_SLEEP_S="0.4")
+    proc = subprocess.Popen([sys.executable, "-c", KILL_SCRIPT.format(here=str(HERE), out=out, resume=False)],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    store = RunStore(out)
+    deadline = time.time() + 60
+    while len(store.done_ids()) < 4 and time.time() < deadline:
+        time.sleep(0.05)
+    workers = [c for c in psutil.Process(proc.pid).children(recursive=True) if "spawn_main" in " ".join(c.cmdline())]
+    assert workers, "no pool worker found"
+    os.kill(workers[0].pid, signal.SIGKILL)
+    text, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 1, text
+    assert "worker process died" in text
+    n_before = len(store.done_ids())
+    assert 4 <= n_before < 20
+    _resume_and_check(out)

@@ -1,0 +1,108 @@
+"""Campaign spec parsing and validation: every mistake is one clear ConfigError."""
+
+import math
+
+import pytest
+
+from harness.campaign.sampler import episode_spec, sample_episodes
+from harness.campaign.spec import campaign_from_dict, load_campaign
+from harness.config import ConfigError
+
+
+def spec(**campaign):
+    base = {"name": "t", "root_seed": 5, "episodes": 3, "sites": ["L3"], "detectors": ["oracle"], "controllers": ["paper"]}
+    base.update(campaign)
+    return {"campaign": base}
+
+
+def err(data) -> str:
+    with pytest.raises(ConfigError) as e:
+        campaign_from_dict(data, source="c.toml")
+    msg = str(e.value)
+    assert "\n" not in msg and msg.startswith("c.toml: ")
+    return msg
+
+
+def test_counts_and_cells():
+    s = campaign_from_dict(spec(sites=["L3", "L4"], detectors=["oracle", "gps"],
+                                params={"occlusion": {"grid": [0.0, 0.2, 0.4]}}))
+    assert s.n_cells == 2 * 2 * 3 and s.n_episodes == 36
+    eps = sample_episodes(s)
+    assert [e.index for e in eps] == list(range(36))
+    assert {(e.site, e.detector, e.occlusion) for e in eps} == {
+        (a, b, c) for a in ("L3", "L4") for b in ("oracle", "gps") for c in (0.0, 0.2, 0.4)}
+    # 3 consecutive episodes per cell
+    assert eps[0].occlusion == eps[2].occlusion == 0.0 and eps[3].occlusion == 0.2
+
+
+PARAMS = {
+    "illumination": {"uniform": [2, 9]},
+    "wind_speed_mps": {"choice": [0, 2, 4]},
+    "start_yaw_deg": {"normal": [0, 60], "clip": [-90, 90]},
+    "wind_from_deg": 90,
+    "turbulence": {"choice": ["none", "light"]},
+}
+
+
+def test_distributions_stay_in_support_and_are_per_episode():
+    s = campaign_from_dict(spec(episodes=200, params=PARAMS))
+    eps = sample_episodes(s)
+    ill = [e.illumination for e in eps]
+    assert 2 <= min(ill) and max(ill) <= 9 and max(ill) - min(ill) > 5
+    assert {e.wind.speed_mps for e in eps} == {0.0, 2.0, 4.0}
+    yaw = [e.start.yaw_deg for e in eps]
+    assert min(yaw) >= -90 and max(yaw) <= 90 and (-90 in yaw or 90 in yaw)  # clipped tails reached
+    assert all(e.wind.from_deg == 90.0 for e in eps)
+    assert {e.wind.turbulence for e in eps} == {"none", "light"}
+    # an episode's draws depend only on (root seed, index): same spec with more episodes agrees
+    s2 = campaign_from_dict(spec(episodes=300, params=PARAMS))
+    assert episode_spec(s2, 17) == eps[17]
+    # a different root seed changes the draws
+    s3 = campaign_from_dict(spec(root_seed=6, episodes=200, params={"illumination": {"uniform": [2, 9]}}))
+    assert episode_spec(s3, 17).illumination != eps[17].illumination
+    assert all(e.root_seed == 5 for e in eps)
+
+
+def test_plugin_entries_with_options():
+    s = campaign_from_dict(spec(detectors=[
+        "oracle", {"name": "harness.perception.baselines:GpsDetector", "options": {"sigma_horizontal_m": 2.0}}]))
+    assert [d.name for d in s.detectors] == ["oracle", "harness.perception.baselines:GpsDetector"]
+    e = sample_episodes(s)[-1]
+    assert e.detector == "harness.perception.baselines:GpsDetector"
+    assert e.detector_options == {"sigma_horizontal_m": 2.0}
+
+
+@pytest.mark.parametrize("data, needle", [
+    (spec(episods=3), "campaign.episods: unknown key (did you mean 'episodes'?)"),
+    (spec(episodes=-1), "campaign.episodes: out of range: -1"),
+    (spec(episodes=0), "campaign.episodes: out of range: 0"),
+    (spec(params={"ilumination": 3}), "campaign.params.ilumination: unknown key (did you mean 'illumination'?)"),
+    (spec(params={"illumination": {"uniformm": [1, 2]}}), "campaign.params.illumination.uniformm: unknown distribution (did you mean 'uniform'?)"),
+    (spec(params={"illumination": {"uniform": [5, 2]}}), "lower bound 5.0 is above upper bound 2.0"),
+    (spec(params={"illumination": {"uniform": [0, 5]}}), "campaign.params.illumination.uniform: out of range: 0.0 (must be >= 1.0)"),
+    (spec(params={"illumination": {"uniform": [1, 2, 3]}}), "expected 2 numbers, got 3"),
+    (spec(params={"illumination": {"normal": [5, -1]}}), "sigma must be >= 0"),
+    (spec(params={"occlusion": {"choice": [0.1, 0.95]}}), "campaign.params.occlusion.choice: out of range: 0.95"),
+    (spec(params={"turbulence": {"choice": ["light", "stormy"]}}), "unknown value 'stormy'"),
+    (spec(params={"occlusion": {"grid": []}}), "expected a non-empty list"),
+    (spec(params={"occlusion": {"grid": [0.1], "uniform": [0, 1]}}), "expected exactly one of"),
+    (spec(params={"occlusion": {"uniform": [0, 0.5], "clip": [0, 1]}}), "clip applies only to a normal"),
+    (spec(detectors=["nosuch"]), "campaign.detectors[0]: unknown detector 'nosuch'"),
+    (spec(detectors=[{"name": "no_such_pkg.mod:Det"}]), "campaign.detectors[0].name: cannot import 'no_such_pkg.mod:Det': ModuleNotFoundError"),
+    (spec(detectors=["harness.perception.baselines:clipped_box"]), "is not a detector: it lacks reset, detect()"),
+    (spec(detectors=[{"name": "oracle", "options": {"noise_pxx": 1}}]), "campaign.detectors[0].options.noise_pxx: unknown key"),
+    (spec(sites=[]), "campaign.sites: expected at least one site"),
+    ({"campaign": {}, "extra": {}}, "extra: unknown key"),
+])
+def test_malformed_specs(data, needle):
+    assert needle in err(data)
+
+
+def test_load_reports_file_name(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text('[campaign]\nname = "x"\nepisodes = "many"\n')
+    with pytest.raises(ConfigError, match=r"^bad.toml: campaign.episodes: expected an integer"):
+        load_campaign(p)
+    p.write_text("[campaign\n")
+    with pytest.raises(ConfigError, match="malformed TOML"):
+        load_campaign(p)
