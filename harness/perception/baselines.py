@@ -189,15 +189,31 @@ ARUCO_DICTS = (
 )
 
 
+MARKER_SHARE = 0.84  # marker side / pad's shorter side (harness.camera.textures.pad_texture)
+
+
+def stretch_quad(corners: np.ndarray, sx: float, sy: float) -> np.ndarray:
+    """Scale a quadrilateral (4, 2) about its centre by ``sx`` along its
+    0->1 edge direction and ``sy`` along its 0->3 edge direction."""
+    c = np.asarray(corners, float)
+    centre = c.mean(axis=0)
+    u = (c[1] - c[0] + c[2] - c[3]) / 2.0
+    v = (c[3] - c[0] + c[2] - c[1]) / 2.0
+    signs = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float) / 2.0
+    return centre + signs[:, :1] * u * sx + signs[:, 1:] * v * sy
+
+
 class ArucoDetector:
     """OpenCV ArUco marker detection on the rendered image.
 
     Returns the marker's four corners (OpenCV order: the marker's top-left,
-    top-right, bottom-right, bottom-left, so they carry its orientation). When
-    the site says how large the marker is relative to the pad
-    (``scene.site.marker_fraction``, marker side / pad side) and
-    ``expand_to_pad`` is on, the corners are scaled about the marker centre to
-    the pad's extent. ``marker_id`` -1 accepts any marker (the largest wins).
+    top-right, bottom-right, bottom-left, so they carry its orientation). On a
+    site whose pad is of kind ``aruco`` (harness.camera: a centred square
+    marker of side ``MARKER_SHARE`` x the pad's shorter side, its rows along
+    the pad's length) and with ``expand_to_pad`` on, the corners are stretched
+    about the marker centre along the marker's own axes to the pad's extent,
+    so the detection describes the pad as the other detectors do.
+    ``marker_id`` -1 accepts any marker (the largest wins).
     """
 
     needs_image = True
@@ -214,14 +230,17 @@ class ArucoDetector:
         params = cv2.aruco.DetectorParameters()
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
         self._detector = cv2.aruco.ArucoDetector(dictionary, params)
-        self._scale = 1.0
+        self._stretch: tuple[float, float] | None = None
 
     def reset(self, ctx: EpisodeContext) -> None:
-        self._scale = 1.0
-        site = getattr(ctx.site, "site", ctx.site)
-        frac = getattr(site, "marker_fraction", None)
-        if self.options.expand_to_pad and frac:
-            self._scale = 1.0 / float(frac)
+        self._stretch = None
+        site = getattr(ctx.site, "site", None)
+        pad = getattr(site, "pad", None)
+        if self.options.expand_to_pad and getattr(pad, "kind", None) == "aruco":
+            length_m, width_m = getattr(ctx.site, "pad_size_m", ctx.pad_size_m)
+            side_m = MARKER_SHARE * min(length_m, width_m)
+            # marker x (corner 0 -> 1) runs along the pad's width, y (0 -> 3) along its length
+            self._stretch = (width_m / side_m, length_m / side_m)
 
     def detect(self, frame: Frame) -> Detection | None:
         if frame.image is None:
@@ -240,9 +259,8 @@ class ArucoDetector:
                 best, best_area = c.reshape(4, 2).astype(float), area
         if best is None:
             return None
-        if self._scale != 1.0:
-            centre = best.mean(axis=0)
-            best = centre + (best - centre) * self._scale
+        if self._stretch is not None:
+            best = stretch_quad(best, *self._stretch)
         box = clipped_box(best, gray.shape[1], gray.shape[0])
         if box is None:
             return None

@@ -154,3 +154,11 @@ def test_aruco_none_without_marker_or_with_other_id():
 def test_clipped_box():
     assert np.allclose(clipped_box(np.array([[-10, 5], [20, 5], [20, 30], [-10, 30]]), W, H), [-0.5, 5, 20, 30])
     assert clipped_box(np.array([[-50, -50], [-20, -50], [-20, -20], [-50, -20]]), W, H) is None
+
+
+def test_stretch_quad_scales_along_marker_axes():
+    from harness.perception.baselines import stretch_quad
+
+    sq = np.array([[0, 0], [10, 0], [10, 10], [0, 10]], float)
+    assert np.allclose(stretch_quad(sq, 1.0, 1.0), sq)
+    assert np.allclose(stretch_quad(sq, 2.0, 1.0), [[-5, 0], [15, 0], [15, 10], [-5, 10]])

@@ -1,0 +1,192 @@
+"""Two-stage training of the detector (the paper's "Training" section).
+
+Stage 1 trains a fresh model on the rendered stage-1 dataset; stage 2
+fine-tunes a stage-1 checkpoint on 25 augmented images of the one target
+site. Both minimise torchvision's Faster R-CNN loss (the sum of RPN
+objectness, RPN box regression, box classification and box regression) with
+AdamW, a linear warm-up and a cosine decay, and stop at the first epoch whose
+mean loss is at or below ``target_loss`` once ``min_epochs`` are done, or at
+``max_epochs``, or after ``max_time_s``.
+
+Determinism: weights are initialised and batches drawn from ``seed`` inside
+``torch.random.fork_rng``, so torch's global generator is untouched.
+Training samples are ``(gray, boxes_xyxy)``: the CLAHE grayscale image (H, W)
+uint8 and an (N, 4) float array of pad boxes in pixels (N may be 0).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from harness.config import spec_field
+from harness.perception.frcnn import best_box
+from harness.perception.metrics import DetectionStats
+from harness.perception.model import ModelConfig, build_model
+from harness.perception.oriented import oriented_corners
+from harness.types import Detection, FrameTruth
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """How one training stage runs. Times in seconds."""
+
+    max_epochs: int = spec_field(20, lo=1, hi=10000)
+    min_epochs: int = spec_field(1, lo=0, hi=10000)
+    target_loss: float = spec_field(1.0, lo=0.0, hi=100.0, doc="stop once an epoch's mean loss is at or below this")
+    lr: float = spec_field(2e-3, lo=1e-7, hi=1.0)
+    weight_decay: float = spec_field(1e-4, lo=0.0, hi=1.0)
+    batch_size: int = spec_field(4, lo=1, hi=256)
+    warmup_iters: int = spec_field(30, lo=0, hi=100000)
+    max_time_s: float = spec_field(1500.0, lo=1.0, hi=1e6)
+    flips: bool = spec_field(True, doc="random horizontal/vertical flips (a pad seen from above is symmetric)")
+    seed: int = spec_field(0, lo=0)
+    threads: int = spec_field(2, lo=1, hi=256, doc="torch intra-op threads while training")
+
+
+STAGE1 = TrainConfig(max_epochs=24, min_epochs=12, target_loss=1.0, lr=2e-3, batch_size=4, warmup_iters=40,
+                     max_time_s=1500.0)
+STAGE2 = TrainConfig(max_epochs=50, min_epochs=3, target_loss=0.5, lr=5e-4, batch_size=5, warmup_iters=5,
+                     max_time_s=300.0)
+
+
+def new_model(cfg: ModelConfig, seed: int) -> torch.nn.Module:
+    """A freshly initialised model, its weights drawn from ``seed``."""
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        return build_model(cfg)
+
+
+def _batch(samples, idx, rng: np.random.Generator, flips: bool):
+    imgs, targets = [], []
+    for i in idx:
+        gray, boxes = samples[i]
+        h, w = gray.shape
+        b = np.asarray(boxes, np.float32).reshape(-1, 4).copy()
+        g = gray
+        if flips and rng.random() < 0.5:
+            g = g[:, ::-1]
+            b[:, [0, 2]] = (w - 1) - b[:, [2, 0]]
+        if flips and rng.random() < 0.5:
+            g = g[::-1, :]
+            b[:, [1, 3]] = (h - 1) - b[:, [3, 1]]
+        imgs.append(torch.from_numpy(np.ascontiguousarray(g)).to(torch.float32).div_(255.0).unsqueeze(0))
+        targets.append({"boxes": torch.from_numpy(b), "labels": torch.ones(len(b), dtype=torch.int64)})
+    return imgs, targets
+
+
+def train(model: torch.nn.Module, samples: list, cfg: TrainConfig, desc: str = "train", progress: bool = True) -> dict:
+    """Train ``model`` in place on ``samples``; returns the history:
+    epochs, per-epoch mean losses, train_s, stop reason, iterations."""
+    if not samples:
+        raise ValueError("no training samples")
+    old_threads = torch.get_num_threads()
+    torch.set_num_threads(cfg.threads)
+    rng = np.random.Generator(np.random.PCG64(cfg.seed))
+    n = len(samples)
+    per_epoch = math.ceil(n / cfg.batch_size)
+    total = per_epoch * cfg.max_epochs
+    params = [p for p in model.parameters() if p.requires_grad]
+    opt = torch.optim.AdamW(params, lr=cfg.lr, weight_decay=cfg.weight_decay)
+
+    def lr_at(it: int) -> float:
+        if it < cfg.warmup_iters:
+            return (it + 1) / cfg.warmup_iters
+        return 0.5 * (1.0 + math.cos(math.pi * min(1.0, (it - cfg.warmup_iters) / max(1, total - cfg.warmup_iters))))
+
+    sched = torch.optim.lr_scheduler.LambdaLR(opt, lr_at)
+    losses: list[float] = []
+    parts_last: dict = {}
+    stop = "max_epochs"
+    it = 0
+    t0 = time.perf_counter()
+    model.train()
+    try:
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(cfg.seed)
+            bar = tqdm(total=total, desc=desc, unit="it", disable=not progress, leave=False)
+            for epoch in range(cfg.max_epochs):
+                order = rng.permutation(n)
+                acc, parts = 0.0, {}
+                for k in range(per_epoch):
+                    idx = order[k * cfg.batch_size:(k + 1) * cfg.batch_size]
+                    imgs, targets = _batch(samples, idx, rng, cfg.flips)
+                    out = model(imgs, targets)
+                    loss = sum(out.values())
+                    opt.zero_grad(set_to_none=True)
+                    loss.backward()
+                    torch.nn.utils.clip_grad_norm_(params, 10.0)
+                    opt.step()
+                    sched.step()
+                    it += 1
+                    acc += float(loss.detach())
+                    for name, v in out.items():
+                        parts[name] = parts.get(name, 0.0) + float(v.detach())
+                    bar.update(1)
+                    bar.set_postfix(epoch=epoch + 1, loss=f"{acc / (k + 1):.3f}")
+                mean = acc / per_epoch
+                losses.append(mean)
+                parts_last = {name: v / per_epoch for name, v in parts.items()}
+                if epoch + 1 >= cfg.min_epochs and mean <= cfg.target_loss:
+                    stop = "target_loss"
+                    break
+                if time.perf_counter() - t0 > cfg.max_time_s:
+                    stop = "time_limit"
+                    break
+            bar.close()
+    finally:
+        torch.set_num_threads(old_threads)
+        model.eval()
+    return {
+        "epochs": len(losses),
+        "iterations": it,
+        "epoch_losses": [round(v, 5) for v in losses],
+        "final_loss": losses[-1],
+        "final_loss_parts": {k: round(v, 5) for k, v in parts_last.items()},
+        "target_loss": cfg.target_loss,
+        "reached_target": bool(losses[-1] <= cfg.target_loss),
+        "first_epoch_at_target": next((i + 1 for i, v in enumerate(losses) if v <= cfg.target_loss), None),
+        "stop": stop,
+        "train_s": round(time.perf_counter() - t0, 2),
+        "images": n,
+    }
+
+
+def evaluate(
+    model: torch.nn.Module, items: list, score_threshold: float = 0.5, oriented: bool = False, threads: int = 1
+) -> DetectionStats:
+    """Table II metrics of ``model`` on ``items``: (gray, FrameTruth) pairs."""
+    old = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    stats = DetectionStats()
+    model.eval()
+    try:
+        for gray, truth in items:
+            t, c = time.perf_counter(), time.process_time()
+            hit = best_box(model, gray, score_threshold)
+            det = None
+            if hit is not None:
+                box, score = hit
+                corners = oriented_corners(gray, box) if oriented else None
+                det = Detection(corners, box, score) if corners is not None else Detection.from_box(box, score)
+            stats.add(truth, det, 1000 * (time.perf_counter() - t), 1000 * (time.process_time() - c))
+    finally:
+        torch.set_num_threads(old)
+    return stats
+
+
+def truth_from_record(rec: dict) -> FrameTruth:
+    """A FrameTruth from a dataset annotation record (harness.perception.dataset)."""
+    clipped = rec.get("bbox_clipped_xyxy")
+    return FrameTruth(
+        np.asarray(rec["corners_px"], float),
+        np.asarray(rec["bbox_xyxy"], float),
+        None if clipped is None else np.asarray(clipped, float),
+        float(rec["in_frame_fraction"]),
+        float(rec["visible_fraction"]),
+    )
