@@ -1,0 +1,254 @@
+"""JSBSim vehicle adapter: one ``FGFDMExec`` per episode, NED/SI in and out.
+
+World frame NED with its origin at the landing-site centre on the ground;
+positions are of the centre of gravity (CG), metres; velocities are ground
+velocities in NED, m/s; Euler angles (roll, pitch, yaw) in rad; body rates
+about FRD axes in rad/s. JSBSim's own units (feet, pounds) are converted with
+harness.frames at this boundary and nowhere else in Python.
+
+The autopilot's inner loops and the rotor model run inside JSBSim's FCS
+(aircraft/<name>/Systems/*_autopilot.xml); this adapter only writes the
+velocity/yaw-rate setpoint and the mode flags, steps the model and reads the
+state through cached property nodes (about 30 ns per access, against about
+400 ns for ``fdm[name]``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from contextlib import contextmanager
+from pathlib import Path
+
+import jsbsim
+import numpy as np
+
+from harness import frames
+from harness.errors import HarnessError
+from harness.types import VehicleState
+
+#: Directory holding one sub-directory per aircraft (aircraft/<name>/<name>.xml).
+AIRCRAFT_ROOT = Path(__file__).resolve().parents[2] / "aircraft"
+
+#: Geodetic position of the world origin (the pad centre). At 45 deg N the
+#: apparent gravity of JSBSim's rotating WGS84 Earth (gravitation less the
+#: centrifugal part) is 9.806 m/s^2, the standard g the autopilot assumes.
+#: The local NED conversion below is exact to well under 1 mm over 100 m.
+ORIGIN_LAT_RAD = math.radians(45.0)
+ORIGIN_LON_RAD = 0.0
+_WGS84_A_M = 6378137.0
+_WGS84_E2 = 6.69437999014e-3
+_M_PER_RAD_NORTH = _WGS84_A_M * (1.0 - _WGS84_E2) / (1.0 - _WGS84_E2 * math.sin(ORIGIN_LAT_RAD) ** 2) ** 1.5
+_M_PER_RAD_EAST = _WGS84_A_M / math.sqrt(1.0 - _WGS84_E2 * math.sin(ORIGIN_LAT_RAD) ** 2) * math.cos(ORIGIN_LAT_RAD)
+
+#: JSBSim integrators (0 none, 1 rectangular Euler, 2 trapezoidal, 3 AB2, 4 AB3).
+#: Rectangular Euler on translational rates stops a vehicle at rest on its
+#: skids from creeping in wind (found while prototyping).
+_INTEGRATOR_RATE_TRANSLATIONAL = 1
+
+N_SKIDS = 4
+#: Spring rate of each skid foot, N/m (as in aircraft/f450/f450.xml; JSBSim
+#: does not expose it as a property).
+SKID_SPRING_N_PER_M = 1000.0
+
+
+def known_aircraft() -> list[str]:
+    return sorted(p.name for p in AIRCRAFT_ROOT.iterdir() if (p / f"{p.name}.xml").is_file())
+
+
+@contextmanager
+def _quiet_stdout():
+    """Silence JSBSim's C++ console output (its banner ignores debug level 0)."""
+    import sys
+
+    sys.stdout.flush()
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
+
+
+class JSBSimVehicle:
+    """The JSBSim model of one vehicle for one episode.
+
+    aircraft: name of a directory in aircraft/.
+    physics_hz: JSBSim integration rate, Hz.
+    init_pos_ned_m: initial CG position (NED, m); init_yaw_rad: heading, rad;
+    init_vel_ned_mps: initial ground velocity (NED, m/s).
+    The motors start armed at the hover command so a vehicle started in the
+    air holds its height from the first step.
+    """
+
+    def __init__(
+        self,
+        aircraft: str,
+        physics_hz: float,
+        init_pos_ned_m,
+        init_yaw_rad: float = 0.0,
+        init_vel_ned_mps=(0.0, 0.0, 0.0),
+    ):
+        if aircraft not in known_aircraft():
+            raise HarnessError(f"unknown aircraft {aircraft!r}; known: {', '.join(known_aircraft())}")
+        if not (physics_hz > 0 and math.isfinite(physics_hz)):
+            raise HarnessError(f"physics rate must be positive, got physics_hz={physics_hz}")
+        pos = np.asarray(init_pos_ned_m, float).reshape(3)
+        vel = np.asarray(init_vel_ned_mps, float).reshape(3)
+        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel)) and math.isfinite(init_yaw_rad)):
+            raise HarnessError("initial position, velocity and yaw must be finite")
+        self.dt_s = 1.0 / physics_hz
+        with _quiet_stdout():
+            fdm = jsbsim.FGFDMExec(str(AIRCRAFT_ROOT.parent), None)
+            fdm.set_debug_level(0)
+            fdm.set_aircraft_path("aircraft")
+            fdm.set_engine_path("aircraft")
+            fdm.set_systems_path("aircraft")
+            fdm.set_dt(self.dt_s)
+            if not fdm.load_model(aircraft):
+                raise HarnessError(f"JSBSim could not load aircraft {aircraft!r} from {AIRCRAFT_ROOT}")
+        self.fdm = fdm
+        pm = fdm.get_property_manager()
+        self._node = lambda name: pm.get_node(name, True)
+
+        fdm["simulation/integrator/rate/translational"] = _INTEGRATOR_RATE_TRANSLATIONAL
+        fdm["ic/terrain-elevation-ft"] = 0.0
+        fdm["ic/lat-geod-rad"] = ORIGIN_LAT_RAD + pos[0] / _M_PER_RAD_NORTH
+        fdm["ic/long-gc-rad"] = ORIGIN_LON_RAD + pos[1] / _M_PER_RAD_EAST
+        fdm["ic/h-agl-ft"] = frames.m_to_ft(-pos[2])
+        fdm["ic/psi-true-rad"] = float(init_yaw_rad)
+        fdm["ic/phi-rad"] = 0.0
+        fdm["ic/theta-rad"] = 0.0
+        fdm["ic/v-north-fps"] = frames.m_to_ft(vel[0])
+        fdm["ic/v-east-fps"] = frames.m_to_ft(vel[1])
+        fdm["ic/v-down-fps"] = frames.m_to_ft(vel[2])
+        fdm["ic/p-rad_sec"] = 0.0
+        fdm["ic/q-rad_sec"] = 0.0
+        fdm["ic/r-rad_sec"] = 0.0
+
+        fdm["ap/spool"] = 1.0
+        self.mass_kg = frames.slug_to_kg(fdm["inertia/mass-slugs"])
+        self.motor_max_thrust_n = fdm["ap/param/motor-max-thrust-n"]
+        # JSBSim integrates each step with the accelerations of the step
+        # before, so the forces of run_ic must already be those of hover: set
+        # the motor states, initialise, correct for ground effect, initialise again.
+        ground_effect = 1.0
+        for _ in range(2):
+            self.hover_cmd = self.mass_kg * frames.G_MPS2 / (4.0 * self.motor_max_thrust_n * ground_effect)
+            for i in range(4):
+                fdm[f"fcs/motor[{i}]"] = self.hover_cmd
+            with _quiet_stdout():
+                if not fdm.run_ic():
+                    raise HarnessError("JSBSim failed to initialise the vehicle")
+            ground_effect = fdm["fcs/ground-effect"]
+
+        n = self._node
+        self._run = fdm.run
+        self._lat = n("position/lat-geod-rad")
+        self._lon = n("position/long-gc-rad")
+        self._h_agl_ft = n("position/h-agl-ft")
+        self._vn = n("velocities/v-north-fps")
+        self._ve = n("velocities/v-east-fps")
+        self._vd = n("velocities/v-down-fps")
+        self._phi = n("attitude/phi-rad")
+        self._theta = n("attitude/theta-rad")
+        self._psi = n("attitude/psi-rad")
+        self._p = n("velocities/p-rad_sec")
+        self._q = n("velocities/q-rad_sec")
+        self._r = n("velocities/r-rad_sec")
+        self._t = n("simulation/sim-time-sec")
+        self._contact = n("ap/contact-code")
+        self._cmd_vn = n("ap/cmd/vn-mps")
+        self._cmd_ve = n("ap/cmd/ve-mps")
+        self._cmd_vd = n("ap/cmd/vd-mps")
+        self._cmd_r = n("ap/cmd/yaw-rate-rps")
+        self._armed = n("ap/armed")
+        self._ground_mode = n("ap/ground-mode")
+        self._spool_target = n("ap/spool-target")
+        self._spool = n("ap/spool")
+        self._motor = [n(f"fcs/motor[{i}]") for i in range(4)]
+        self._thrust_total = n("fcs/thrust-total-n")
+
+    # --- commands -----------------------------------------------------------
+    def set_velocity_setpoint(self, vn_mps: float, ve_mps: float, vd_mps: float, yaw_rate_rps: float) -> None:
+        self._cmd_vn.set_double_value(vn_mps)
+        self._cmd_ve.set_double_value(ve_mps)
+        self._cmd_vd.set_double_value(vd_mps)
+        self._cmd_r.set_double_value(yaw_rate_rps)
+
+    def set_armed(self, armed: bool) -> None:
+        self._armed.set_double_value(1.0 if armed else 0.0)
+
+    def set_ground_mode(self, on: bool) -> None:
+        self._ground_mode.set_double_value(1.0 if on else 0.0)
+
+    def set_spool_target(self, target: float) -> None:
+        self._spool_target.set_double_value(target)
+
+    # --- stepping and state ---------------------------------------------------
+    def run_one(self) -> float:
+        """One physics step; returns the contact code (skid feet touching +
+        10 x crash points touching)."""
+        self._run()
+        return self._contact.get_double_value()
+
+    @property
+    def t_s(self) -> float:
+        return self._t.get_double_value()
+
+    @property
+    def spool(self) -> float:
+        return self._spool.get_double_value()
+
+    def motor_commands(self) -> tuple[float, float, float, float]:
+        """Normalised motor states in [0, 1] after the motor lag (1 = max thrust)."""
+        return tuple(m.get_double_value() for m in self._motor)
+
+    def thrust_total_n(self) -> float:
+        return self._thrust_total.get_double_value()
+
+    def contact_code(self) -> float:
+        return self._contact.get_double_value()
+
+    def pos_ned_m(self) -> tuple[float, float, float]:
+        return (
+            (self._lat.get_double_value() - ORIGIN_LAT_RAD) * _M_PER_RAD_NORTH,
+            (self._lon.get_double_value() - ORIGIN_LON_RAD) * _M_PER_RAD_EAST,
+            -frames.ft_to_m(self._h_agl_ft.get_double_value()),
+        )
+
+    def vel_ned_mps(self) -> tuple[float, float, float]:
+        return (
+            frames.ft_to_m(self._vn.get_double_value()),
+            frames.ft_to_m(self._ve.get_double_value()),
+            frames.ft_to_m(self._vd.get_double_value()),
+        )
+
+    def euler_rad(self) -> tuple[float, float, float]:
+        return (self._phi.get_double_value(), self._theta.get_double_value(), self._psi.get_double_value())
+
+    def state(self) -> VehicleState:
+        p = self._p.get_double_value
+        q = self._q.get_double_value
+        r = self._r.get_double_value
+        return VehicleState(
+            t_s=self._t.get_double_value(),
+            pos_ned_m=np.array(self.pos_ned_m()),
+            vel_ned_mps=np.array(self.vel_ned_mps()),
+            euler_rad=np.array((self._phi.get_double_value(), self._theta.get_double_value(), frames.wrap_pi(self._psi.get_double_value()))),
+            rates_frd_rps=np.array((p(), q(), r())),
+            on_ground=(self._contact.get_double_value() % 10.0) > 0.0,
+        )
+
+    def cg_height_on_ground_m(self) -> float:
+        """CG height above the ground when resting on the skids: the lowest
+        skid foot below the CG less the static sag (m g shared by the skids)."""
+        z_ft = min(float(self.fdm[f"gear/unit[{i}]/z-position"]) for i in range(N_SKIDS))
+        return -frames.ft_to_m(z_ft / 12.0) - self.mass_kg * frames.G_MPS2 / (N_SKIDS * SKID_SPRING_N_PER_M)
+
+    def close(self) -> None:
+        self.fdm = None
+        self._run = None
