@@ -1,0 +1,163 @@
+"""Write a run's report from its stored rows: report.html, episodes.csv, summary CSVs.
+
+``write_report(run_dir)`` reads RUN_DIR/rows (harness.campaign.store), merges
+them into episodes.parquet / episodes.csv, writes summary.csv (one row per
+site x detector x estimator x controller: success rate with a Wilson 95%
+interval, landing error mean / median / p95 / CEP50 in m, touchdown speed m/s,
+landing time s, detection accuracy %, ms per frame, CPU %), table_ii.csv and
+table_iii.csv (the paper's tables beside ours), and a self-contained
+report.html: every figure is an inline base64 PNG, no external URL, so it
+opens offline. Each failed episode is listed with the command that replays it.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+import shlex
+from pathlib import Path
+
+import jinja2
+from markupsafe import Markup
+import pandas as pd
+
+from harness.campaign.store import RunStore
+from harness.errors import HarnessError
+from harness.report import plots
+from harness.report.metrics import summarize, summary_table
+from harness.report.paper import table_ii, table_iii
+
+MAX_FAILED_TRACKS = 8
+
+
+def _fmt(v, digits: int = 3) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "-"
+        return f"{v:.{digits}g}" if abs(v) < 1e4 else f"{v:.0f}"
+    return str(v)
+
+
+def _table_html(df: pd.DataFrame, pct: tuple[str, ...] = ()) -> str:
+    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
+    body = []
+    for _, r in df.iterrows():
+        cells = []
+        for c in df.columns:
+            v = r[c]
+            s = f"{100 * v:.1f}%" if c in pct and isinstance(v, float) and not math.isnan(v) else _fmt(v)
+            cells.append(f"<td>{html.escape(s)}</td>")
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+
+
+def replay_command(run_dir: Path, episode_id: str) -> str:
+    return f"harness run --from {shlex.quote(str(run_dir))} --episode {shlex.quote(episode_id)}"
+
+
+TEMPLATE = jinja2.Template("""<!doctype html>
+<html lang="en"><head><meta charset="utf-8">
+<title>harness report: {{ name }}</title>
+<style>
+body { font-family: sans-serif; margin: 1.5em; color: #222; max-width: 1400px; }
+table { border-collapse: collapse; margin: 0.5em 0 1.5em; font-size: 13px; }
+th, td { border: 1px solid #bbb; padding: 3px 7px; text-align: right; }
+th { background: #eee; } td:first-child, th:first-child { text-align: left; }
+code, pre { background: #f4f4f4; font-size: 12px; } pre { padding: 6px; overflow-x: auto; }
+img { max-width: 100%; border: 1px solid #ddd; margin: 0.3em 0; }
+.meta td { text-align: left; } .bad { color: #a00; }
+</style></head><body>
+<h1>Campaign report: {{ name }}</h1>
+<table class="meta">
+<tr><td>run directory</td><td><code>{{ run_dir }}</code></td></tr>
+<tr><td>episodes</td><td>{{ n_rows }} stored of {{ n_expected }} ({{ landed }} landed, {{ n_failed }} failed, {{ errors }} harness errors)</td></tr>
+<tr><td>overall success</td><td>{{ overall }}</td></tr>
+<tr><td>root seed / campaign hash / version</td><td>{{ seed }} / {{ chash }} / {{ version }}</td></tr>
+</table>
+<h2>Summary per site and landing stack</h2>
+<p>Success = LANDED among flown episodes (harness ERROR rows excluded), with a Wilson 95% interval.
+Error statistics over landed episodes: horizontal distance of the CG at rest to the pad centre, m;
+CEP50 is the radius about the mean touchdown point holding half the touchdowns.</p>
+{{ summary_html }}
+<h2>Table II equivalent: detection accuracy, frame time, CPU (our method: frcnn)</h2>
+<p>Ours from this campaign beside the paper's Table II (dual-core i3-4010U, Gazebo).</p>
+{{ t2_html }}
+<h2>Table III equivalent: comparison with GPS-based and fiducial landing</h2>
+<p>Accuracy = mean landing error, m; landing speed = mean descent speed, m/s; time = landing time, s (landed episodes).</p>
+{{ t3_html }}
+<h2>Touchdown points</h2>
+<img alt="touchdown scatter" src="data:image/png;base64,{{ img_scatter }}">
+<h2>Landing error against illumination, wind and occlusion</h2>
+<img alt="error against conditions" src="data:image/png;base64,{{ img_error }}">
+<h2>Success-rate heatmap</h2>
+<img alt="success heatmap" src="data:image/png;base64,{{ img_heat }}">
+<h2>Failed episodes</h2>
+{% if img_tracks %}<img alt="failed trajectories" src="data:image/png;base64,{{ img_tracks }}">{% endif %}
+{% if failed %}
+<table><thead><tr><th>episode</th><th>site</th><th>stack</th><th>outcome</th><th>reason</th><th>replay</th></tr></thead><tbody>
+{% for f in failed %}<tr><td>{{ f.id }}</td><td>{{ f.site }}</td><td>{{ f.stack }}</td><td class="bad">{{ f.outcome }}</td><td>{{ f.reason }}</td><td><code>{{ f.cmd }}</code></td></tr>
+{% endfor %}</tbody></table>
+{% else %}<p>No failed episodes.</p>{% endif %}
+{% if error_rows %}<h2>Harness errors</h2>
+{% for e in error_rows %}<details><summary>{{ e.id }}: {{ e.reason }} &mdash; <code>{{ e.cmd }}</code></summary><pre>{{ e.traceback }}</pre></details>
+{% endfor %}{% endif %}
+<p>Files: episodes.csv, episodes.parquet, summary.csv, table_ii.csv, table_iii.csv, telemetry/&lt;episode&gt;.parquet.</p>
+</body></html>
+""", autoescape=True)
+
+
+def write_report(run_dir: str | Path) -> Path:
+    """(Re)generate the report of a run from its stored rows; returns report.html's path."""
+    run_dir = Path(run_dir)
+    store = RunStore(run_dir)
+    manifest = store.manifest()
+    df = store.merge()
+    if df.empty:
+        raise HarnessError(f"{run_dir}: no stored episodes to report")
+    summary = summary_table(df)
+    summary.to_csv(run_dir / "summary.csv", index=False)
+    t2, t3 = table_ii(df), table_iii(df)
+    t2.to_csv(run_dir / "table_ii.csv", index=False)
+    t3.to_csv(run_dir / "table_iii.csv", index=False)
+
+    failed_rows = df[~df["outcome"].isin(["LANDED", "ERROR"])]
+    tracks = []
+    for _, r in failed_rows.head(MAX_FAILED_TRACKS).iterrows():
+        tel = store.telemetry(r["episode_id"])
+        if tel is not None and len(tel):
+            tracks.append((r.to_dict(), tel))
+
+    def b64(data: bytes) -> str:
+        return base64.b64encode(data).decode("ascii")
+
+    overall = summarize(df)
+    show = ["site", "detector", "estimator", "controller", "flown", "landed", "errors", "success_rate", "success_lo95",
+            "success_hi95", "landing_error_mean_m", "landing_error_median_m", "landing_error_p95_m", "cep50_m",
+            "touchdown_speed_mean_mps", "landing_time_mean_s", "detection_accuracy_pct", "frame_ms_mean", "cpu_percent_mean"]
+    page = TEMPLATE.render(
+        name=manifest.get("campaign", run_dir.name), run_dir=str(run_dir), n_rows=len(df),
+        n_expected=manifest.get("n_episodes", len(df)),
+        landed=overall["landed"], n_failed=overall["flown"] - overall["landed"], errors=overall["errors"],
+        overall=f"{100 * overall['success_rate']:.1f}% (95% CI {100 * overall['success_lo95']:.1f}-{100 * overall['success_hi95']:.1f}%)"
+        if overall["flown"] else "-",
+        seed=manifest.get("root_seed"), chash=manifest.get("campaign_hash"), version=manifest.get("version"),
+        summary_html=Markup(_table_html(summary[show], pct=("success_rate", "success_lo95", "success_hi95"))),
+        t2_html=Markup(_table_html(t2, pct=("success_rate",))),
+        t3_html=Markup(_table_html(t3, pct=("success_rate",))),
+        img_scatter=b64(plots.touchdown_scatter(df)),
+        img_error=b64(plots.error_against(df)),
+        img_heat=b64(plots.success_heatmap(summary)),
+        img_tracks=b64(plots.failed_trajectories(tracks)) if tracks else "",
+        failed=[{"id": r["episode_id"], "site": r["site"], "stack": f"{r['detector']} / {r['estimator']} / {r['controller']}",
+                 "outcome": r["outcome"], "reason": r["reason"], "cmd": replay_command(run_dir, r["episode_id"])}
+                for _, r in failed_rows.iterrows()],
+        error_rows=[{"id": r["episode_id"], "reason": r["reason"], "traceback": r["traceback"],
+                     "cmd": replay_command(run_dir, r["episode_id"])}
+                    for _, r in df[df["outcome"] == "ERROR"].iterrows()],
+    )
+    out = run_dir / "report.html"
+    out.write_text(page, encoding="utf-8")
+    return out

@@ -1,0 +1,133 @@
+"""Report figures, each returned as PNG bytes (matplotlib, Agg backend, no display).
+
+Frames and units: touchdown points are (east, north) in m in the world NED
+frame centred on the pad (x = east, y = north, as on a map); the pad outline is
+its length along north and width along east, times the episode's pad_scale.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+OUTCOME_MARKERS = {"LANDED": "o", "CRASHED": "x", "TIMEOUT": "s", "TARGET_LOST": "^", "ERROR": "*"}
+
+
+def _png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def pad_size_m(site: str) -> tuple[float, float] | None:
+    """(length along north, width along east) of a site's pad, m; None if unknown."""
+    from harness.camera.scene import load_site
+    from harness.errors import HarnessError
+
+    try:
+        pad = load_site(site).pad
+    except HarnessError:
+        return None
+    return (pad.length_m, pad.width_m)
+
+
+def _stack(df: pd.DataFrame) -> pd.Series:
+    return df["detector"].astype(str) + " / " + df["controller"].astype(str)
+
+
+def touchdown_scatter(df: pd.DataFrame) -> bytes:
+    sites = sorted(df["site"].unique())
+    ncol = min(len(sites), 3)
+    nrow = math.ceil(len(sites) / ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 4.0 * nrow), squeeze=False)
+    stacks = sorted(_stack(df).unique())
+    colors = {s: plt.cm.tab10(i % 10) for i, s in enumerate(stacks)}
+    for ax, site in zip(axes.flat, sites):
+        d = df[df["site"] == site]
+        size = pad_size_m(site)
+        if size is not None:
+            scale = float(pd.to_numeric(d["pad_scale"], errors="coerce").median() or 1.0)
+            ln, wd = size[0] * scale, size[1] * scale
+            ax.add_patch(plt.Rectangle((-wd / 2, -ln / 2), wd, ln, fill=False, lw=2, color="0.3"))
+        for (stack, outcome), g in d.assign(stack=_stack(d)).groupby(["stack", "outcome"]):
+            ax.scatter(g["landing_error_east_m"], g["landing_error_north_m"], s=22, alpha=0.8,
+                       marker=OUTCOME_MARKERS.get(outcome, "o"), color=colors[stack],
+                       label=f"{stack} ({outcome.lower()})")
+        ax.plot(0, 0, "+", color="k", ms=10)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(f"{site}: touchdown points")
+        ax.set_xlabel("east, m")
+        ax.set_ylabel("north, m")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+    for ax in list(axes.flat)[len(sites):]:
+        ax.axis("off")
+    return _png(fig)
+
+
+def error_against(df: pd.DataFrame) -> bytes:
+    """Landing error (landed episodes) against illumination, wind speed and occlusion."""
+    cols = [("illumination", "illumination (1 dark .. 10 bright)"), ("wind_speed_mps", "wind speed, m/s"),
+            ("occlusion", "occlusion (share of pad hidden)")]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), squeeze=False)
+    landed = df[df["outcome"] == "LANDED"].assign(stack=_stack(df[df["outcome"] == "LANDED"]))
+    for ax, (col, label) in zip(axes.flat, cols):
+        for i, (stack, g) in enumerate(landed.groupby("stack")):
+            x = pd.to_numeric(g[col], errors="coerce")
+            ax.scatter(x, g["landing_error_m"], s=16, alpha=0.7, color=plt.cm.tab10(i % 10), label=stack)
+        ax.set_xlabel(label)
+        ax.set_ylabel("landing error, m")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle("Landing error against conditions (landed episodes)")
+    return _png(fig)
+
+
+def success_heatmap(summary: pd.DataFrame) -> bytes:
+    """Success rate per site (rows) and landing stack (columns)."""
+    s = summary.assign(stack=summary["detector"].astype(str) + " / " + summary["controller"].astype(str))
+    grid = s.pivot_table(index="site", columns="stack", values="success_rate", aggfunc="mean")
+    counts = s.pivot_table(index="site", columns="stack", values="flown", aggfunc="sum")
+    fig, ax = plt.subplots(figsize=(1.8 + 1.6 * grid.shape[1], 0.9 + 0.55 * grid.shape[0]))
+    im = ax.imshow(grid.to_numpy(float), vmin=0, vmax=1, cmap="RdYlGn", aspect="auto")
+    ax.set_xticks(range(grid.shape[1]), grid.columns, rotation=20, ha="right", fontsize=8)
+    ax.set_yticks(range(grid.shape[0]), grid.index)
+    for i in range(grid.shape[0]):
+        for j in range(grid.shape[1]):
+            v = grid.iat[i, j]
+            if np.isfinite(v):
+                ax.text(j, i, f"{100 * v:.0f}%\nn={int(counts.iat[i, j])}", ha="center", va="center", fontsize=8)
+    fig.colorbar(im, ax=ax, label="success rate")
+    ax.set_title("Success rate")
+    return _png(fig)
+
+
+def failed_trajectories(items: list[tuple[dict, pd.DataFrame]]) -> bytes:
+    """Plan view (east, north) and altitude against time of failed episodes."""
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 4.5))
+    for i, (row, tel) in enumerate(items):
+        c = plt.cm.tab10(i % 10)
+        label = f"{row['episode_id']} {row['outcome'].lower()}"
+        ax0.plot(tel["pos_e_m"], tel["pos_n_m"], color=c, lw=1, label=label)
+        ax0.plot(tel["pos_e_m"].iloc[-1], tel["pos_n_m"].iloc[-1], "x", color=c)
+        ax1.plot(tel["t_s"], tel["alt_m"], color=c, lw=1, label=label)
+    ax0.plot(0, 0, "k+", ms=12)
+    ax0.set_aspect("equal", adjustable="datalim")
+    ax0.set_xlabel("east, m")
+    ax0.set_ylabel("north, m")
+    ax0.set_title("Failed episodes: track over the pad (+)")
+    ax1.set_xlabel("time, s")
+    ax1.set_ylabel("altitude, m")
+    ax1.set_title("Failed episodes: altitude")
+    for ax in (ax0, ax1):
+        ax.grid(alpha=0.3)
+    ax0.legend(fontsize=7)
+    return _png(fig)
