@@ -1,0 +1,140 @@
+"""The known pyrender 0.1.45 problems, worked around in one place.
+
+Call ``apply(backend)`` before importing pyrender (the renderer does). It:
+
+1. Sets ``PYOPENGL_PLATFORM`` (osmesa | egl) unless the environment already
+   chose one; PyOpenGL reads it once, at its first import, so a different
+   value afterwards is an error, not a silent switch.
+2. Checks PyOpenGL >= 3.1.7. pyrender pins 3.1.0, which has no
+   ``OSMesaCreateContextAttribs`` and cannot create an OSMesa context; the
+   Makefile installs pyrender with --no-deps beside PyOpenGL 3.1.10.
+3. Restores ``np.infty`` (removed in NumPy 2), which pyrender's mesh bounds
+   and shadow code still use.
+4. Replaces pyrender's ShaderProgramCache by ``ProgramCache``: the stock
+   cache keys programs on ``OpenGL.contextdata.getContext()``, which under
+   OSMesa with PyOpenGL 3.1.10 is a new ctypes object on every call, so every
+   frame recompiled every shader and leaked the old programs (GBs within
+   minutes). We key on the shader files and defines only: a process has one
+   context (one renderer per process, DESIGN.md), so nothing can collide.
+   The cache also swaps in our Lambert shader (shaders/lambert.*) for
+   pyrender's PBR ``mesh.vert/mesh.frag`` when asked to.
+
+tests/camera/test_gl_compat.py fails if any workaround stops working.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from harness.errors import HarnessError
+
+BACKENDS = ("osmesa", "egl")
+SHADER_DIR = Path(__file__).resolve().parent / "shaders"
+MIN_PYOPENGL = (3, 1, 7)
+
+_applied: str | None = None
+
+
+def _version_tuple(v: str) -> tuple[int, ...]:
+    out = []
+    for part in v.split("."):
+        digits = "".join(ch for ch in part if ch.isdigit())
+        out.append(int(digits) if digits else 0)
+    return tuple(out)
+
+
+def select_platform(backend: str) -> None:
+    """Set PYOPENGL_PLATFORM for ``backend`` before OpenGL is imported."""
+    if backend not in BACKENDS:
+        raise HarnessError(f"unknown GL backend {backend!r}; choose from {', '.join(BACKENDS)}")
+    current = os.environ.get("PYOPENGL_PLATFORM")
+    import sys
+
+    if "OpenGL" in sys.modules or "OpenGL.GL" in sys.modules:
+        if current is not None and current != backend:
+            raise HarnessError(
+                f"OpenGL is already loaded for PYOPENGL_PLATFORM={current!r}; cannot switch to {backend!r} "
+                "in the same process (one renderer per process)"
+            )
+        if current is None:
+            raise HarnessError(
+                f"OpenGL was imported before the GL backend was chosen; set PYOPENGL_PLATFORM={backend} "
+                "before any OpenGL import"
+            )
+        return
+    os.environ["PYOPENGL_PLATFORM"] = backend
+
+
+def check_pyopengl() -> str:
+    import OpenGL
+
+    v = OpenGL.__version__
+    if _version_tuple(v) < MIN_PYOPENGL:
+        raise HarnessError(
+            f"PyOpenGL {v} cannot create an OSMesa context; install PyOpenGL>=3.1.7 "
+            "(pip install 'PyOpenGL==3.1.10'; pyrender itself with --no-deps, see the Makefile)"
+        )
+    return v
+
+
+def patch_numpy() -> None:
+    if not hasattr(np, "infty"):
+        np.infty = np.inf  # pyrender (mesh bounds, shadows) still uses the NumPy 1 alias
+
+
+def make_program_cache_class():
+    """pyrender's ShaderProgramCache, keyed without the GL context object."""
+    from pyrender.shader_program import ShaderProgram, ShaderProgramCache
+
+    class ProgramCache(ShaderProgramCache):
+        """Programs keyed on (shader file names, defines); optional Lambert swap.
+
+        lambert: draw materials with shaders/lambert.{vert,frag} instead of
+        pyrender's PBR mesh.{vert,frag} (same inputs and uniforms).
+        compiled: how many programs were compiled (the leak test watches it).
+        """
+
+        def __init__(self, lambert: bool = True):
+            super().__init__()
+            self.lambert = lambert
+            self.compiled = 0
+
+        def get_program(self, vertex_shader, fragment_shader, geometry_shader=None, defines=None):
+            defines = dict(defines or {})
+            names = [n for n in (vertex_shader, fragment_shader, geometry_shader) if n is not None]
+            key = tuple(names) + tuple(sorted(defines.items())) + (self.lambert,)
+            prog = self._program_cache.get(key)
+            if prog is None:
+                if self.lambert and vertex_shader == "mesh.vert" and fragment_shader == "mesh.frag":
+                    vs, fs = SHADER_DIR / "lambert.vert", SHADER_DIR / "lambert.frag"
+                else:
+                    vs = os.path.join(self.shader_dir, vertex_shader)
+                    fs = os.path.join(self.shader_dir, fragment_shader)
+                gs = os.path.join(self.shader_dir, geometry_shader) if geometry_shader else None
+                prog = ShaderProgram(vertex_shader=str(vs), fragment_shader=str(fs), geometry_shader=gs,
+                                     defines=defines)
+                self._program_cache[key] = prog
+                self.compiled += 1
+            return prog
+
+    return ProgramCache
+
+
+def apply(backend: str = "osmesa") -> str:
+    """Apply every workaround (idempotent); returns the backend in effect."""
+    global _applied
+    if _applied is not None:
+        if backend != _applied:
+            raise HarnessError(
+                f"this process already renders with {_applied!r}; cannot switch to {backend!r} "
+                "(one renderer per process)"
+            )
+        return _applied
+    select_platform(backend)
+    check_pyopengl()
+    patch_numpy()
+    _applied = backend
+    return backend

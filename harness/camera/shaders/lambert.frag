@@ -1,0 +1,66 @@
+#version 330 core
+// Lambert fragment shader for harness.camera (replaces pyrender's PBR mesh.frag).
+// colour = albedo * (ambient + sum_i sun_i * max(n . -d_i, 0) * lit_i), clipped
+// to [0, 1]: a linear camera, no gamma. Alpha carries the segmentation code
+// (material.emissive_factor.r: 1 on the pad's top face, 0 elsewhere), so one
+// pass gives both the image and the pad mask.
+struct DirectionalLight {
+    vec3 color;
+    float intensity;
+    vec3 direction;
+#ifdef DIRECTIONAL_LIGHT_SHADOWS
+    sampler2D shadow_map;
+    mat4 light_matrix;
+#endif
+};
+
+struct Material {
+    vec3 emissive_factor;
+#ifdef USE_METALLIC_MATERIAL
+    vec4 base_color_factor;
+#endif
+#ifdef HAS_BASE_COLOR_TEX
+    sampler2D base_color_texture;
+#endif
+};
+
+uniform Material material;
+uniform DirectionalLight directional_lights[MAX_DIRECTIONAL_LIGHTS];
+uniform int n_directional_lights;
+uniform vec3 ambient_light;
+
+in vec3 frag_position;
+in vec3 frag_normal;
+in vec2 uv_0;
+
+out vec4 frag_color;
+
+void main()
+{
+    vec4 albedo = vec4(1.0);
+#ifdef USE_METALLIC_MATERIAL
+    albedo = material.base_color_factor;
+#endif
+#ifdef HAS_BASE_COLOR_TEX
+    albedo = albedo * texture(material.base_color_texture, uv_0);
+#endif
+    vec3 n = normalize(frag_normal);
+    vec3 light = ambient_light;
+    for (int i = 0; i < MAX_DIRECTIONAL_LIGHTS; i++) {
+        if (i >= n_directional_lights) {
+            break;
+        }
+        float nl = max(dot(n, -directional_lights[i].direction), 0.0);
+        float lit = 1.0;
+#ifdef DIRECTIONAL_LIGHT_SHADOWS
+        vec4 pc = directional_lights[i].light_matrix * vec4(frag_position, 1.0);
+        vec3 lc = pc.xyz / pc.w * 0.5 + 0.5;
+        float bias = max(0.004 * (1.0 - nl), 0.001);
+        if (lc.z <= 1.0 && texture(directional_lights[i].shadow_map, lc.xy).r < lc.z - bias) {
+            lit = 0.0;
+        }
+#endif
+        light += directional_lights[i].color * directional_lights[i].intensity * nl * lit;
+    }
+    frag_color = vec4(clamp(albedo.rgb * light, 0.0, 1.0), material.emissive_factor.r);
+}

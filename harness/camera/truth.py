@@ -1,0 +1,216 @@
+"""Exact per-frame ground truth of the pad, without OpenGL.
+
+All areas are measured on the pad's own plane (z = pad top, NED world frame),
+so fractions are shares of the pad's physical area, not of its pixel area:
+
+- in_frame_fraction: the pad polygon clipped by the camera's viewing pyramid.
+  Each image edge (pixel centres at integers, so the image spans
+  [-0.5, W-0.5] x [-0.5, H-0.5]) and the plane just in front of the camera
+  are half-spaces; on the pad plane each is a half-plane, so clipping is exact
+  (Sutherland-Hodgman on a convex polygon).
+- visible_fraction: the in-frame part minus the union of the occluders'
+  footprints, where a footprint is the occluder's top face projected from the
+  camera centre onto the pad plane (what it hides from this viewpoint). The
+  union is exact by inclusion-exclusion over the (few) occluders touching the
+  pad.
+- corners_px: the pad's corners projected with DESIGN.md's pinhole; a corner
+  behind the camera projects to inf.
+- bbox_clipped_xyxy: the box of the in-frame part of the pad, in pixels.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from harness.types import CameraModel, FrameTruth, VehicleState
+from harness import frames
+
+_NEAR_M = 1e-3  # points closer than this to the camera plane count as out of frame
+
+
+def polygon_area(poly) -> float:
+    """Unsigned shoelace area of a polygon given as a sequence of (x, y); 0 for fewer than 3 points."""
+    n = len(poly)
+    if n < 3:
+        return 0.0
+    acc = 0.0
+    x0, y0 = poly[-1]
+    for x1, y1 in poly:
+        acc += x0 * y1 - x1 * y0
+        x0, y0 = x1, y1
+    return 0.5 * abs(acc)
+
+
+def clip_halfplane(poly: list, a: float, b: float, c: float) -> list:
+    """Keep the part of a polygon (list of (x, y)) where a x + b y + c >= 0.
+
+    Plain Python floats: for the 4..8 vertices here this is several times
+    faster than numpy, which matters because truth runs at 20 Hz in every
+    episode, rendered or not."""
+    n = len(poly)
+    if n == 0:
+        return poly
+    d = [a * x + b * y + c for x, y in poly]
+    if min(d) >= 0.0:
+        return poly
+    if max(d) < 0.0:
+        return []
+    out = []
+    for i in range(n):
+        j = i + 1 if i + 1 < n else 0
+        di, dj = d[i], d[j]
+        if di >= 0.0:
+            out.append(poly[i])
+        if (di >= 0.0) != (dj >= 0.0):
+            t = di / (di - dj)
+            xi, yi = poly[i]
+            xj, yj = poly[j]
+            out.append((xi + t * (xj - xi), yi + t * (yj - yi)))
+    return out
+
+
+def _signed_area2(poly) -> float:
+    acc = 0.0
+    x0, y0 = poly[-1]
+    for x1, y1 in poly:
+        acc += x0 * y1 - x1 * y0
+        x0, y0 = x1, y1
+    return acc
+
+
+def clip_convex(poly: list, clipper: list) -> list:
+    """Intersection of polygon ``poly`` with convex polygon ``clipper`` (lists of (x, y))."""
+    if len(poly) < 3 or len(clipper) < 3:
+        return []
+    sign = 1.0 if _signed_area2(clipper) > 0 else -1.0
+    out = poly
+    m = len(clipper)
+    for i in range(m):
+        px, py = clipper[i]
+        qx, qy = clipper[i + 1 if i + 1 < m else 0]
+        # left of p->q (for a counter-clockwise clipper) is inside
+        a, b = -(qy - py) * sign, (qx - px) * sign
+        out = clip_halfplane(out, a, b, -(a * px + b * py))
+        if len(out) < 3:
+            return []
+    return out
+
+
+class _CameraCache:
+    """Per-camera constants: the image-edge plane normals in the camera frame."""
+
+    def __init__(self, camera: CameraModel):
+        W, H = camera.width_px, camera.height_px
+        Kinv = np.linalg.inv(camera.K)
+        px = np.array([[-0.5, -0.5, 1.0], [W - 0.5, -0.5, 1.0], [W - 0.5, H - 0.5, 1.0], [-0.5, H - 0.5, 1.0]])
+        rays = px @ Kinv.T
+        normals = [np.cross(rays[i], rays[(i + 1) % 4]) for i in range(4)]
+        normals = [n if n[2] > 0 else -n for n in normals]  # the optical axis is inside
+        self.normals_c = np.array(normals + [np.array([0.0, 0.0, 1.0])])  # last: in front of the camera
+        self.offsets = np.array([0.0, 0.0, 0.0, 0.0, -_NEAR_M])
+
+
+_CAM_CACHE: dict[int, tuple[CameraModel, _CameraCache]] = {}
+
+
+def _camera_cache(camera: CameraModel) -> _CameraCache:
+    hit = _CAM_CACHE.get(id(camera))
+    if hit is not None and hit[0] is camera:
+        return hit[1]
+    cc = _CameraCache(camera)
+    if len(_CAM_CACHE) > 16:
+        _CAM_CACHE.clear()
+    _CAM_CACHE[id(camera)] = (camera, cc)
+    return cc
+
+
+def frustum_halfplanes(camera: CameraModel, R_WC: np.ndarray, t_WC: np.ndarray, plane_z_m: float) -> np.ndarray:
+    """(5, 3) half-planes (a, b, c): a*north + b*east + c >= 0 on the plane
+    z = plane_z_m for points inside the image and in front of the camera."""
+    cc = _camera_cache(camera)
+    m = cc.normals_c @ R_WC.T  # each row: the normal in world axes
+    c = m[:, 2] * plane_z_m - m @ t_WC + cc.offsets
+    return np.column_stack([m[:, 0], m[:, 1], c])
+
+
+def footprint_on_plane(points_w: np.ndarray, t_WC: np.ndarray, plane_z_m: float) -> list | None:
+    """Project world points (N, 3) from the camera centre onto z = plane_z_m,
+    giving a list of (north, east); None if any point is not between camera and plane."""
+    tx, ty, tz = float(t_WC[0]), float(t_WC[1]), float(t_WC[2])
+    out = []
+    for x, y, z in points_w.tolist():
+        dz = z - tz
+        if dz <= 1e-9:
+            return None
+        s = (plane_z_m - tz) / dz
+        if s < 1.0 - 1e-9:
+            return None
+        out.append((tx + (x - tx) * s, ty + (y - ty) * s))
+    return out
+
+
+def compute_truth(
+    camera: CameraModel,
+    state: VehicleState,
+    pad_corners_w: np.ndarray,
+    occluders_w: list[np.ndarray],
+) -> FrameTruth:
+    """Ground truth of one frame (see the module docstring)."""
+    R_WC, t_WC = frames.camera_pose_world(state.pos_ned_m, state.euler_rad, camera.R_BC, camera.t_BC_m)
+    K = camera.K
+    corners_px = frames.project_world(pad_corners_w, K, R_WC, t_WC)
+    finite = np.isfinite(corners_px).all(axis=1)
+    if finite.all():
+        bbox = np.concatenate([corners_px.min(axis=0), corners_px.max(axis=0)])
+    elif finite.any():
+        c = corners_px[finite]
+        bbox = np.concatenate([c.min(axis=0), c.max(axis=0)])
+    else:
+        bbox = np.full(4, np.nan)
+
+    plane_z = float(pad_corners_w[0, 2])
+    pad2 = [tuple(p) for p in pad_corners_w[:, :2].tolist()]
+    pad_area = polygon_area(pad2)
+    poly = pad2
+    if float(t_WC[2]) >= plane_z:  # camera at or below the pad's plane sees none of its top
+        poly = []
+    else:
+        for a, b, c in frustum_halfplanes(camera, R_WC, t_WC, plane_z).tolist():
+            poly = clip_halfplane(poly, a, b, c)
+            if len(poly) < 3:
+                poly = []
+                break
+    in_area = polygon_area(poly)
+    in_frac = min(1.0, in_area / pad_area) if pad_area > 0 else 0.0
+
+    hidden = 0.0
+    if in_area > 0 and occluders_w:
+        feet = []
+        for occ in occluders_w:
+            fp = footprint_on_plane(occ, t_WC, plane_z)
+            if fp is None:
+                continue
+            part = clip_convex(poly, fp)
+            if len(part) >= 3:
+                feet.append(part)
+        # inclusion-exclusion over the occluder footprints (all convex)
+        for k in range(1, len(feet) + 1):
+            for combo in itertools.combinations(feet, k):
+                inter = combo[0]
+                for other in combo[1:]:
+                    inter = clip_convex(inter, other)
+                    if len(inter) < 3:
+                        break
+                hidden += (-1) ** (k + 1) * polygon_area(inter)
+    vis_frac = max(0.0, min(in_frac, (in_area - hidden) / pad_area)) if pad_area > 0 else 0.0
+
+    clipped = None
+    if in_frac > 0:
+        pts = np.array([(x, y, plane_z) for x, y in poly])
+        ppx = frames.project_world(pts, K, R_WC, t_WC)
+        hi = np.array([camera.width_px - 0.5, camera.height_px - 0.5])
+        lo = np.array([-0.5, -0.5])
+        clipped = np.concatenate([np.clip(ppx.min(axis=0), lo, hi), np.clip(ppx.max(axis=0), lo, hi)])
+    return FrameTruth(corners_px, bbox, clipped, float(in_frac), float(vis_frac))

@@ -1,0 +1,17 @@
+"""Helpers of the camera tests (poses, sites written to a temporary folder)."""
+
+import numpy as np
+
+from harness.types import VehicleState
+
+
+def state_at(north_m=0.0, east_m=0.0, alt_m=5.0, roll=0.0, pitch=0.0, yaw=0.0, t_s=0.0) -> VehicleState:
+    """A hovering vehicle: position (north, east, altitude) in m, attitude in rad."""
+    return VehicleState(t_s, np.array([north_m, east_m, -alt_m], float), np.zeros(3),
+                        np.array([roll, pitch, yaw], float), np.zeros(3))
+
+
+def write_site(tmp_path, text: str, name: str = "site.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p

@@ -1,0 +1,172 @@
+"""Rendered frames against the analytic truth (OSMesa, one renderer per process)."""
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from harness.camera.scene import build_scene, load_site
+from camera_helpers import state_at, write_site
+
+
+def _edge_distance(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Distance of each point (N, 2) to the boundary of polygon (4, 2)."""
+    d = np.full(len(points), np.inf)
+    for i in range(len(poly)):
+        a, b = poly[i], poly[(i + 1) % len(poly)]
+        ab = b - a
+        t = np.clip(((points - a) @ ab) / (ab @ ab), 0.0, 1.0)
+        d = np.minimum(d, np.linalg.norm(points - (a + t[:, None] * ab), axis=1))
+    return d
+
+
+def _rendered_corners(mask: np.ndarray, guess: np.ndarray) -> np.ndarray:
+    """Corners of the rendered pad: a line fitted to each side's boundary
+    pixels (moved out by half a pixel, as boundary pixel centres lie on
+    average half a pixel inside the edge), adjacent lines intersected.
+    ``guess`` only assigns boundary pixels to sides."""
+    m8 = mask.astype(np.uint8)
+    boundary = mask & ~cv2.erode(m8, np.ones((3, 3), np.uint8)).astype(bool)
+    pts = np.column_stack(np.nonzero(boundary)[::-1]).astype(float)
+    centre = guess.mean(axis=0)
+    lines = []
+    for i in range(4):
+        a, b = guess[i], guess[(i + 1) % 4]
+        d = _edge_distance(pts, np.array([a, b]))
+        others = [_edge_distance(pts, np.array([guess[j], guess[(j + 1) % 4]])) for j in range(4) if j != i]
+        corner_d = np.min(np.linalg.norm(pts[:, None, :] - guess[None], axis=2), axis=1)
+        mine = (d < np.min(others, axis=0)) & (corner_d > 3.0)
+        vx, vy, x0, y0 = cv2.fitLine(pts[mine].astype(np.float32), cv2.DIST_L2, 0, 0.01, 0.01).ravel()
+        n = np.array([-vy, vx])
+        p0 = np.array([x0, y0])
+        if n @ (p0 - centre) < 0:
+            n = -n
+        lines.append((p0 + 0.5 * n, np.array([vx, vy])))
+    out = []
+    for i in range(4):  # corner i is where side i-1 meets side i
+        (p, u), (q, v) = lines[i - 1], lines[i]
+        t = np.linalg.solve(np.column_stack([u, -v]), q - p)
+        out.append(p + t[0] * u)
+    return np.array(out)
+
+
+def test_projected_corners_agree_with_rendered_pad(renderer, tmp_path):
+    # high-contrast pad: a white 1.2 x 0.8 pad on asphalt, mask from the segmentation code
+    p = write_site(tmp_path, 'ground = "road"\n[pad]\nlength_m = 1.2\nwidth_m = 0.8\nyaw_deg = 25\n')
+    sc = build_scene(load_site(str(p)), rng=np.random.default_rng(0))
+    rng = np.random.default_rng(42)
+    for _ in range(12):
+        st = state_at(north_m=rng.uniform(-1.5, 1.5), east_m=rng.uniform(-1.5, 1.5), alt_m=rng.uniform(2.5, 12.0),
+                      roll=rng.uniform(-0.2, 0.2), pitch=rng.uniform(-0.2, 0.2), yaw=rng.uniform(-math.pi, math.pi))
+        frame = renderer.render(sc, st)
+        tr, mask = frame.truth, renderer.last_mask
+        assert tr.in_frame_fraction == 1.0
+        # every pixel where the mask and the analytic polygon disagree lies within 1 px of its edges
+        poly = tr.corners_px
+        ys, xs = np.mgrid[0:480, 0:640]
+        pts = np.column_stack([xs.ravel(), ys.ravel()]).astype(float)
+        e1, e2 = poly[1] - poly[0], poly[2] - poly[1]
+        ccw = e1[0] * e2[1] - e1[1] * e2[0] >= 0
+        inside = np.ones(len(pts), bool)
+        for i in range(4):
+            a, b = poly[i], poly[(i + 1) % 4]
+            cross = (b[0] - a[0]) * (pts[:, 1] - a[1]) - (b[1] - a[1]) * (pts[:, 0] - a[0])
+            inside &= (cross >= 0) if ccw else (cross <= 0)
+        diff = inside != mask.ravel()
+        assert diff.sum() < 0.02 * mask.sum()
+        if diff.any():
+            assert _edge_distance(pts[diff], poly).max() <= 1.0
+        # and the rendered pad's own corners (its fitted edges intersected) lie within 1 px
+        assert np.abs(_rendered_corners(mask, poly) - poly).max() <= 1.0
+        assert frame.truth.visible_fraction == pytest.approx(sc.truth(renderer.camera, st).visible_fraction, abs=0.02)
+
+
+def test_brightness_increases_strictly_with_illumination(renderer):
+    site = load_site("L3")
+    means = []
+    st = state_at(alt_m=5.0)
+    for level in range(1, 11):
+        sc = build_scene(site, illumination=level, rng=np.random.default_rng(0))
+        means.append(renderer.render(sc, st).image.mean())
+    assert all(b > a for a, b in zip(means, means[1:])), means
+
+
+@pytest.mark.parametrize("site", ["L1", "L5"])
+def test_dark_and_bright_frames_stay_usable(renderer, site):
+    st = state_at(alt_m=4.0)
+    for level, check in ((1, "dark"), (10, "bright")):
+        sc = build_scene(load_site(site), illumination=level, rng=np.random.default_rng(0))
+        frame = renderer.render(sc, st)
+        gray = cv2.cvtColor(frame.image, cv2.COLOR_RGB2GRAY)
+        mask = renderer.last_mask
+        ring = cv2.dilate(mask.astype(np.uint8), np.ones((25, 25), np.uint8)).astype(bool) & ~mask
+        if check == "dark":
+            assert 3 < gray.mean() < 60  # dark, not black
+            eq = cv2.createCLAHE(clipLimit=2.0, tileGridSize=(8, 8)).apply(gray)
+            assert np.percentile(eq[mask], 95) - np.median(eq[ring]) > 20  # the pad stands out after CLAHE
+        else:
+            assert gray.mean() > 100
+            assert np.percentile(gray[mask], 95) - np.median(gray[ring]) > 25  # not washed out
+
+
+def test_visible_fraction_hand_built_occlusion_rendered(renderer, tmp_path):
+    p = write_site(tmp_path, '[pad]\nlength_m = 1.0\nwidth_m = 1.0\n'
+                   '[[occluders]]\nkind = "plank"\nx_m = 0.25\nlength_m = 0.5\nwidth_m = 1.0\n')
+    sc = build_scene(load_site(str(p)), rng=np.random.default_rng(0))
+    for st in (state_at(alt_m=4.0), state_at(north_m=0.7, east_m=-0.4, alt_m=3.0, yaw=0.6)):
+        frame = renderer.render(sc, st)
+        assert frame.truth.visible_fraction == pytest.approx(0.5, abs=0.02)
+        assert sc.truth(renderer.camera, st).visible_fraction == pytest.approx(0.5, abs=0.02)
+
+
+def test_in_frame_fraction_half_out_of_view_rendered(renderer):
+    sc = build_scene(load_site("L3"), rng=np.random.default_rng(0))
+    h = 6.0
+    st = state_at(east_m=-h * math.tan(math.radians(30.0)), alt_m=h + 0.02)
+    frame = renderer.render(sc, st)
+    assert frame.truth.in_frame_fraction == pytest.approx(0.5, abs=1e-6)
+    assert frame.truth.visible_fraction == pytest.approx(0.5, abs=0.02)
+    # the pad's mask touches the right image border
+    assert renderer.last_mask[:, -1].any() and not renderer.last_mask[:, :300].any()
+
+
+def test_switching_scenes_does_not_change_frames(renderer):
+    a = build_scene(load_site("L2"), rng=np.random.default_rng(1))
+    b = build_scene(load_site("helipad"), rng=np.random.default_rng(1))
+    st = state_at(north_m=0.3, alt_m=4.0, yaw=0.3)
+    first = renderer.render(a, st).image
+    built = renderer.scenes_built
+    assert np.array_equal(renderer.render(a, st).image, first)
+    assert renderer.scenes_built == built  # same scene: no rebuild
+    renderer.render(b, st)
+    assert np.array_equal(renderer.render(a, st).image, first)
+    assert renderer.scenes_built == built + 2
+
+
+def test_distractor_site_shows_both_pads_from_10m(renderer):
+    sc = build_scene(load_site("distractor"), rng=np.random.default_rng(0))
+    st = state_at(alt_m=10.0)
+    frame = renderer.render(sc, st)
+    assert frame.truth.in_frame_fraction == 1.0
+    from harness import frames
+    R_WC, t_WC = frames.camera_pose_world(st.pos_ned_m, st.euler_rad)
+    (look,) = sc.distractor_pads_ned_m
+    px = frames.project_world(look, renderer.camera.K, R_WC, t_WC)
+    assert (px >= 0).all() and (px[:, 0] < 640).all() and (px[:, 1] < 480).all()
+    centre = np.round(px.mean(axis=0)).astype(int)
+    # the look-alike is as bright as the target, and not part of the target's mask
+    gray = frame.image.mean(axis=2)
+    tgt = frame.truth.corners_px.mean(axis=0).round().astype(int)
+    assert abs(gray[centre[1], centre[0]] - gray[tgt[1], tgt[0]]) < 20
+    assert not renderer.last_mask[centre[1], centre[0]]
+    assert np.linalg.norm(look.mean(axis=0)[:2]) > 3.0
+
+
+def test_aruco_pad_is_detected_with_id_0(renderer):
+    sc = build_scene(load_site("aruco"), rng=np.random.default_rng(0))
+    frame = renderer.render(sc, state_at(north_m=0.3, alt_m=4.0, yaw=0.4))
+    gray = cv2.cvtColor(frame.image, cv2.COLOR_RGB2GRAY)
+    det = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50))
+    corners, ids, _ = det.detectMarkers(gray)
+    assert ids is not None and list(ids.ravel()) == [0]
