@@ -134,5 +134,13 @@
     </moment>
   </external_reactions>
 
-  <aerodynamics/>
+  <!-- all aerodynamic forces are the drag external_reactions above -->
+  <aerodynamics>
+    <axis name="X"/>
+    <axis name="Y"/>
+    <axis name="Z"/>
+    <axis name="ROLL"/>
+    <axis name="PITCH"/>
+    <axis name="YAW"/>
+  </aerodynamics>
 </fdm_config>

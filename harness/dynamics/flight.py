@@ -36,7 +36,7 @@ from harness.dynamics.vehicle import N_SKIDS, JSBSimVehicle
 from harness.dynamics.wind import WindSpec
 from harness.errors import HarnessError
 from harness.seeding import Streams
-from harness.types import Setpoint, VehicleState
+from harness.types import Outcome, Setpoint, VehicleState
 
 DEFAULT_LAND_DESCENT_MPS = 0.3
 LAND_DWELL_S = 0.5
@@ -47,6 +47,8 @@ LAND_MIN_SKIDS = 3
 GROUND_CONTACT_SPOOL = 0.4
 CRASH_TILT_RAD = math.radians(60.0)
 CRASH_TOUCHDOWN_SPEED_MPS = 1.0
+#: Horizontal distance from the pad, or height, beyond which a flight has flown away, m.
+FLY_AWAY_DISTANCE_M = 60.0
 
 
 @dataclass(frozen=True)
@@ -217,3 +219,26 @@ class Flight:
                     f"at rest on {skids} of {N_SKIDS} skids for {LAND_DWELL_S:.1f} s; spooling down and disarming"
                 )
                 v.set_spool_target(0.0)
+
+
+def flight_outcome(
+    flight: Flight, timeout_s: float, fly_away_m: float = FLY_AWAY_DISTANCE_M
+) -> tuple[Outcome, str] | None:
+    """The flight's outcome with its reason, or None while it goes on.
+
+    LANDED / CRASHED from the flight's status; TIMEOUT (a truncation) when
+    ``timeout_s`` is reached or the vehicle has flown away (over
+    ``fly_away_m`` from the pad horizontally or in height).
+    """
+    st = flight.status
+    if st.phase == "landed":
+        return Outcome.LANDED, st.reason
+    if st.phase == "crashed":
+        return Outcome.CRASHED, st.reason
+    n, e, d = flight.vehicle.pos_ned_m()
+    dist = math.hypot(n, e)
+    if dist > fly_away_m or -d > fly_away_m:
+        return Outcome.TIMEOUT, f"flew away: {dist:.1f} m from the pad at {-d:.1f} m height (limit {fly_away_m:g} m)"
+    if flight.t_s >= timeout_s - 1e-9:
+        return Outcome.TIMEOUT, f"not landed after {timeout_s:g} s"
+    return None

@@ -15,8 +15,12 @@ state through cached property nodes (about 30 ns per access, against about
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import io
 import math
 import os
+import sys
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -47,6 +51,7 @@ _M_PER_RAD_EAST = _WGS84_A_M / math.sqrt(1.0 - _WGS84_E2 * math.sin(ORIGIN_LAT_R
 _INTEGRATOR_RATE_TRANSLATIONAL = 1
 
 N_SKIDS = 4
+_LIBC = ctypes.CDLL(None)
 #: Spring rate of each skid foot, N/m (as in aircraft/f450/f450.xml; JSBSim
 #: does not expose it as a property).
 SKID_SPRING_N_PER_M = 1000.0
@@ -58,16 +63,19 @@ def known_aircraft() -> list[str]:
 
 @contextmanager
 def _quiet_stdout():
-    """Silence JSBSim's C++ console output (its banner ignores debug level 0)."""
-    import sys
-
+    """Silence JSBSim's console output (its banner and load notes ignore debug
+    level 0). The jsbsim module writes through Python's sys.stdout when that is
+    not the terminal (pytest, notebooks) and through file descriptor 1
+    otherwise, so both are pointed at /dev/null."""
     sys.stdout.flush()
     saved = os.dup(1)
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
         os.dup2(devnull, 1)
-        yield
+        with contextlib.redirect_stdout(io.StringIO()):
+            yield
     finally:
+        _LIBC.fflush(None)  # C++ streams go through C stdio buffers: empty them into /dev/null
         os.dup2(saved, 1)
         os.close(saved)
         os.close(devnull)
@@ -114,21 +122,27 @@ class JSBSimVehicle:
         pm = fdm.get_property_manager()
         self._node = lambda name: pm.get_node(name, True)
 
-        fdm["simulation/integrator/rate/translational"] = _INTEGRATOR_RATE_TRANSLATIONAL
-        fdm["ic/terrain-elevation-ft"] = 0.0
-        fdm["ic/lat-geod-rad"] = ORIGIN_LAT_RAD + pos[0] / _M_PER_RAD_NORTH
-        fdm["ic/long-gc-rad"] = ORIGIN_LON_RAD + pos[1] / _M_PER_RAD_EAST
-        fdm["ic/h-agl-ft"] = frames.m_to_ft(-pos[2])
-        fdm["ic/psi-true-rad"] = float(init_yaw_rad)
-        fdm["ic/phi-rad"] = 0.0
-        fdm["ic/theta-rad"] = 0.0
-        fdm["ic/v-north-fps"] = frames.m_to_ft(vel[0])
-        fdm["ic/v-east-fps"] = frames.m_to_ft(vel[1])
-        fdm["ic/v-down-fps"] = frames.m_to_ft(vel[2])
-        fdm["ic/p-rad_sec"] = 0.0
-        fdm["ic/q-rad_sec"] = 0.0
-        fdm["ic/r-rad_sec"] = 0.0
+        def ic(name: str, value: float) -> None:
+            # fdm[name] = v silently creates a misspelt property; this fails instead
+            node = pm.get_node(name, False)
+            if node is None:
+                raise HarnessError(f"JSBSim has no property {name!r}")
+            node.set_double_value(float(value))
 
+        ic("simulation/integrator/rate/translational", _INTEGRATOR_RATE_TRANSLATIONAL)
+        ic("ic/terrain-elevation-ft", 0.0)
+        ic("ic/lat-geod-rad", ORIGIN_LAT_RAD + pos[0] / _M_PER_RAD_NORTH)
+        ic("ic/long-gc-rad", ORIGIN_LON_RAD + pos[1] / _M_PER_RAD_EAST)
+        ic("ic/h-agl-ft", frames.m_to_ft(-pos[2]))
+        ic("ic/psi-true-rad", float(init_yaw_rad))
+        ic("ic/phi-rad", 0.0)
+        ic("ic/theta-rad", 0.0)
+        ic("ic/vn-fps", frames.m_to_ft(vel[0]))
+        ic("ic/ve-fps", frames.m_to_ft(vel[1]))
+        ic("ic/vd-fps", frames.m_to_ft(vel[2]))
+        ic("ic/p-rad_sec", 0.0)
+        ic("ic/q-rad_sec", 0.0)
+        ic("ic/r-rad_sec", 0.0)
         fdm["ap/spool"] = 1.0
         self.mass_kg = frames.slug_to_kg(fdm["inertia/mass-slugs"])
         self.motor_max_thrust_n = fdm["ap/param/motor-max-thrust-n"]
