@@ -23,11 +23,12 @@ def cells(spec: CampaignSpec) -> list[dict]:
     """The campaign's cells in index order: each a dict of its fixed choices."""
     grid = spec.grid_params
     out = []
-    for site, det, est, ctl, *gvals in itertools.product(
-        spec.sites, spec.detectors, spec.estimators, spec.controllers,
-        *(spec.params[k].values for k in grid),
-    ):
-        out.append({"site": site, "detector": det, "estimator": est, "controller": ctl, "grid": dict(zip(grid, gvals))})
+    for group in spec.stack_groups:
+        for site, det, est, ctl, *gvals in itertools.product(
+            group.sites, group.detectors, group.estimators, group.controllers,
+            *(spec.params[k].values for k in grid),
+        ):
+            out.append({"site": site, "detector": det, "estimator": est, "controller": ctl, "grid": dict(zip(grid, gvals))})
     return out
 
 

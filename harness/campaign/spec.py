@@ -21,6 +21,15 @@ estimator x controller x every ``grid`` value (grids are crossed with each
 other). ``episodes`` is the number of episodes **per cell**; the campaign has
 ``episodes * cells`` episodes in total, indexed 0.. in cell order.
 
+Groups: where not every detector fits every site (the ArUco baseline needs a
+marked pad), ``[[campaign.groups]]`` tables add further products; each may set
+sites / detectors / estimators / controllers and inherits the rest from
+``[campaign]``. Cells are the top-level product, then each group's, in order::
+
+    [[campaign.groups]]
+    sites = ["aruco"]
+    detectors = ["aruco"]
+
 Distributions (one per parameter): a plain value (fixed), ``{choice = [...]}``,
 ``{uniform = [lo, hi]}``, ``{normal = [mu, sigma], clip = [lo, hi]}`` (``clip``
 defaults to the parameter's own allowed range) or ``{grid = [...]}``. Every
@@ -106,6 +115,20 @@ class Distribution:
 
 
 @dataclass(frozen=True)
+class StackGroup:
+    """One product of sites x detectors x estimators x controllers."""
+
+    sites: tuple[str, ...]
+    detectors: tuple[ImplSpec, ...]
+    estimators: tuple[ImplSpec, ...]
+    controllers: tuple[ImplSpec, ...]
+
+    @property
+    def n_cells(self) -> int:
+        return len(self.sites) * len(self.detectors) * len(self.estimators) * len(self.controllers)
+
+
+@dataclass(frozen=True)
 class CampaignSpec:
     """A Monte-Carlo campaign (see the module docstring for the TOML form).
 
@@ -125,7 +148,12 @@ class CampaignSpec:
     timeout_s: float = spec_field(120.0, lo=1.0, hi=3600.0)
     gl: str = spec_field("osmesa", choices=("osmesa", "egl"))
     params: dict = field(default_factory=dict)  # name -> Distribution
+    groups: tuple = ()  # extra StackGroups beyond the top-level product
     source: str = field(default="<spec>", compare=False)
+
+    @property
+    def stack_groups(self) -> list[StackGroup]:
+        return [StackGroup(self.sites, self.detectors, self.estimators, self.controllers), *self.groups]
 
     @property
     def grid_params(self) -> list[str]:
@@ -133,7 +161,7 @@ class CampaignSpec:
 
     @property
     def n_cells(self) -> int:
-        n = len(self.sites) * len(self.detectors) * len(self.estimators) * len(self.controllers)
+        n = sum(g.n_cells for g in self.stack_groups)
         for k in self.grid_params:
             n *= len(self.params[k].values)
         return n
@@ -250,14 +278,11 @@ def campaign_from_dict(data: dict, source: str = "<spec>") -> CampaignSpec:
         raise ConfigError(source, "campaign", "expected a table")
     raw = dict(data["campaign"])
     roles = {"detectors": "detector", "estimators": "estimator", "controllers": "controller"}
-    special = {k: raw.pop(k) for k in list(raw) if k in roles or k == "params"}
+    special = {k: raw.pop(k) for k in list(raw) if k in roles or k in ("params", "groups")}
     if "source" in raw:
         raise ConfigError(source, "campaign.source", "unknown key")
     base = from_dict(CampaignSpec, raw, source=source, path="campaign")
-    if not base.sites:
-        raise ConfigError(source, "campaign.sites", "expected at least one site")
-    if len(set(base.sites)) != len(base.sites):
-        raise ConfigError(source, "campaign.sites", "a site is listed twice")
+    _check_sites(base.sites, source, "campaign.sites")
     changes: dict[str, Any] = {"source": source}
     for key, role in roles.items():
         if key in special:
@@ -277,7 +302,45 @@ def campaign_from_dict(data: dict, source: str = "<spec>") -> CampaignSpec:
             raise ConfigError(source, f"campaign.params.{k}", f"unknown key{more}")
         params[k] = parse_distribution(k, v, source, f"campaign.params.{k}")
     changes["params"] = params
-    return dataclasses.replace(base, **changes)
+    top = dataclasses.replace(base, **changes)
+    groups_raw = special.get("groups", [])
+    if not isinstance(groups_raw, list) or not all(isinstance(g, dict) for g in groups_raw):
+        raise ConfigError(source, "campaign.groups", "expected an array of tables [[campaign.groups]]")
+    groups = []
+    for i, g in enumerate(groups_raw):
+        p = f"campaign.groups[{i}]"
+        for k in g:
+            if k not in ("sites",) + tuple(roles):
+                hint = difflib.get_close_matches(k, ["sites", *roles], n=1)
+                more = f" (did you mean {hint[0]!r}?)" if hint else "; a group sets sites, detectors, estimators, controllers"
+                raise ConfigError(source, f"{p}.{k}", f"unknown key{more}")
+        sites = top.sites
+        if "sites" in g:
+            if not isinstance(g["sites"], list) or not all(isinstance(x, str) for x in g["sites"]):
+                raise ConfigError(source, f"{p}.sites", "expected a list of site names")
+            sites = tuple(g["sites"])
+            _check_sites(sites, source, f"{p}.sites")
+        impls = {key: _impl_list(g[key], role, source, f"{p}.{key}") if key in g else getattr(top, key)
+                 for key, role in roles.items()}
+        groups.append(StackGroup(sites, impls["detectors"], impls["estimators"], impls["controllers"]))
+    return dataclasses.replace(top, groups=tuple(groups))
+
+
+def _check_sites(sites: tuple[str, ...], source: str, path: str) -> None:
+    if not sites:
+        raise ConfigError(source, path, "expected at least one site")
+    if len(set(sites)) != len(sites):
+        raise ConfigError(source, path, "a site is listed twice")
+    from harness.camera.scene import load_site
+    from harness.errors import HarnessError
+
+    for i, site in enumerate(sites):
+        try:
+            load_site(site)
+        except ConfigError:
+            raise
+        except HarnessError as e:
+            raise ConfigError(source, f"{path}[{i}]", str(e)) from None
 
 
 def load_campaign(path: str | Path) -> CampaignSpec:

@@ -106,3 +106,18 @@ def test_load_reports_file_name(tmp_path):
     p.write_text("[campaign\n")
     with pytest.raises(ConfigError, match="malformed TOML"):
         load_campaign(p)
+
+
+def test_groups_add_products():
+    s = campaign_from_dict(spec(sites=["L1", "L2"], detectors=["oracle", "gps"], episodes=2,
+                                groups=[{"sites": ["aruco"], "detectors": ["aruco"]}]))
+    assert s.n_cells == 4 + 1 and s.n_episodes == 10
+    eps = sample_episodes(s)
+    assert [(e.site, e.detector) for e in eps[-2:]] == [("aruco", "aruco")] * 2
+    assert all(e.controller == "paper" for e in eps)
+    assert "campaign.groups[0].detector: unknown key (did you mean 'detectors'?)" in err(spec(groups=[{"detector": ["x"]}]))
+    assert "campaign.groups[0].sites[0]: unknown site 'L9'" in err(spec(groups=[{"sites": ["L9"]}]))
+
+
+def test_unknown_site():
+    assert "campaign.sites[1]: unknown site 'L9'; known sites:" in err(spec(sites=["L3", "L9"]))
