@@ -29,16 +29,14 @@ def load_episode_spec(site_or_spec: str) -> EpisodeSpec:
 
 def stored_spec(run_dir: str, episode_id: str) -> tuple[EpisodeSpec, dict]:
     """The recorded spec and row of one episode of a campaign run."""
-    from harness.campaign.store import load_rows
+    from harness.campaign.store import RunStore
 
-    rows = load_rows(Path(run_dir))
-    if rows is None or len(rows) == 0:
-        raise HarnessError(f"{run_dir}: no stored episodes")
-    match = rows[rows["episode_id"].astype(str) == str(episode_id)]
-    if len(match) == 0:
-        some = ", ".join(map(str, rows["episode_id"].head(5)))
-        raise HarnessError(f"{run_dir}: no episode {episode_id!r} (e.g. {some})")
-    row = match.iloc[0].to_dict()
+    store = RunStore(run_dir)
+    store.manifest()  # a clear error where run_dir is no campaign run
+    if not store.row_path(str(episode_id)).is_file():
+        some = ", ".join(sorted(store.done_ids())[:5]) or "none stored"
+        raise HarnessError(f"{run_dir}: no episode {episode_id!r} (stored: {some})")
+    row = json.loads(store.row_path(str(episode_id)).read_text())
     return EpisodeSpec.from_json(row["spec_json"], source=f"{run_dir}:{episode_id}"), row
 
 
