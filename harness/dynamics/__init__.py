@@ -1,1 +1,13 @@
-"""harness.dynamics"""
+"""harness.dynamics: the vehicle of the harness (SI units, NED world frame).
+
+- flight.py: ``Flight`` (one episode's vehicle + autopilot + wind, stepped per
+  control period), ``FlightStatus``, ``Touchdown``, ``flight_outcome``; land
+  detector and crash limits as constants.
+- vehicle.py: ``JSBSimVehicle``, the JSBSim adapter (one FGFDMExec per
+  episode, cached property nodes, feet/pounds converted at this boundary).
+- atmosphere.py: steady wind, 1-cos gust and Milspec turbulence in JSBSim.
+- wind.py: ``WindSpec``.
+- bench.py: ``harness bench dynamics``.
+The autopilot's inner loops and the rotor model run in JSBSim's FCS:
+aircraft/f450/Systems/f450_autopilot.xml.
+"""

@@ -18,7 +18,8 @@ GROUND_CONTACT_SPOOL and lets its vertical loop wind thrust down; the
 land detector (LAND_MIN_SKIDS skids touching and |v_down| < LAND_MAX_VSPEED_MPS
 for LAND_DWELL_S) then declares "landed", spools the motors down and disarms.
 The same ground handling applies whenever the vehicle touches down while
-commanded to descend. Crash: tilt over CRASH_TILT_RAD, any crash contact (motor
+commanded to descend; a climb command (without ``land``) before the land
+detector fires lifts off again. Crash: tilt over CRASH_TILT_RAD, any crash contact (motor
 pods, top of the body) touching, or a first skid contact faster than
 CRASH_TOUCHDOWN_SPEED_MPS; the motors are cut. Once landed or crashed the
 status is final; further steps keep simulating the vehicle where it lies.
@@ -145,8 +146,15 @@ class Flight:
                 vd = DEFAULT_LAND_DESCENT_MPS
             descending = True
         v.set_velocity_setpoint(float(vel[0]), float(vel[1]), vd, float(setpoint.yaw_rate_rps))
-        if self._phase == "flying" and not self._ground_mode and descending and self._touchdown is not None:
-            self._enter_ground_mode()
+        if self._phase == "flying":
+            if not self._ground_mode and descending and self._touchdown is not None:
+                self._enter_ground_mode()
+            elif self._ground_mode and not setpoint.land and vd < 0.0:
+                # a climb command (not a landing) before the land detector fired: take off again
+                self._ground_mode = False
+                self._land_dwell_s = 0.0
+                v.set_ground_mode(False)
+                v.set_spool_target(1.0)
 
         run = v._run
         contact = v._contact.get_double_value

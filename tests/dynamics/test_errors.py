@@ -48,7 +48,7 @@ def test_cli_error_is_one_line(capsys):
 
 
 def test_bench_json_is_one_object(capsys):
-    assert main(["bench", "dynamics", "--json", "--sim-s", "4"]) == 0
+    assert main(["bench", "dynamics", "--json", "--sim-s", "4", "--repeat", "2"]) == 0
     out = capsys.readouterr().out.strip()
     r = json.loads(out)
     assert r["real_time_factor"] > 0 and r["steps_per_s"] > 0

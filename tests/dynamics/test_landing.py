@@ -96,3 +96,15 @@ def test_timeout_and_fly_away(make_flight):
     assert out is Outcome.TIMEOUT and "1 s" in reason
     out, reason = flight_outcome(f, timeout_s=60.0, fly_away_m=5.0)
     assert out is Outcome.TIMEOUT and "flew away" in reason
+
+
+def test_touch_and_go_before_land_detector(make_flight):
+    f = make_flight(alt_m=0.6, control_hz=20)
+    while f.status.touchdown is None and f.t_s < 10.0:
+        f.step(Setpoint(np.array([0.0, 0.0, 0.3])))  # a plain descent, not the landing mode
+    assert f.status.touchdown is not None
+    f.step(Setpoint(np.array([0.0, 0.0, 0.3])))
+    for _ in range(40):
+        s = f.step(Setpoint(np.array([0.0, 0.0, -0.5])))
+    assert f.status.phase == "flying"
+    assert s.alt_m > 0.6 and not s.on_ground
