@@ -17,7 +17,13 @@ detection's corners (harness.guidance.states).
 Noise values (defaults, documented in Options): measurement sigma 3 px for the
 centroid, 0.05 rad for theta, 4 px for W and H; process noise as white
 acceleration with sigma 150 px/s^2 (centroid: the vehicle's own motion moves
-the pad across the image), 0.5 rad/s^2 (theta) and 40 px/s^2 (size).
+the pad across the image), 0.5 rad/s^2 (theta) and 40 px/s^2 (size). These
+hold for a pad of ``ref_size_px`` (100 px); pixel noise, both measurement and
+process, scales with the pad's apparent size (a pad twice as large in the
+image moves and jitters twice as many pixels for the same motion of the
+vehicle), so the pixel sigmas are multiplied by max(1, size / ref_size_px)
+before each step. Without that, the fast growth of W and H in the last metres
+of the descent would be gated as outliers.
 """
 
 from __future__ import annotations
@@ -48,6 +54,7 @@ class KalmanEstimator:
         accel_sigma_size_pxps2: float = spec_field(40.0, lo=0.0, lo_open=True)
         gate_chi2: float = spec_field(20.5, lo=0.0, lo_open=True, doc="Mahalanobis gate, chi-square 5 dof")
         reacquire_s: float = spec_field(3.0, lo=0.0, doc="re-initialise after this long without an accepted measurement")
+        ref_size_px: float = spec_field(100.0, lo=0.0, lo_open=True, doc="pad size at which the pixel sigmas hold")
 
     def __init__(self, options: "KalmanEstimator.Options | None" = None):
         self.opt = options or KalmanEstimator.Options()
@@ -78,10 +85,19 @@ class KalmanEstimator:
             q[i, i] = a**2 * dt**4 / 4
             q[i, i + N_STATES] = q[i + N_STATES, i] = a**2 * dt**3 / 2
             q[i + N_STATES, i + N_STATES] = a**2 * dt**2
+        self.Q0, self.R0 = q, kf.R.copy()
         kf.Q = q
         kf.x = np.concatenate([z, np.zeros(N_STATES)])
         kf.P = np.diag(np.concatenate([meas**2, (acc * 0.5) ** 2]))
         return kf
+
+    def _scale_noise(self) -> None:
+        size = 0.5 * (abs(self.kf.x[3]) + abs(self.kf.x[4]))
+        k = max(1.0, size / self.opt.ref_size_px)
+        d = np.array([k, k, 1.0, k, k])
+        self.kf.R = self.R0 * np.outer(d, d)
+        dd = np.concatenate([d, d])
+        self.kf.Q = self.Q0 * np.outer(dd, dd)
 
     def _estimate(self, accepted: bool) -> Estimate:
         x = self.kf.x
@@ -97,6 +113,7 @@ class KalmanEstimator:
             self.kf = self._make_filter(z)
             self.last_accept_t_s = t_s
             return self._estimate(True)
+        self._scale_noise()
         self.kf.predict()
         self.kf.x[2] = fold_quarter(self.kf.x[2])
         if z is None:

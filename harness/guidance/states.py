@@ -34,9 +34,8 @@ def states_from_corners(corners_px: np.ndarray) -> ImageStates:
     c = np.asarray(corners_px, dtype=float)
     if c.shape != (4, 2) or not np.all(np.isfinite(c)):
         raise ValueError(f"corners must be a finite (4, 2) array, got shape {c.shape}")
-    xc, yc = c.mean(axis=0)
-    edge = c[1] - c[0]
-    theta = fold_quarter(math.atan2(edge[1], edge[0]))
-    w = 0.5 * (np.linalg.norm(c[1] - c[0]) + np.linalg.norm(c[2] - c[3]))
-    h = 0.5 * (np.linalg.norm(c[2] - c[1]) + np.linalg.norm(c[3] - c[0]))
-    return ImageStates(float(xc), float(yc), float(theta), float(w), float(h))
+    (x0, y0), (x1, y1), (x2, y2), (x3, y3) = c.tolist()  # scalar math: called at 20 Hz per role
+    theta = fold_quarter(math.atan2(y1 - y0, x1 - x0))
+    w = 0.5 * (math.hypot(x1 - x0, y1 - y0) + math.hypot(x2 - x3, y2 - y3))
+    h = 0.5 * (math.hypot(x2 - x1, y2 - y1) + math.hypot(x3 - x0, y3 - y0))
+    return ImageStates(0.25 * (x0 + x1 + x2 + x3), 0.25 * (y0 + y1 + y2 + y3), theta, w, h)

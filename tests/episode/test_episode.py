@@ -1,0 +1,72 @@
+"""The closed loop with real JSBSim dynamics and the real camera model."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from harness.episode import run_episode
+from harness.result import COLUMNS, comparable
+from harness.scenario import EpisodeSpec, StartSpec
+
+
+def test_same_seed_same_row_and_telemetry():
+    spec = EpisodeSpec(site="L3", detector="oracle", root_seed=3, start=StartSpec(alt_m=6.0, north_m=0.8, east_m=-0.6))
+    a, b = run_episode(spec), run_episode(spec)
+    assert list(a.row) == list(COLUMNS)
+    assert comparable(a.row) == comparable(b.row)
+    assert a.telemetry.drop(columns=["frame_ms"]).equals(b.telemetry.drop(columns=["frame_ms"]))
+    c = run_episode(spec.replace(root_seed=4))
+    assert comparable(c.row) != comparable(a.row)
+
+
+def test_oracle_lands_on_l3_and_telemetry_has_truth_and_estimates():
+    out = run_episode(EpisodeSpec(site="L3", detector="oracle", root_seed=1, start=StartSpec(alt_m=10.0, north_m=1.0, east_m=1.0, yaw_deg=20)))
+    r = out.row
+    assert r["outcome"] == "LANDED", r["reason"]
+    assert r["landing_error_m"] < 0.15
+    assert 0 < r["touchdown_speed_mps"] < 0.6
+    assert r["landing_time_s"] < 60
+    t = out.telemetry
+    for col in ("t_s", "alt_m", "truth_xc_px", "est_xc_px", "det_xc_px", "sp_vel_n_mps"):
+        assert col in t
+    assert np.all(np.diff(t["t_s"]) > 0)
+
+
+def test_tracks_through_a_detection_dropout():
+    """An oracle that drops 50% of frames still lands (the filter coasts)."""
+    spec = EpisodeSpec(site="L3", detector="oracle", detector_options={"dropout": 0.5}, root_seed=2,
+                       start=StartSpec(alt_m=8.0, north_m=1.0))
+    r = run_episode(spec).row
+    assert r["outcome"] == "LANDED", r["reason"]
+    assert r["landing_error_m"] < 0.2
+
+
+def test_target_lost_when_pad_never_seen():
+    spec = EpisodeSpec(site="L3", detector="oracle", root_seed=2, timeout_s=60,
+                       start=StartSpec(alt_m=5.0, north_m=15.0, east_m=15.0))
+    r = run_episode(spec).row
+    assert r["outcome"] == "TARGET_LOST"
+    assert r["landing_error_m"] is None
+
+
+def test_run_cli_json_and_one_line_errors(tmp_path):
+    cmd = [sys.executable, "-m", "harness.cli", "run", "L3", "--detector", "oracle", "--seed", "5", "--json",
+           "--out", str(tmp_path / "ep")]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    row = json.loads(out.stdout.strip().splitlines()[-1])
+    for k in ("outcome", "landing_error_m", "landing_time_s", "mean_descent_speed_mps", "sim_time_s", "wall_time_s"):
+        assert k in row
+    assert (tmp_path / "ep" / "telemetry.parquet").is_file()
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[episode]\nsite = "L3"\n[episode.wind]\nsped = 3\n')
+    out = subprocess.run([sys.executable, "-m", "harness.cli", "run", str(bad)], capture_output=True, text=True)
+    assert out.returncode == 2
+    assert out.stderr.strip() == "error: bad.toml: episode.wind.sped: unknown key (did you mean 'speed_mps'?)"
+    out = subprocess.run([sys.executable, "-m", "harness.cli", "run", "L3", "--detector", "nope.mod:Cls"],
+                         capture_output=True, text=True)
+    assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1
+    assert "nope.mod:Cls" in out.stderr
