@@ -19,7 +19,12 @@ Call ``apply(backend)`` before importing pyrender (the renderer does). It:
    The cache also swaps in our Lambert shader (shaders/lambert.*) for
    pyrender's PBR ``mesh.vert/mesh.frag`` when asked to.
 
-tests/camera/test_gl_compat.py fails if any workaround stops working.
+5. Fits directional-light shadow maps to what the camera sees
+   (``install_tight_shadows``): pyrender fits them to the whole scene
+   (here a 300 m ground), so one texel is tens of centimetres and the depth
+   bias metres, and a box's shadow disappears.
+
+tests/camera/test_camera_gl.py fails if any workaround stops working.
 """
 
 from __future__ import annotations
@@ -121,6 +126,36 @@ def make_program_cache_class():
             return prog
 
     return ProgramCache
+
+
+class ShadowFocus:
+    """Where the shadow map looks: centre (NED, m) and half-extent (m)."""
+
+    def __init__(self):
+        self.centre_ned_m = np.zeros(3)
+        self.half_extent_m = 20.0
+
+
+def install_tight_shadows(pyrender_renderer, focus: ShadowFocus) -> None:
+    """Make directional shadow maps an orthographic box of ``focus``'s size
+    around its centre (instead of pyrender's whole-scene box)."""
+    from pyrender import OrthographicCamera
+    from pyrender.light import DirectionalLight
+
+    stock = pyrender_renderer._get_light_cam_matrices
+
+    def light_cam_matrices(scene, light_node, flags):
+        if not isinstance(light_node.light, DirectionalLight):
+            return stock(scene, light_node, flags)
+        pose = scene.get_pose(light_node).copy()
+        direction = -pose[:3, 2]
+        half = float(focus.half_extent_m)
+        depth = 4.0 * half
+        pose[:3, 3] = focus.centre_ned_m - direction * (depth / 2.0)
+        cam = OrthographicCamera(xmag=half, ymag=half, znear=0.01 * half, zfar=depth)
+        return np.linalg.inv(pose), cam.get_projection_matrix()
+
+    pyrender_renderer._get_light_cam_matrices = light_cam_matrices
 
 
 def apply(backend: str = "osmesa") -> str:

@@ -100,6 +100,8 @@ class Renderer:
             ) from None
         self.program_cache = gl_compat.make_program_cache_class()(lambert=(shader == "lambert"))
         self._osr._renderer._program_cache = self.program_cache
+        self._shadow_focus = gl_compat.ShadowFocus()
+        gl_compat.install_tight_shadows(self._osr._renderer, self._shadow_focus)
         K = self.camera.K
         self._pcam = pyrender.IntrinsicsCamera(K[0, 0], K[1, 1], K[0, 2] + 0.5, K[1, 2] + 0.5,
                                                znear=ZNEAR_M, zfar=ZFAR_M)
@@ -165,6 +167,9 @@ class Renderer:
         r.viewport_width, r.viewport_height = osr.viewport_width, osr.viewport_height
         r.render(self._pscene, flags, seg_node_map)
         W, H = self.camera.width_px, self.camera.height_px
+        # the shadow pass leaves its own framebuffer bound for reading
+        GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, 0)
+        GL.glReadBuffer(GL.GL_FRONT)
         buf = GL.glReadPixels(0, 0, W, H, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE)
         return np.frombuffer(buf, np.uint8).reshape(H, W, 4)[::-1]
 
@@ -177,6 +182,10 @@ class Renderer:
         pose[:3, :3] = R_WC @ frames.CV_TO_GL
         pose[:3, 3] = t_WC
         self._pscene.set_pose(self._cam_node, pose)
+        # shadow map: the ground under the camera, a bit wider than the view
+        alt = max(1.0, -float(t_WC[2]))
+        self._shadow_focus.centre_ned_m = np.array([t_WC[0], t_WC[1], 0.0])
+        self._shadow_focus.half_extent_m = 2.0 + alt * 1.3 * math.tan(math.radians(self.hfov_deg) / 2.0) * 1.2
         flags = self._flags(scene)
         rgba = self._draw(flags)
         image = np.ascontiguousarray(rgba[..., :3])

@@ -15,3 +15,20 @@ def write_site(tmp_path, text: str, name: str = "site.toml"):
     p = tmp_path / name
     p.write_text(text)
     return p
+
+
+def render_digests(site: str, seed: int, poses: list) -> list:
+    """Render poses (north, east, alt, roll, pitch, yaw) of a site in this
+    process; returns a SHA-256 per image (used in spawn workers)."""
+    import hashlib
+
+    from harness.camera.renderer import get_renderer
+    from harness.camera.scene import build_scene, load_site
+
+    r = get_renderer("osmesa")
+    sc = build_scene(load_site(site), rng=np.random.default_rng(seed))
+    out = []
+    for n, e, a, ro, pi, ya in poses:
+        f = r.render(sc, state_at(n, e, a, ro, pi, ya))
+        out.append((hashlib.sha256(f.image.tobytes()).hexdigest(), f.truth.visible_fraction))
+    return out

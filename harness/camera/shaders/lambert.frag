@@ -55,7 +55,7 @@ void main()
 #ifdef DIRECTIONAL_LIGHT_SHADOWS
         vec4 pc = directional_lights[i].light_matrix * vec4(frag_position, 1.0);
         vec3 lc = pc.xyz / pc.w * 0.5 + 0.5;
-        float bias = max(0.004 * (1.0 - nl), 0.001);
+        float bias = max(0.002 * (1.0 - nl), 0.0004);
         if (lc.z <= 1.0 && texture(directional_lights[i].shadow_map, lc.xy).r < lc.z - bias) {
             lit = 0.0;
         }

@@ -1,0 +1,126 @@
+"""``harness bench render``: ms per 640x480 RGB frame with its ground truth.
+
+Each configuration runs in its own ``spawn`` process (a process binds one GL
+platform), pinned to one core with llvmpipe's own threads off
+(LP_NUM_THREADS=0), renders ``--warmup`` frames and then times
+``renderer.render(scene, state)`` (image + truth, the visible fraction from
+the rendered mask) over ``--frames`` varied poses; the figure is the median.
+Configurations: the Lambert shader on every available backend, and
+pyrender's stock PBR shader on OSMesa as the baseline.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import json
+import multiprocessing
+import os
+import time
+
+import click
+
+from harness.errors import HarnessError
+
+
+def _bench_worker(backend: str, shader: str, site: str, frames: int, warmup: int, width_px: int,
+                  height_px: int, hfov_deg: float) -> dict:
+    os.environ["LP_NUM_THREADS"] = "0"
+    os.environ["PYOPENGL_PLATFORM"] = backend
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+        os.sched_setaffinity(0, {cpus[-1]})
+    except (AttributeError, OSError):
+        pass
+    import numpy as np
+
+    from harness.camera.renderer import get_renderer
+    from harness.camera.scene import build_scene, load_site
+    from harness.types import VehicleState
+
+    try:
+        r = get_renderer(backend, width_px, height_px, hfov_deg, shader=shader)
+    except HarnessError as e:
+        return {"backend": backend, "shader": shader, "error": str(e)}
+    scene = build_scene(load_site(site), rng=np.random.default_rng(0))
+    rng = np.random.default_rng(1)
+    states = [
+        VehicleState(0.05 * i, np.array([rng.uniform(-2, 2), rng.uniform(-2, 2), -rng.uniform(2.0, 15.0)]),
+                     np.zeros(3), np.array([rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-3, 3)]),
+                     np.zeros(3))
+        for i in range(frames + warmup)
+    ]
+    for st in states[:warmup]:
+        r.render(scene, st)
+    times = []
+    for st in states[warmup:]:
+        t0 = time.perf_counter()
+        r.render(scene, st)
+        times.append(time.perf_counter() - t0)
+    t_truth = []
+    for st in states[warmup:]:
+        t0 = time.perf_counter()
+        scene.truth(r.camera, st)
+        t_truth.append(time.perf_counter() - t0)
+    ms = np.array(times) * 1e3
+    return {
+        "backend": backend, "shader": shader, "frames": frames,
+        "ms_per_frame": float(np.median(ms)), "p90_ms": float(np.percentile(ms, 90)),
+        "truth_only_ms": float(np.median(t_truth) * 1e3), "programs_compiled": r.program_cache.compiled,
+    }
+
+
+def run_bench(site: str = "L4", frames: int = 200, warmup: int = 20, width_px: int = 640, height_px: int = 480,
+              hfov_deg: float = 60.0, backends=("osmesa", "egl"), baseline: bool = True) -> dict:
+    """All configurations, one fresh process each; returns the --json object."""
+    if frames < 1:
+        raise HarnessError(f"--frames must be >= 1, got {frames}")
+    configs = [(b, "lambert") for b in backends]
+    if baseline:
+        configs.append(("osmesa", "pbr"))
+    ctx = multiprocessing.get_context("spawn")
+    results = []
+    for backend, shader in configs:
+        with concurrent.futures.ProcessPoolExecutor(1, mp_context=ctx) as ex:
+            fut = ex.submit(_bench_worker, backend, shader, site, frames, warmup, width_px, height_px, hfov_deg)
+            try:
+                results.append(fut.result())
+            except Exception as e:  # a backend whose GL library is missing crashes its process
+                results.append({"backend": backend, "shader": shader, "error": f"{type(e).__name__}: {e}"})
+    ok = [r for r in results if "error" not in r]
+    default = next((r for r in ok if r["backend"] == "osmesa" and r["shader"] == "lambert"), None)
+    if default is None:
+        raise HarnessError(f"the default backend (osmesa, lambert) did not render: {results}")
+    pbr = next((r for r in ok if r["shader"] == "pbr"), None)
+    out = {
+        "ms_per_frame": default["ms_per_frame"],
+        "backend": "osmesa", "shader": "lambert", "site": site, "width_px": width_px, "height_px": height_px,
+        "frames": frames, "cores": 1, "truth_only_ms": default["truth_only_ms"],
+        "speedup_vs_pbr": (pbr["ms_per_frame"] / default["ms_per_frame"]) if pbr else None,
+        "configs": results,
+    }
+    return out
+
+
+@click.command("render")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@click.option("--site", default="L4", show_default=True, help="Site to render.")
+@click.option("--frames", default=200, show_default=True, type=int, help="Timed frames per configuration.")
+@click.option("--warmup", default=20, show_default=True, type=int, help="Untimed frames first.")
+@click.option("--no-baseline", is_flag=True, help="Skip pyrender's PBR shader baseline.")
+def bench_render_cmd(as_json: bool, site: str, frames: int, warmup: int, no_baseline: bool):
+    """ms per 640x480 RGB frame + ground truth, one core, per backend."""
+    out = run_bench(site=site, frames=frames, warmup=warmup, baseline=not no_baseline)
+    if as_json:
+        click.echo(json.dumps(out))
+        return
+    click.echo(f"render {out['width_px']}x{out['height_px']} RGB + truth, site {site}, one core, "
+               f"median of {frames} frames after {warmup} warm-up")
+    for r in out["configs"]:
+        if "error" in r:
+            click.echo(f"  {r['backend']:7s} {r['shader']:8s} unavailable: {r['error']}")
+        else:
+            click.echo(f"  {r['backend']:7s} {r['shader']:8s} {r['ms_per_frame']:6.1f} ms/frame "
+                       f"(p90 {r['p90_ms']:.1f}), {r['programs_compiled']} shader programs compiled")
+    click.echo(f"  truth alone (no rendering): {out['truth_only_ms'] * 1e3:.0f} us")
+    if out["speedup_vs_pbr"]:
+        click.echo(f"  Lambert vs PBR on OSMesa: {out['speedup_vs_pbr']:.2f}x faster")

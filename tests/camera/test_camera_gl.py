@@ -1,0 +1,108 @@
+"""The pyrender workarounds (gl_compat), memory, processes, the CLI and the bench."""
+
+import concurrent.futures
+import json
+import multiprocessing
+
+import numpy as np
+import psutil
+import pytest
+
+from harness.cli import main
+from harness.errors import HarnessError
+from harness.camera import gl_compat
+from harness.camera.scene import build_scene, load_site
+from camera_helpers import render_digests, state_at
+
+
+def test_numpy_infty_restored_and_shadows_render(renderer):
+    assert np.infty == np.inf  # pyrender's mesh bounds and shadow pass use np.infty
+    sc = build_scene(load_site("box_dirt"), rng=np.random.default_rng(0))  # a site with shadows on
+    assert sc.light.shadows
+    st = state_at(north_m=-0.5, alt_m=3.0)
+    lit = renderer.render(sc, st).image.astype(float)
+    renderer.shadows = False
+    try:
+        flat = renderer.render(sc, st).image.astype(float)
+    finally:
+        renderer.shadows = None
+    darker = (flat.sum(axis=2) - lit.sum(axis=2)) > 30
+    assert darker.sum() > 200  # the box casts a shadow on the ground
+    assert (np.abs(flat - lit).sum(axis=2) > 0).mean() < 0.2  # and the rest of the frame is unchanged
+
+
+def test_old_pyopengl_is_refused_with_a_hint(monkeypatch):
+    import OpenGL
+
+    monkeypatch.setattr(OpenGL, "__version__", "3.1.0")
+    with pytest.raises(HarnessError, match="PyOpenGL 3.1.0 .*3.1.7"):
+        gl_compat.check_pyopengl()
+
+
+def test_shader_cache_compiles_once_and_uses_lambert(renderer):
+    assert renderer._osr._renderer._program_cache is renderer.program_cache
+    sc = build_scene(load_site("L2"), rng=np.random.default_rng(0))
+    renderer.render(sc, state_at(alt_m=5.0))
+    before = renderer.program_cache.compiled
+    for i in range(30):
+        renderer.render(sc, state_at(north_m=0.05 * i, alt_m=5.0 + 0.1 * i, yaw=0.1 * i))
+    assert renderer.program_cache.compiled == before
+    shaders = [p.vertex_shader for p in renderer.program_cache._program_cache.values()]
+    assert any(s.endswith("lambert.vert") for s in shaders)
+
+
+def test_one_backend_per_process(renderer):
+    with pytest.raises(HarnessError, match="osmesa"):
+        gl_compat.apply("egl")
+    with pytest.raises(HarnessError, match="'vulkan'"):
+        gl_compat.select_platform("vulkan")
+
+
+@pytest.mark.slow
+def test_memory_bounded_over_1000_frames(renderer):
+    sc = build_scene(load_site("L4"), rng=np.random.default_rng(0))
+    proc = psutil.Process()
+    rng = np.random.default_rng(3)
+    rss = []
+    for i in range(1000):
+        st = state_at(rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(2, 15), 0.05, -0.05, rng.uniform(-3, 3))
+        renderer.render(sc, st)
+        if i in (99, 999):
+            rss.append(proc.memory_info().rss)
+    growth_mb = (rss[1] - rss[0]) / 2**20
+    assert growth_mb < 25, f"RSS grew {growth_mb:.1f} MB over 900 frames"
+
+
+def test_two_spawn_workers_match_a_serial_run():
+    rng = np.random.default_rng(7)
+    poses = [tuple(v) for v in np.column_stack([rng.uniform(-1, 1, 6), rng.uniform(-1, 1, 6), rng.uniform(3, 9, 6),
+                                                rng.uniform(-0.1, 0.1, 6), rng.uniform(-0.1, 0.1, 6),
+                                                rng.uniform(-3, 3, 6)]).tolist()]
+    jobs = [("L1", 1, poses[:3]), ("occluded", 2, poses[3:])]
+    serial = [render_digests(*j) for j in jobs]
+    ctx = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(2, mp_context=ctx) as ex:
+        parallel = list(ex.map(render_digests, *zip(*jobs)))
+    assert parallel == serial
+
+
+def test_scenes_cli(tmp_path, capsys):
+    assert main(["scenes", "list"]) == 0
+    assert "L4" in capsys.readouterr().out
+    out = tmp_path / "frames"
+    assert main(["scenes", "render", "distractor", "--out", str(out), "--alt", "10", "--illumination", "3"]) == 0
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    assert pngs == ["distractor_above.png", "distractor_low.png", "distractor_offset.png", "distractor_tilted.png"]
+    truth = json.loads((out / "distractor_truth.json").read_text())
+    assert truth["above"]["in_frame_fraction"] == 1.0
+    assert main(["scenes", "render", "nowhere", "--out", str(out)]) == 2
+    assert "unknown site 'nowhere'" in capsys.readouterr().err
+    assert main(["scenes", "render", "L3", "--out", str(out), "--illumination", "0"]) == 2
+    assert "illumination" in capsys.readouterr().err
+
+
+def test_bench_render_json_has_ms_per_frame():
+    from harness.camera.bench import run_bench
+
+    out = run_bench(frames=5, warmup=1, backends=("osmesa",), baseline=False)
+    assert out["ms_per_frame"] > 0 and json.loads(json.dumps(out))["configs"][0]["programs_compiled"] >= 1
