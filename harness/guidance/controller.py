@@ -108,6 +108,7 @@ class PaperController:
         self.pid_yaw = Pid(o.kp_yaw, o.ki_yaw, o.kd_yaw, o.max_yaw_rate_rps, dt)
         self.z_target_m: float | None = None
         self.landing = False
+        self.was_aligned = False
 
     def _vertical(self, h_m: float) -> float:
         o = self.opt
@@ -121,6 +122,11 @@ class PaperController:
         if self.landing:
             return Setpoint(np.array([0.0, 0.0, o.land_speed_mps]), 0.0, land=True)
         if not estimate.valid or estimate.age_s > o.hold_after_s:
+            if h_m < o.final_alt_m and self.was_aligned:
+                # a pad larger than the view near the ground: the last step was
+                # aligned, so the final landing sequence starts
+                self.landing = True
+                return Setpoint(np.array([0.0, 0.0, o.land_speed_mps]), 0.0, land=True)
             self.pid_x.reset(), self.pid_y.reset(), self.pid_yaw.reset()
             return Setpoint(np.array([0.0, 0.0, self._vertical(h_m)]), 0.0)
         s = estimate.states
@@ -129,6 +135,7 @@ class PaperController:
         v_fwd = -self.pid_y(ey)
         yaw_rate = self.pid_yaw(s.theta_rad)
         aligned = abs(ex) < o.align_tol_px and abs(ey) < o.align_tol_px and abs(s.theta_rad) < o.align_tol_theta_rad
+        self.was_aligned = aligned
         if aligned and h_m < o.final_alt_m:
             self.landing = True
             return Setpoint(np.array([0.0, 0.0, o.land_speed_mps]), 0.0, land=True)

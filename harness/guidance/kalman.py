@@ -21,8 +21,9 @@ the pad across the image), 0.5 rad/s^2 (theta) and 40 px/s^2 (size). These
 hold for a pad of ``ref_size_px`` (100 px); pixel noise, both measurement and
 process, scales with the pad's apparent size (a pad twice as large in the
 image moves and jitters twice as many pixels for the same motion of the
-vehicle), so the pixel sigmas are multiplied by max(1, size / ref_size_px)
-before each step. Without that, the fast growth of W and H in the last metres
+vehicle), so the pixel sigmas are multiplied by k = max(1, size / ref_size_px)
+before each step, and the size's process noise by k^2 (W ~ 1/h, so its rate
+grows as W^2). Without that, the fast growth of W and H in the last metres
 of the descent would be gated as outliers.
 """
 
@@ -96,7 +97,9 @@ class KalmanEstimator:
         k = max(1.0, size / self.opt.ref_size_px)
         d = np.array([k, k, 1.0, k, k])
         self.kf.R = self.R0 * np.outer(d, d)
-        dd = np.concatenate([d, d])
+        # the size's acceleration grows as size^2 (W ~ 1/h, so dW/dt ~ W^2 dh/dt)
+        q = np.array([k, k, 1.0, k * k, k * k])
+        dd = np.concatenate([q, q])
         self.kf.Q = self.Q0 * np.outer(dd, dd)
 
     def _estimate(self, accepted: bool) -> Estimate:

@@ -8,8 +8,9 @@
 - ``aruco``: OpenCV's ArUco detector on the rendered image of a marked pad.
 
 Every detection gives pad corners in pixels (image frame, pixel centres at
-integers, in order around the pad; they may lie outside the image) and an
-axis-aligned box ``bbox_xyxy`` of those corners clipped to the image.
+integers, in order around the pad) and an axis-aligned box ``bbox_xyxy`` of
+those corners clipped to the image; once the pad runs out of the image, the
+clipped box's own corners (``as_seen``), as a box detector would report.
 Randomness comes only from the episode's streams: ``"detector"`` (oracle) and
 ``"gps"`` (gps).
 """
@@ -42,6 +43,24 @@ def clipped_box(corners_px: np.ndarray, width_px: int, height_px: int) -> np.nda
     if x1 <= x0 or y1 <= y0:
         return None
     return np.array([x0, y0, x1, y1], dtype=float)
+
+
+def as_seen(corners_px: np.ndarray, camera: CameraModel) -> Detection | None:
+    """What an ideal detector reports for a pad with these projected corners:
+    the corners themselves while all four lie in the image; once the pad runs
+    out of the image, the box of it clipped to the image (as a box detector
+    sees it). Near the ground a large pad's far corners project at steep
+    angles, where the corners' mean is no longer the pad's centre and a few
+    degrees of tilt move it by hundreds of pixels: the clipped box keeps the
+    centroid inside the image. None when the pad does not overlap the image."""
+    box = clipped_box(corners_px, camera.width_px, camera.height_px)
+    if box is None:
+        return None
+    c = np.asarray(corners_px, float)
+    inside = (c[:, 0] >= -0.5) & (c[:, 0] <= camera.width_px - 0.5) & (c[:, 1] >= -0.5) & (c[:, 1] <= camera.height_px - 0.5)
+    if inside.all():
+        return Detection(c, box, 1.0)
+    return Detection.from_box(box, 1.0)
 
 
 def pad_corners_world(ctx: EpisodeContext) -> np.ndarray:
@@ -93,12 +112,7 @@ class OracleDetector:
         truth = frame.truth
         if not truth.visible or truth.visible_fraction < max(o.min_visible_fraction, 1e-12) or drop < o.dropout:
             return None
-        corners = np.asarray(truth.corners_px, float) + noise
-        cam = frame.camera
-        box = clipped_box(corners, cam.width_px, cam.height_px)
-        if box is None:
-            return None
-        return Detection(corners, box, 1.0)
+        return as_seen(np.asarray(truth.corners_px, float) + noise, frame.camera)
 
 
 # --- GPS ----------------------------------------------------------------------
@@ -174,12 +188,13 @@ class GpsDetector:
         corners = project_world(self._pad_w, cam.K, R_WC, t_WC)
         if not np.all(np.isfinite(corners)):
             return None  # the pad is behind the camera plane
-        box = clipped_box(corners, cam.width_px, cam.height_px)
-        if box is None:
+        seen = as_seen(corners, cam)
+        if seen is None:
             # GPS knows where the pad is even when the camera could not see
             # it: report the unclipped box so a controller can steer to it.
             box = np.concatenate([corners.min(axis=0), corners.max(axis=0)])
-        return Detection(corners, box, 1.0)
+            return Detection(corners, box, 1.0)
+        return seen
 
 
 # --- ArUco --------------------------------------------------------------------
