@@ -1,0 +1,134 @@
+"""The campaign machinery with real episodes (JSBSim, oracle detector, no rendering).
+
+Covers the issue's must-show items end to end through the ``harness`` CLI:
+a malformed spec exits 2 with one line and writes nothing; serial, pool and a
+real Dask LocalCluster give identical rows; a worker killed with SIGKILL,
+then ``--resume``, ends with exactly N rows, none duplicated; the example
+plug-ins run in a campaign beside the built-ins and appear in the report.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import psutil
+import pytest
+
+from harness.campaign.runner import run_campaign
+from harness.campaign.spec import campaign_from_dict, load_campaign
+from harness.campaign.store import RunStore, rows_equal
+from harness.cli import main
+from harness.result import COLUMNS, comparable
+
+ROOT = Path(__file__).parents[2]
+CI = ROOT / "scenes" / "campaigns" / "ci.toml"
+HARNESS = [sys.executable, "-m", "harness.cli"]
+
+
+def cli_env(**extra):
+    return dict(os.environ, PYOPENGL_PLATFORM="osmesa", **extra)
+
+
+@pytest.mark.parametrize("body, needle", [
+    ('[campaign]\nname = "x"\nsites = ["L3"]\nepisods = 2\n', "bad.toml: campaign.episods: unknown key (did you mean 'episodes'?)"),
+    ('[campaign]\nname = "x"\nsites = ["L3"]\nepisodes = -4\n', "bad.toml: campaign.episodes: out of range: -4 (must be >= 1)"),
+    ('[campaign]\nname = "x"\nsites = ["L3"]\n[campaign.params]\nillumination = {gaussian = [5, 1]}\n',
+     "bad.toml: campaign.params.illumination.gaussian: unknown distribution"),
+    ('[campaign]\nname = "x"\nsites = ["L3"]\ndetectors = ["mypkg_missing.det:Det"]\n',
+     "bad.toml: campaign.detectors[0]: cannot import 'mypkg_missing.det:Det'"),
+])
+def test_malformed_spec_exits_2_and_writes_nothing(tmp_path, body, needle):
+    spec = tmp_path / "bad.toml"
+    spec.write_text(body)
+    out = tmp_path / "out"
+    res = subprocess.run(HARNESS + ["campaign", str(spec), "--out", str(out)], capture_output=True, text=True,
+                         env=cli_env(), timeout=120)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], res.stderr
+    assert res.stdout == ""
+    assert not out.exists()
+
+
+def test_shipped_campaigns_load():
+    n = {p.stem: load_campaign(p).n_episodes for p in (ROOT / "scenes" / "campaigns").glob("*.toml")}
+    assert {"ci", "quick", "paper", "stress"} <= set(n)
+    assert n["ci"] == 12 and n["paper"] == 110
+
+
+@pytest.mark.slow
+def test_real_episodes_identical_on_serial_pool_dask(tmp_path):
+    spec = campaign_from_dict({"campaign": {
+        "name": "det", "root_seed": 4, "episodes": 2, "sites": ["L3", "L4"], "detectors": ["oracle"],
+        "controllers": ["paper"], "timeout_s": 30.0,
+        "params": {"wind_speed_mps": {"uniform": [0, 3]}, "turbulence": "light",
+                   "start_north_m": {"uniform": [-1, 1]}, "start_yaw_deg": {"uniform": [-30, 30]}}}})
+    rows = {}
+    for ex in ("serial", "pool", "dask"):
+        run = run_campaign(spec, tmp_path / ex, executor=ex, workers=2, progress=False)
+        rows[ex] = RunStore(run.run_dir).rows()
+        assert len(rows[ex]) == 4 and set(rows[ex][0]) == set(COLUMNS)
+        assert not any(r["outcome"] == "ERROR" for r in rows[ex]), [r["traceback"] for r in rows[ex]]
+    for ex in ("pool", "dask"):
+        for a, b in zip(rows["serial"], rows[ex]):
+            assert rows_equal(comparable(a), comparable(b)), (ex, a["episode_id"])
+
+
+@pytest.mark.slow
+def test_sigkill_worker_mid_campaign_then_resume(tmp_path):
+    out = tmp_path / "run"
+    args = HARNESS + ["campaign", str(CI), "--out", str(out), "--workers", "2", "--no-report", "--quiet"]
+    proc = subprocess.Popen(args, env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    store = RunStore(out)
+    deadline = time.time() + 120
+    while len(store.done_ids()) < 2 and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    workers = [c for c in psutil.Process(proc.pid).children(recursive=True) if "spawn_main" in " ".join(c.cmdline())]
+    assert workers and proc.poll() is None, "campaign ended before a worker could be killed"
+    os.kill(workers[-1].pid, signal.SIGKILL)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1 and "worker process died" in err and "--resume" in err, err
+    stored = len(store.done_ids())
+    assert 2 <= stored < 12
+    res = subprocess.run(args + ["--resume"], env=cli_env(), capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert f"({12 - stored} run now" in res.stdout
+    rows = store.rows()
+    assert len(rows) == 12 and len({r["episode_id"] for r in rows}) == 12
+    assert len(pd.read_parquet(out / "episodes.parquet")) == 12
+    assert not [p for p in (out / "rows").iterdir() if p.suffix != ".json"]
+
+
+@pytest.mark.slow
+def test_example_plugins_in_a_campaign(tmp_path):
+    spec = tmp_path / "mine.toml"
+    spec.write_text("""
+[campaign]
+name = "mine"
+root_seed = 5
+episodes = 1
+sites = ["L3"]
+detectors = ["oracle", {name = "mystack.detector:ThresholdDetector"}]
+controllers = ["paper", "mystack.controller:ProportionalController"]
+timeout_s = 60.0
+""")
+    out = tmp_path / "run"
+    env = cli_env(PYTHONPATH=str(ROOT / "examples") + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    res = subprocess.run(HARNESS + ["campaign", str(spec), "--out", str(out), "--workers", "2", "--quiet"],
+                         env=env, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    t = pd.read_csv(out / "episodes.csv")
+    assert len(t) == 4
+    assert set(t["detector"]) == {"oracle", "mystack.detector:ThresholdDetector"}
+    assert set(t["controller"]) == {"paper", "mystack.controller:ProportionalController"}
+    assert not (t["outcome"] == "ERROR").any(), t["traceback"].dropna().tolist()
+    summary = pd.read_csv(out / "summary.csv")
+    assert len(summary) == 4
+    page = (out / "report.html").read_text()
+    assert "mystack.detector:ThresholdDetector / mystack.controller:ProportionalController" in page or \
+        "mystack.detector:ThresholdDetector" in page
+    assert "mystack.controller:ProportionalController" in page
