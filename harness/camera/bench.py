@@ -61,8 +61,20 @@ def _bench_worker(backend: str, shader: str, site: str, frames: int, warmup: int
         t0 = time.perf_counter()
         scene.truth(r.camera, st)
         t_truth.append(time.perf_counter() - t0)
+    build_ms, switch_ms = [], []
+    for i, name in enumerate(("L1", "L5", "distractor")):
+        t0 = time.perf_counter()
+        other = build_scene(load_site(name), rng=np.random.default_rng(i))
+        t1 = time.perf_counter()
+        r.render(other, states[0])
+        t2 = time.perf_counter()
+        r.render(other, states[1])
+        t3 = time.perf_counter()
+        build_ms.append((t1 - t0) * 1e3)
+        switch_ms.append(((t2 - t1) - (t3 - t2)) * 1e3)  # first frame of a new scene minus a normal frame
     ms = np.array(times) * 1e3
     return {
+        "build_scene_ms": float(np.median(build_ms)), "scene_switch_ms": float(np.median(switch_ms)),
         "backend": backend, "shader": shader, "frames": frames,
         "ms_per_frame": float(np.median(ms)), "p90_ms": float(np.percentile(ms, 90)),
         "truth_only_ms": float(np.median(t_truth) * 1e3), "programs_compiled": r.program_cache.compiled,
@@ -95,6 +107,7 @@ def run_bench(site: str = "L4", frames: int = 200, warmup: int = 20, width_px: i
         "ms_per_frame": default["ms_per_frame"],
         "backend": "osmesa", "shader": "lambert", "site": site, "width_px": width_px, "height_px": height_px,
         "frames": frames, "cores": 1, "truth_only_ms": default["truth_only_ms"],
+        "build_scene_ms": default["build_scene_ms"], "scene_switch_ms": default["scene_switch_ms"],
         "speedup_vs_pbr": (pbr["ms_per_frame"] / default["ms_per_frame"]) if pbr else None,
         "configs": results,
     }
@@ -122,5 +135,7 @@ def bench_render_cmd(as_json: bool, site: str, frames: int, warmup: int, no_base
             click.echo(f"  {r['backend']:7s} {r['shader']:8s} {r['ms_per_frame']:6.1f} ms/frame "
                        f"(p90 {r['p90_ms']:.1f}), {r['programs_compiled']} shader programs compiled")
     click.echo(f"  truth alone (no rendering): {out['truth_only_ms'] * 1e3:.0f} us")
+    d = next(r for r in out["configs"] if r.get("shader") == "lambert" and "error" not in r)
+    click.echo(f"  new scene: build_scene {d['build_scene_ms']:.0f} ms (numpy), upload {d['scene_switch_ms']:.0f} ms (once)")
     if out["speedup_vs_pbr"]:
         click.echo(f"  Lambert vs PBR on OSMesa: {out['speedup_vs_pbr']:.2f}x faster")

@@ -187,6 +187,26 @@ class MeshSpec:
     faces: np.ndarray
     texture: np.ndarray
     is_pad: bool = False
+    macro: float = 0.0  # strength of the large-scale brightness variation (breaks up a tiled ground)
+
+
+def _lane_marking(rng: np.random.Generator, east_m: float = 2.6, width_m: float = 0.12, dash_m: float = 3.0,
+                  gap_m: float = 6.0, extent_m: float = 90.0) -> MeshSpec:
+    """A dashed white lane line along north at ``east_m`` (road sites), 3 mm above the asphalt."""
+    pos, faces = [], []
+    n0 = -extent_m + rng.uniform(0.0, dash_m + gap_m)
+    while n0 < extent_m:
+        k = len(pos)
+        w = width_m / 2.0
+        pos += [[n0 + dash_m, east_m - w, -0.003], [n0 + dash_m, east_m + w, -0.003],
+                [n0, east_m + w, -0.003], [n0, east_m - w, -0.003]]
+        faces += [[k, k + 1, k + 2], [k, k + 2, k + 3]]
+        n0 += dash_m + gap_m
+    n = len(pos)
+    uv = np.tile(_TOP_UV, (n // 4, 1))
+    return MeshSpec("lane", np.array(pos, np.float32), np.tile(np.float32([0, 0, -1]), (n, 1)),
+                    uv.astype(np.float32), np.array(faces, np.uint32),
+                    textures.box_side_texture((0.80, 0.78, 0.70), rng, 32))
 
 
 def _rot2(yaw_rad: float) -> np.ndarray:
@@ -392,7 +412,11 @@ def build_scene(
     g = GROUND_HALF_SIZE_M
     ground_c = np.array([[g, -g, 0.0], [g, g, 0.0], [-g, g, 0.0], [-g, -g, 0.0]])
     ground_uv = np.column_stack([ground_c[:, 1], ground_c[:, 0]]) / tile
-    meshes.append(_quad(ground_c, (0, 0, -1), ground_uv, "ground", textures.ground_texture(site.ground, tex_rng)))
+    ground = _quad(ground_c, (0, 0, -1), ground_uv, "ground", textures.ground_texture(site.ground, tex_rng))
+    ground.macro = 1.0
+    meshes.append(ground)
+    if site.ground == "road":
+        meshes.append(_lane_marking(tex_rng))
 
     side_rgb = {"white": (0.85, 0.85, 0.83), "helipad": (0.16, 0.22, 0.35), "box": (0.55, 0.41, 0.26),
                 "aruco": (0.85, 0.85, 0.83)}

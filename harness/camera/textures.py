@@ -90,15 +90,6 @@ def ground_texture(kind: str, rng: np.random.Generator, size: int = 1024) -> np.
         n = size * size // 90
         ys, xs = rng.integers(0, size, n), rng.integers(0, size, n)
         img[ys, xs] *= rng.uniform(1.3, 1.9, n)[:, None].astype(np.float32)
-        # a dashed lane marking at a quarter of the tile (tiles repeat, so the
-        # marking runs along north every GROUND_TILE_M metres)
-        x0 = size // 4
-        w = max(2, size // 60)
-        dash = size // 4
-        for y in range(0, size, 2 * dash):
-            img[y : y + dash, x0 : x0 + w] = np.array([0.80, 0.78, 0.70], np.float32) * (
-                1.0 + 0.08 * big[y : y + dash, x0 : x0 + w, None]
-            )
     elif kind == "dirt":
         big = _fbm(rng, size, (3, 6, 12, 24))
         fine = _noise(rng, size, size // 3) - 0.5

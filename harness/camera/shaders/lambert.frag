@@ -3,7 +3,10 @@
 // colour = albedo * (ambient + sum_i sun_i * max(n . -d_i, 0) * lit_i), clipped
 // to [0, 1]: a linear camera, no gamma. Alpha carries the segmentation code
 // (material.emissive_factor.r: 1 on the pad's top face, 0 elsewhere), so one
-// pass gives both the image and the pad mask.
+// pass gives both the image and the pad mask. emissive_factor.g > 0 (the
+// ground) multiplies the albedo by the same texture sampled 7.3x coarser and
+// rotated (normalised by emissive_factor.b = 1 / its mean), so a tiled ground
+// does not show its period from altitude.
 struct DirectionalLight {
     vec3 color;
     float intensity;
@@ -43,6 +46,12 @@ void main()
 #endif
 #ifdef HAS_BASE_COLOR_TEX
     albedo = albedo * texture(material.base_color_texture, uv_0);
+    if (material.emissive_factor.g > 0.0) {
+        vec2 uv_macro = mat2(0.112, -0.083, 0.083, 0.112) * uv_0 + vec2(0.31, 0.57);
+        vec3 macro = texture(material.base_color_texture, uv_macro).rgb;
+        float m = dot(macro, vec3(0.3333)) * material.emissive_factor.b;
+        albedo.rgb *= mix(1.0, clamp(m, 0.4, 1.6), material.emissive_factor.g);
+    }
 #endif
     vec3 n = normalize(frag_normal);
     vec3 light = ambient_light;
