@@ -6,7 +6,7 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-SYSTEM_PKGS := libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri libglu1-mesa
+SYSTEM_PKGS := libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri libglu1-mesa chromium
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 # pyrender pins PyOpenGL==3.1.0, which has no OSMesaCreateContextAttribs and
 # so cannot create an OSMesa context; we install pyrender without its pins
