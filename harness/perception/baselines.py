@@ -145,7 +145,11 @@ class GpsDetector:
     correlation time ``tau_s`` (default 30 s: consumer GPS errors wander over
     tens of seconds, so over one landing they act mostly as a bias). The
     vertical error defaults to 0 because the autopilot's height comes from its
-    barometer/range finder, not from GPS.
+    barometer/range finder, not from GPS. The landing flies on the autopilot's
+    position estimate, which fuses GPS with the IMU (PX4's EKF2): its error is
+    the GPS error low-passed with time constant ``smoothing_s`` (default 2 s),
+    so the white part of the Gauss-Markov increments (about 9 cm per 20 Hz step
+    at the defaults) does not show up as metres-per-second of apparent motion.
     """
 
     needs_image = False
@@ -155,6 +159,7 @@ class GpsDetector:
         sigma_horizontal_m: float = spec_field(1.5, lo=0.0, hi=50.0, doc="std of the north and east error, m")
         sigma_vertical_m: float = spec_field(0.0, lo=0.0, hi=50.0, doc="std of the down error, m")
         tau_s: float = spec_field(30.0, lo=0.01, hi=1e5, doc="correlation time of the error, s")
+        smoothing_s: float = spec_field(2.0, lo=0.0, hi=1e3, doc="low-pass of the fused position estimate, s (0: raw GPS)")
 
     def __init__(self, options: "GpsDetector.Options | None" = None):
         self.options = options or GpsDetector.Options()
@@ -168,6 +173,7 @@ class GpsDetector:
         self._gm = GaussMarkov(sigma, o.tau_s, ctx.streams.rng("gps"))
         self._pad_w = pad_corners_world(ctx)
         self._t_prev = None
+        self._smoothed: np.ndarray | None = None
 
     @property
     def error_ned_m(self) -> np.ndarray:
@@ -182,6 +188,13 @@ class GpsDetector:
         dt = 0.0 if self._t_prev is None else frame.t_s - self._t_prev
         self._t_prev = frame.t_s
         err = self._gm.step(dt)
+        tau_f = self.options.smoothing_s
+        if self._smoothed is None or tau_f <= 0.0:
+            self._smoothed = err.copy()
+        else:
+            a = 1.0 - math.exp(-dt / tau_f)
+            self._smoothed = self._smoothed + a * (err - self._smoothed)
+        err = self._smoothed
         s, cam = frame.state, frame.camera
         believed = np.asarray(s.pos_ned_m, float) + err
         R_WC, t_WC = camera_pose_world(believed, s.euler_rad, cam.R_BC, cam.t_BC_m)

@@ -73,7 +73,7 @@ def test_gps_with_zero_error_projects_the_pad_exactly():
 
 def test_gps_error_is_gauss_markov_with_documented_sigma():
     sigma, tau, dt = 1.5, 2.0, 0.05
-    det = GpsDetector(GpsDetector.Options(sigma_horizontal_m=sigma, tau_s=tau))
+    det = GpsDetector(GpsDetector.Options(sigma_horizontal_m=sigma, tau_s=tau, smoothing_s=0.0))
     det.reset(context(seed=11))
     errs = []
     for k in range(20000):
@@ -92,7 +92,7 @@ def test_gps_offsets_the_box_by_the_error_and_is_seeded():
     det = GpsDetector()
     det.reset(context(seed=2))
     d = det.detect(f)
-    e = det.error_ned_m
+    e = det.error_ned_m  # first frame: the smoothed error starts at the raw one
     # believed north error moves the pad south in the world seen from the
     # camera, i.e. towards image bottom (image up = body forward = north)
     shift_px = d.corners_px.mean(0) - f.truth.corners_px.mean(0)
