@@ -32,7 +32,7 @@ $(STAMP): pyproject.toml Makefile | system-deps
 	@touch $(STAMP)
 
 demo: system-deps $(STAMP)
-	$(BIN)/python -m harness.demo
+	PYOPENGL_PLATFORM=osmesa $(BIN)/harness campaign scenes/campaigns/quick.toml --out reports/quick-$$(date +%Y%m%d-%H%M%S)
 
 test: system-deps $(STAMP)
 	PYOPENGL_PLATFORM=osmesa $(BIN)/python -m pytest -q
