@@ -111,6 +111,7 @@ class Renderer:
         self._pad_nodes: list = []
         self.last_mask: np.ndarray | None = None
         self.scenes_built = 0
+        _LIVE.add(self)
 
     # --- scene upload -----------------------------------------------------
     def _material(self, mesh, seg_code: float):
@@ -268,9 +269,12 @@ def get_renderer(backend: str | None = None, width_px: int = 640, height_px: int
     return _RENDERER
 
 
+_LIVE: "weakref.WeakSet[Renderer]" = weakref.WeakSet()
+
+
 @atexit.register
 def _close_at_exit() -> None:
-    # free the GL context while the interpreter is whole (pyrender's own
+    # free GL contexts while the interpreter is whole (pyrender's own
     # __del__ at shutdown prints import errors)
-    if _RENDERER is not None:
-        _RENDERER.close()
+    for r in list(_LIVE):
+        r.close()

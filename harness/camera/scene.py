@@ -397,7 +397,10 @@ def build_scene(
         raise ConfigError(site.name or "<site>", "pad_scale", f"must be > 0, got {pad_scale!r}")
     if rng is None:
         rng = np.random.default_rng(zlib.crc32(site.name.encode()))
-    key_seed = int(rng.bit_generator.state["state"]["state"]) if "state" in rng.bit_generator.state else 0
+    try:  # identity of the stream's starting point, for Scene.key
+        key_seed = int(rng.bit_generator.state["state"]["state"])
+    except (KeyError, TypeError, ValueError):
+        key_seed = 0
     pad = site.pad
     L, W = pad.length_m * pad_scale, pad.width_m * pad_scale
     yaw = math.radians(pad.yaw_deg)
