@@ -1,0 +1,60 @@
+"""Replay of stored campaign episodes: the same row, for a landed and a failed one."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from harness.campaign.runner import run_campaign
+from harness.campaign.spec import campaign_from_dict
+from harness.campaign.store import RunStore
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    spec = campaign_from_dict({"campaign": {
+        "name": "replay", "root_seed": 9, "episodes": 1, "sites": ["L3"], "detectors": ["oracle"],
+        "controllers": ["improved"], "timeout_s": 60.0,
+        # one start above the pad (lands), one far off it (never sees it: TARGET_LOST)
+        "params": {"start_north_m": {"grid": [0.5, 18.0]}, "start_alt_m": 6.0, "wind_speed_mps": 2.0},
+    }}, source="replay.toml")
+    d = tmp_path_factory.mktemp("runs") / "replay"
+    run_campaign(spec, d, executor="serial", progress=False)
+    return d
+
+
+def _replay(run_dir, eid, *extra):
+    cmd = [sys.executable, "-m", "harness.cli", "run", "--from", str(run_dir), "--episode", eid, *extra]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+
+
+def test_replay_reproduces_landed_and_failed_rows(run_dir):
+    rows = {r["outcome"]: r for r in RunStore(run_dir).rows()}
+    assert set(rows) == {"LANDED", "TARGET_LOST"}
+    for outcome, stored in rows.items():
+        out = _replay(run_dir, stored["episode_id"], "--no-video")
+        assert out.returncode == 0, out.stdout + out.stderr
+        assert "replay matches the stored row" in out.stdout
+        replayed = json.loads((run_dir / "replay" / stored["episode_id"] / "result.json").read_text())
+        for k in ("outcome", "reason", "landing_error_m", "landing_time_s", "touchdown_speed_mps", "sim_time_s", "spec_json"):
+            assert replayed[k] == stored[k], k
+
+
+def test_replay_writes_video_and_trajectory(run_dir):
+    eid = next(r["episode_id"] for r in RunStore(run_dir).rows() if r["outcome"] == "LANDED")
+    out = _replay(run_dir, eid, "--out", str(run_dir / "media"))
+    assert out.returncode == 0, out.stderr
+    import cv2
+
+    cap = cv2.VideoCapture(str(run_dir / "media" / "episode.mp4"))
+    n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+    ok, img = cap.read()
+    assert ok and img.shape == (480, 640, 3) and n > 100
+    assert (run_dir / "media" / "trajectory.png").stat().st_size > 10_000
+
+
+def test_replay_of_unknown_episode_is_one_line(run_dir):
+    out = _replay(run_dir, "nope")
+    assert out.returncode == 2
+    assert out.stderr.startswith("error:") and len(out.stderr.strip().splitlines()) == 1
