@@ -15,6 +15,7 @@ loads each checkpoint once.
 
 from __future__ import annotations
 
+import json
 import os
 import pickle
 import zipfile
@@ -32,6 +33,12 @@ FORMAT_VERSION = 1
 _cache: dict[tuple[str, int, int], tuple[torch.nn.Module, dict]] = {}
 
 
+def _plain(v):
+    if hasattr(v, "item"):
+        return v.item()
+    return str(v)
+
+
 def save_checkpoint(path: str | Path, model: torch.nn.Module, cfg: ModelConfig, meta: dict) -> Path:
     """Write ``model``'s weights in fp16 with ``cfg`` and ``meta``; atomic rename."""
     p = Path(path)
@@ -44,7 +51,8 @@ def save_checkpoint(path: str | Path, model: torch.nn.Module, cfg: ModelConfig, 
         "format_version": FORMAT_VERSION,
         "model_config": to_dict(cfg),
         "state_dict": state,
-        "meta": meta,
+        # plain JSON values only, so weights_only loading accepts the file
+        "meta": json.loads(json.dumps(meta, default=_plain)),
     }
     tmp = p.with_suffix(p.suffix + ".tmp")
     torch.save(blob, tmp)

@@ -1,0 +1,102 @@
+"""Perception on real OSMesa renders of the harness's scenes."""
+
+import json
+
+import numpy as np
+import pytest
+
+from harness.camera.renderer import get_renderer
+from harness.camera.scene import build_scene, load_site
+from harness.cli import main
+from harness.perception.baselines import ArucoDetector, GpsDetector
+from harness.perception.dataset import DatasetSpec, load_dataset, render_dataset, sample_pose, site_frames, split_samples
+from harness.perception.metrics import iou_xyxy
+from harness.perception.model import ModelConfig
+from harness.perception.train import TrainConfig, new_model, train
+from harness.plugins import EpisodeContext
+from harness.seeding import Streams
+
+
+def _ctx(scene, renderer, seed=0):
+    return EpisodeContext(scene, renderer.camera, scene.pad_size_m, 0.05, Streams.from_seed(seed))
+
+
+def test_dataset_format_splits_and_labels(tmp_path):
+    info = render_dataset(DatasetSpec(images=12, seed=3, views_per_scene=2, sites=("L3", "distractor")), tmp_path,
+                          progress=False)
+    assert info["images"] == 12 and sum(info["counts"].values()) == 12
+    doc = load_dataset(tmp_path)
+    assert {im["split"] for im in doc["images"]} <= {"train", "val", "test"}
+    by_scene = {}
+    for im in doc["images"]:
+        by_scene.setdefault(im["scene"], set()).add(im["split"])
+        assert (tmp_path / im["file_name"]).is_file()
+        assert 0.5 < im["alt_m"] < 12.6
+    assert all(len(s) == 1 for s in by_scene.values())  # a scene never straddles splits
+    targets = [a for a in doc["annotations"] if a["target"]]
+    for a in targets:
+        im = doc["images"][a["image_id"]]
+        x, y, w, h = a["bbox"]
+        assert np.allclose([x, y, x + w, y + h], im["truth"]["bbox_clipped_xyxy"], atol=1e-2)
+    # the distractor site's look-alike pad is labelled as a pad too, when in view
+    assert any(not a["target"] for a in doc["annotations"]) or all(im["site"] != "distractor" for im in doc["images"])
+    samples, items = split_samples(tmp_path, "train")
+    assert samples and samples[0][0].shape == (480, 640) and samples[0][0].dtype == np.uint8
+
+
+def test_training_on_renders_lowers_the_loss():
+    frames, _ = site_frames("L3", 4, 0, "unit-test")
+    from harness.perception.preprocess import clahe_gray
+
+    samples = [(clahe_gray(f.image), np.asarray(f.truth.bbox_clipped_xyxy, np.float32)[None]) for f in frames]
+    model = new_model(ModelConfig(), 0)
+    cfg = TrainConfig(max_epochs=10, min_epochs=10, target_loss=0.0, lr=2e-3, batch_size=4, warmup_iters=2,
+                      flips=False, threads=2)
+    h = train(model, samples, cfg, progress=False)
+    assert h["iterations"] == 10
+    assert min(h["epoch_losses"][-3:]) < 0.7 * h["epoch_losses"][0]
+
+
+def test_aruco_finds_the_rendered_marker_and_stretches_it_to_the_pad():
+    r = get_renderer()
+    scene = build_scene(load_site("aruco"))
+    rng = np.random.default_rng(1)
+    det = ArucoDetector()
+    det.reset(_ctx(scene, r))
+    found = 0
+    for _ in range(5):
+        st = sample_pose(rng, r.camera, scene.pad_center_ned_m, 2.0, 5.0, 3.0)
+        f = r.render(scene, st)
+        if f.truth.in_frame_fraction < 1.0:
+            continue
+        d = det.detect(f)
+        if d is None:
+            continue
+        found += 1
+        assert iou_xyxy(d.bbox_xyxy, f.truth.bbox_clipped_xyxy) > 0.8
+        # corners match the pad's corners up to the corner order
+        dist = np.linalg.norm(d.corners_px[:, None] - f.truth.corners_px[None], axis=2)
+        assert dist.min(axis=1).max() < 0.06 * np.ptp(f.truth.corners_px[:, 0]) + 2.0
+    assert found >= 3
+
+
+def test_gps_without_error_matches_the_scene_truth():
+    r = get_renderer()
+    scene = build_scene(load_site("L1"))
+    det = GpsDetector(GpsDetector.Options(sigma_horizontal_m=0.0))
+    det.reset(_ctx(scene, r))
+    st = sample_pose(np.random.default_rng(0), r.camera, scene.pad_center_ned_m, 3.0, 8.0, 5.0)
+    truth = scene.truth(r.camera, st)
+    from harness.types import Frame
+
+    d = det.detect(Frame(0.0, None, st, r.camera, truth))
+    assert np.allclose(d.corners_px, truth.corners_px, atol=1e-6)
+
+
+def test_cli_missing_checkpoint_is_one_line_error(tmp_path, capsys):
+    rc = main(["train", "stage2", "--site", "L3", "--stage1", str(tmp_path / "none.pt"), "--eval-frames", "0",
+               "--quiet", "--out", str(tmp_path / "x.pt")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and err[0].startswith("error: checkpoint") and "none.pt" in err[0]
+    rc = main(["train", "stage2", "--site", "L9", "--quiet"])
+    assert rc == 2 and "unknown site" in capsys.readouterr().err
