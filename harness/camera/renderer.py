@@ -116,10 +116,10 @@ class Renderer:
     # --- scene upload -----------------------------------------------------
     def _material(self, mesh, seg_code: float):
         pr = self._pr
-        tex = pr.Texture(source=mesh.texture, source_channels="RGB")
+        tex = pr.Texture(source=mesh.image(), source_channels="RGB")
         # the Lambert shader reads emissive_factor as (segmentation code,
         # macro-variation strength, 1 / mean texture luminance)
-        inv_lum = 1.0 / max(1e-3, float(mesh.texture.mean()) / 255.0)
+        inv_lum = 1.0 / max(1e-3, float(mesh.image().mean()) / 255.0)
         emissive = (seg_code, mesh.macro, inv_lum) if self.shader == "lambert" else (0.0, 0.0, 0.0)
         return pr.MetallicRoughnessMaterial(baseColorTexture=tex, baseColorFactor=(1.0, 1.0, 1.0, 1.0),
                                             metallicFactor=0.0, roughnessFactor=1.0,

@@ -176,8 +176,9 @@ class MeshSpec:
     """One textured triangle mesh in world NED (what the renderer uploads).
 
     positions_m (N,3), normals (N,3) unit, uv (N,2) texture coordinates,
-    faces (M,3) vertex indices, texture (h,w,3) uint8, is_pad: the pad's top
-    face (the segmentation's target).
+    faces (M,3) vertex indices, texture (h,w,3) uint8 or a LazyTexture that
+    makes it on first use (``image()``), is_pad: the pad's top face (the
+    segmentation's target).
     """
 
     name: str
@@ -188,6 +189,34 @@ class MeshSpec:
     texture: np.ndarray
     is_pad: bool = False
     macro: float = 0.0  # strength of the large-scale brightness variation (breaks up a tiled ground)
+
+    def image(self) -> np.ndarray:
+        """The texture as an (h, w, 3) uint8 array (made now if it is lazy)."""
+        if isinstance(self.texture, LazyTexture):
+            self.texture = self.texture()
+        return self.texture
+
+
+class LazyTexture:
+    """A procedural texture made on first use from its own seeded stream.
+
+    Image-free episodes (oracle, GPS) build scenes for their geometry and
+    ground truth only; making the textures (about 0.1-0.2 s a scene, mostly
+    the ground) only when a renderer uploads them keeps those episodes fast.
+    Each texture has its own child SeedSequence, spawned in a fixed order at
+    build time, so the image does not depend on when or whether the others
+    are made.
+    """
+
+    RNG = object()  # placeholder for the texture's generator among the arguments
+
+    def __init__(self, fn, args: tuple, kwargs: dict, seed: np.random.SeedSequence):
+        self.fn, self.args, self.kwargs, self.seed = fn, args, kwargs, seed
+
+    def __call__(self) -> np.ndarray:
+        rng = np.random.default_rng(self.seed)
+        args = [rng if a is LazyTexture.RNG else a for a in self.args]
+        return self.fn(*args, **self.kwargs)
 
 
 def _lane_marking(rng: np.random.Generator, east_m: float = 2.6, width_m: float = 0.12, dash_m: float = 3.0,
@@ -409,23 +438,27 @@ def build_scene(
     corners2 = rect_corners(centre, L, W, yaw)
     pad_corners = np.column_stack([corners2, np.full(4, -top)])
 
-    tex_rng = rng  # one stream, used in a fixed order
+    tex_seq = np.random.SeedSequence(int(rng.integers(2**63)))
+    tex_rng = LazyTexture.RNG
+
+    def lazy(fn, *args, **kwargs) -> LazyTexture:
+        return LazyTexture(fn, args, kwargs, tex_seq.spawn(1)[0])
     meshes: list[MeshSpec] = []
     tile = textures.GROUND_TILE_M[site.ground]
     g = GROUND_HALF_SIZE_M
     ground_c = np.array([[g, -g, 0.0], [g, g, 0.0], [-g, g, 0.0], [-g, -g, 0.0]])
     ground_uv = np.column_stack([ground_c[:, 1], ground_c[:, 0]]) / tile
-    ground = _quad(ground_c, (0, 0, -1), ground_uv, "ground", textures.ground_texture(site.ground, tex_rng))
+    ground = _quad(ground_c, (0, 0, -1), ground_uv, "ground", lazy(textures.ground_texture, site.ground, tex_rng))
     ground.macro = 1.0
     meshes.append(ground)
     if site.ground == "road":
-        meshes.append(_lane_marking(tex_rng))
+        meshes.append(_lane_marking(np.random.default_rng(tex_seq.spawn(1)[0])))
 
     side_rgb = {"white": (0.85, 0.85, 0.83), "helipad": (0.16, 0.22, 0.35), "box": (0.55, 0.41, 0.26),
                 "aruco": (0.85, 0.85, 0.83)}
-    pad_tex = textures.pad_texture(pad.kind, L, W, tex_rng, pad.aruco_id, pad.color_rgb)
+    pad_tex = lazy(textures.pad_texture, pad.kind, L, W, tex_rng, pad.aruco_id, pad.color_rgb)
     meshes += _box_meshes("pad", centre, L, W, yaw, 0.0, -top, pad_tex,
-                          textures.box_side_texture(pad.color_rgb or side_rgb[pad.kind], tex_rng), top_is_pad=True)
+                          lazy(textures.box_side_texture, pad.color_rgb or side_rgb[pad.kind], tex_rng), top_is_pad=True)
 
     occ_tops: list[np.ndarray] = []
     occ_specs = list(site.occluders)
@@ -438,9 +471,9 @@ def build_scene(
         s = pad_scale if i < len(site.occluders) else 1.0
         oyaw = yaw + math.radians(o.yaw_deg)
         z_top = -top - OCCLUDER_THICKNESS_M * (1 + i)  # stacked so they never z-fight
-        tex = textures.occluder_texture(o.kind, o.length_m * s, o.width_m * s, tex_rng, o.color_rgb)
+        tex = lazy(textures.occluder_texture, o.kind, o.length_m * s, o.width_m * s, tex_rng, o.color_rgb)
         ms = _box_meshes(f"occluder{i}", c_ne, o.length_m * s, o.width_m * s, oyaw, -top, z_top, tex,
-                         textures.box_side_texture((0.3, 0.25, 0.2), tex_rng, 16))
+                         lazy(textures.box_side_texture, (0.3, 0.25, 0.2), tex_rng, 16))
         meshes += ms
         occ_tops.append(ms[0].positions_m.astype(float))
 
@@ -463,20 +496,20 @@ def build_scene(
         if o.kind == "lookalike":
             kind = o.pad_kind or pad.kind
             h = top if kind == pad.kind else (0.30 if kind == "box" else MAT_HEIGHT_M)
-            tex = textures.pad_texture(kind, o.length_m, o.width_m, tex_rng, pad.aruco_id, o.color_rgb)
+            tex = lazy(textures.pad_texture, kind, o.length_m, o.width_m, tex_rng, pad.aruco_id, o.color_rgb)
             ms = _box_meshes(f"lookalike{i}", c_ne, o.length_m, o.width_m, oyaw, 0.0, -h, tex,
-                             textures.box_side_texture(o.color_rgb or side_rgb[kind], tex_rng))
+                             lazy(textures.box_side_texture, o.color_rgb or side_rgb[kind], tex_rng))
             look_pads.append(ms[0].positions_m.astype(float))
         elif o.kind == "box":
-            top_tex = textures.box_side_texture(color, tex_rng, 64)
+            top_tex = lazy(textures.box_side_texture, color, tex_rng, 64)
             ms = _box_meshes(f"box{i}", c_ne, o.length_m, o.width_m, oyaw, 0.0, -o.height_m, top_tex,
-                             textures.box_side_texture(np.asarray(color) * 0.85, tex_rng))
+                             lazy(textures.box_side_texture, np.asarray(color) * 0.85, tex_rng))
         elif o.kind == "tarp":
-            tex = textures.occluder_texture("cloth", o.length_m, o.width_m, tex_rng, o.color_rgb or (0.2, 0.3, 0.55))
+            tex = lazy(textures.occluder_texture, "cloth", o.length_m, o.width_m, tex_rng, o.color_rgb or (0.2, 0.3, 0.55))
             ms = _box_meshes(f"tarp{i}", c_ne, o.length_m, o.width_m, oyaw, 0.0, -min(o.height_m, 0.01), tex,
-                             textures.box_side_texture((0.2, 0.2, 0.2), tex_rng, 16))
+                             lazy(textures.box_side_texture, (0.2, 0.2, 0.2), tex_rng, 16))
         else:
-            ms = _drum_meshes(f"drum{i}", c_ne, o.length_m, o.height_m, textures.box_side_texture(color, tex_rng))
+            ms = _drum_meshes(f"drum{i}", c_ne, o.length_m, o.height_m, lazy(textures.box_side_texture, color, tex_rng))
         meshes += ms
 
     light = light_for(illum, site.sun_elevation_deg, site.sun_azimuth_deg, site.shadows)

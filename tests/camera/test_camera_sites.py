@@ -94,10 +94,10 @@ def test_scene_is_deterministic_in_its_rng():
     a = build_scene(site, occlusion=0.3, rng=np.random.default_rng(5))
     b = build_scene(site, occlusion=0.3, rng=np.random.default_rng(5))
     c = build_scene(site, occlusion=0.3, rng=np.random.default_rng(6))
-    assert all(np.array_equal(x.texture, y.texture) and np.array_equal(x.positions_m, y.positions_m)
+    assert all(np.array_equal(x.image(), y.image()) and np.array_equal(x.positions_m, y.positions_m)
                for x, y in zip(a.meshes, b.meshes))
     assert not all(np.array_equal(x.positions_m, y.positions_m) for x, y in zip(a.meshes, c.meshes)) or \
-        not all(np.array_equal(x.texture, y.texture) for x, y in zip(a.meshes, c.meshes))
+        not all(np.array_equal(x.image(), y.image()) for x, y in zip(a.meshes, c.meshes))
 
 
 def test_truth_corners_project_the_pad_straight_below():
