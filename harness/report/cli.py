@@ -43,7 +43,14 @@ def regress_cmd(run_dir, baseline, junit, write_baseline):
     if df.empty:
         raise HarnessError(f"{run_dir}: no stored episodes")
     if write_baseline is not None:
-        write_baseline.write_text(baseline_toml(df, manifest.get("campaign", "?")))
+        tolerances = None
+        if write_baseline.is_file():  # re-baselining keeps the file's own tolerances
+            from harness.config import to_dict
+            from harness.report.regress import load_baseline
+
+            tolerances = {k: {a: b for a, b in to_dict(t).items() if b is not None}
+                          for k, t in load_baseline(write_baseline)[0].items()}
+        write_baseline.write_text(baseline_toml(df, manifest.get("campaign", "?"), tolerances))
         click.echo(f"baseline: {write_baseline} ({len(df)} episodes)")
         return
     if baseline is None:

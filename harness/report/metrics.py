@@ -47,6 +47,11 @@ def cep50_m(north_m: np.ndarray, east_m: np.ndarray) -> float:
     return float(np.median(np.hypot(n - n.mean(), e - e.mean())))
 
 
+def _std(x) -> float:
+    x = pd.to_numeric(pd.Series(x), errors="coerce").dropna()
+    return float(x.std(ddof=1)) if len(x) >= 2 else math.nan
+
+
 def _mean(x) -> float:
     x = pd.to_numeric(pd.Series(x), errors="coerce").dropna()
     return float(x.mean()) if len(x) else math.nan
@@ -74,13 +79,16 @@ def summarize(df: pd.DataFrame) -> dict:
         "success_lo95": lo,
         "success_hi95": hi,
         "landing_error_mean_m": float(err.mean()) if len(err) else math.nan,
+        "landing_error_std_m": _std(err),
         "landing_error_median_m": float(np.median(err)) if len(err) else math.nan,
         "landing_error_p95_m": float(np.percentile(err, 95)) if len(err) else math.nan,
         "cep50_m": cep50_m(landed["landing_error_north_m"], landed["landing_error_east_m"]),
         "heading_error_mean_deg": math.degrees(_mean(pd.to_numeric(landed["heading_error_rad"], errors="coerce").abs())),
         "touchdown_speed_mean_mps": _mean(landed["touchdown_speed_mps"]),
+        "touchdown_speed_std_mps": _std(landed["touchdown_speed_mps"]),
         "descent_speed_mean_mps": _mean(landed["mean_descent_speed_mps"]),
         "landing_time_mean_s": _mean(landed["landing_time_s"]),
+        "landing_time_std_s": _std(landed["landing_time_s"]),
         "detection_accuracy_pct": 100.0 * _mean(flown["detection_accuracy"]),
         "frame_ms_mean": _mean(flown["mean_frame_ms"]),
         "cpu_percent_mean": _mean(flown["cpu_percent"]),

@@ -14,10 +14,14 @@ baseline's metrics per group ("all", and one group per landing stack
     landed = 24
     landing_error_mean_m = 0.061
 
-A metric regresses when it moves the wrong way by more than its tolerance; the
-success rate regresses when Fisher's exact test gives a one-sided p below
+A metric regresses when it moves the wrong way by more than its tolerance (for
+the means of landing error, touchdown speed and landing time, only if Welch's
+one-sided t-test on the stored std and count also gives p < 0.05: a small
+campaign's noise is not a regression); the success rate regresses when Fisher's exact test gives a one-sided p below
 ``alpha`` for "now lower than baseline". A group of the baseline missing from
-the run is a regression too. Timing metrics (ms per frame, CPU %) depend on
+the run is a regression too. The "all" group stores (and so gates) only the
+success rate: its error means mix stacks and move whenever one stack starts
+landing more often. Timing metrics (ms per frame, CPU %) depend on
 the machine and are not gated unless a tolerance names them.
 """
 
@@ -43,9 +47,15 @@ DEFAULT_TOLERANCES = {
     "landing_time_mean_s": {"max_increase": 5.0},
     "detection_accuracy_pct": {"max_decrease": 5.0},
 }
-STORED_METRICS = ("flown", "landed", "success_rate", "landing_error_mean_m", "landing_error_median_m",
-                  "landing_error_p95_m", "cep50_m", "touchdown_speed_mean_mps", "descent_speed_mean_mps",
-                  "landing_time_mean_s", "detection_accuracy_pct", "frame_ms_mean", "cpu_percent_mean")
+STORED_METRICS = ("flown", "landed", "success_rate", "landing_error_mean_m", "landing_error_std_m",
+                  "landing_error_median_m", "landing_error_p95_m", "cep50_m", "touchdown_speed_mean_mps",
+                  "touchdown_speed_std_mps", "descent_speed_mean_mps", "landing_time_mean_s", "landing_time_std_s",
+                  "detection_accuracy_pct", "frame_ms_mean", "cpu_percent_mean")
+# A mean that moved past its tolerance regresses only if Welch's one-sided t-test
+# (from the stored std and count of landed episodes) also finds the move significant.
+MEAN_STD = {"landing_error_mean_m": "landing_error_std_m", "touchdown_speed_mean_mps": "touchdown_speed_std_mps",
+            "landing_time_mean_s": "landing_time_std_s"}
+MEAN_ALPHA = 0.05
 
 
 @dataclass(frozen=True)
@@ -93,7 +103,8 @@ def baseline_toml(df: pd.DataFrame, campaign: str, tolerances: dict | None = Non
         lines.append(f"{k} = {{{', '.join(f'{a} = {b!r}' for a, b in v.items())}}}")
     for group, m in group_metrics(df).items():
         lines += ["", f'[groups."{group}"]']
-        for k in STORED_METRICS:
+        # "all" mixes stacks: its means move when one stack lands more often, so it gates success only
+        for k in (("flown", "landed", "success_rate") if group == ALL else STORED_METRICS):
             v = m[k]
             if isinstance(v, float) and not math.isfinite(v):
                 continue
@@ -156,6 +167,11 @@ def compare(df: pd.DataFrame, baseline: str | Path) -> list[Check]:
                 thr.append(f"+{t.max_increase:g}")
                 if delta > t.max_increase:
                     verdict = "REGRESSED"
+                    p = _welch_greater(metric, base, cur)
+                    if math.isfinite(p):
+                        thr.append(f"p={p:.3g}")
+                        if p >= MEAN_ALPHA:
+                            verdict = "moved (n.s.)"
                 elif t.max_decrease is None and delta < -t.max_increase:
                     verdict = "improved"
             if t.max_decrease is not None:
@@ -166,6 +182,21 @@ def compare(df: pd.DataFrame, baseline: str | Path) -> list[Check]:
                     verdict = "improved"
             checks.append(Check(group, metric, b, c, delta, " / ".join(thr), verdict))
     return checks
+
+
+def _welch_greater(metric: str, base: dict, cur: dict) -> float:
+    """One-sided p that the run's mean is above the baseline's; nan without stds."""
+    sd = MEAN_STD.get(metric)
+    if sd is None:
+        return math.nan
+    sb, sc = float(base.get(sd, math.nan)), float(cur.get(sd, math.nan))
+    nb, nc = int(base.get("landed", 0)), int(cur.get("landed", 0))
+    if not (math.isfinite(sb) and math.isfinite(sc)) or nb < 2 or nc < 2 or (sb == 0 and sc == 0):
+        return math.nan
+    from scipy import stats
+
+    return float(stats.ttest_ind_from_stats(float(cur[metric]), sc, nc, float(base[metric]), sb, nb,
+                                            equal_var=False, alternative="greater").pvalue)
 
 
 def format_table(checks: list[Check]) -> str:

@@ -117,8 +117,14 @@ def test_regress_gate(run_dir, tmp_path, capsys):
     worse = tmp_path / "better_baseline.toml"
     import tomllib
     data = tomllib.loads(text)
-    le = data["groups"]["all"]["landing_error_mean_m"]
+    assert set(data["groups"]["all"]) == {"flown", "landed", "success_rate"}
+    le = data["groups"]["oracle / kalman / paper"]["landing_error_mean_m"]
     text = text.replace(f"landing_error_mean_m = {le!r}", f"landing_error_mean_m = {le / 2 - 0.06!r}", 1)
+    # gps: past the tolerance, but with a huge spread the move is not significant
+    g = data["groups"]["gps / kalman / paper"]
+    text = text.replace(f"landing_error_mean_m = {g['landing_error_mean_m']!r}",
+                        f"landing_error_mean_m = {g['landing_error_mean_m'] - 0.07!r}", 1)
+    text = text.replace(f"landing_error_std_m = {g['landing_error_std_m']!r}", "landing_error_std_m = 5.0", 1)
     text = text.replace(f'landed = {data["groups"]["all"]["landed"]}', f'landed = {data["groups"]["all"]["flown"]}', 1)
     text = text.replace(f'success_rate = {data["groups"]["all"]["success_rate"]!r}', "success_rate = 1.0", 1)
     worse.write_text(text)
@@ -127,10 +133,13 @@ def test_regress_gate(run_dir, tmp_path, capsys):
     cap = capsys.readouterr()
     out = cap.out
     assert "error: 2 regression(s)" in cap.err
-    lines = [l for l in out.splitlines() if l.startswith("all ")]
-    moved = {l.split()[1]: l.split()[-1] for l in lines}
-    assert moved["landing_error_mean_m"] == "REGRESSED"
-    assert moved["success_rate"] == "REGRESSED"  # 32/32 -> ~27/32 is significant one-sided
+    import re
+    cells = [re.split(r"\s{2,}", l) for l in out.splitlines()[2:] if l.strip()]
+    verdict = {(c[0], c[1]): c[-1] for c in cells}
+    assert verdict[("oracle / kalman / paper", "landing_error_mean_m")] == "REGRESSED"
+    assert verdict[("all", "success_rate")] == "REGRESSED"  # 32/32 -> 27/32 is significant one-sided
+    assert verdict[("gps / kalman / paper", "landing_error_mean_m")] == "moved (n.s.)"
+    assert verdict[("gps / kalman / paper", "landing_time_mean_s")] == "ok"
     root = ET.parse(junit).getroot()
     fails = root.findall(".//failure")
     assert len(fails) == 2 and root.get("failures") == "2"
