@@ -125,7 +125,7 @@ def run_dask(
     cluster = None
     if scheduler:
         try:
-            client = Client(scheduler, timeout="20s")
+            client = Client(scheduler, timeout="10s")
         except (OSError, TimeoutError) as e:
             raise HarnessError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from None
     else:

@@ -114,7 +114,9 @@ episodes = 1
 sites = ["L3"]
 detectors = ["oracle", {name = "mystack.detector:ThresholdDetector"}]
 controllers = ["paper", "mystack.controller:ProportionalController"]
-timeout_s = 60.0
+timeout_s = 20.0
+[campaign.params]
+start_alt_m = 4.0
 """)
     out = tmp_path / "run"
     env = cli_env(PYTHONPATH=str(ROOT / "examples") + os.pathsep + os.environ.get("PYTHONPATH", ""))

@@ -152,3 +152,21 @@ def test_sigkill_worker_then_resume(tmp_path):
     n_before = len(store.done_ids())
     assert 4 <= n_before < 20
     _resume_and_check(out)
+
+
+def test_dask_existing_scheduler(tmp_path):
+    from distributed import LocalCluster
+
+    spec = make_spec(episodes=2)
+    serial = run_campaign(spec, tmp_path / "serial", executor="serial", task=seeded_task, progress=False)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        run = run_campaign(spec, tmp_path / "dask", executor="dask", scheduler=cluster.scheduler_address,
+                           task=seeded_task, progress=False)
+    a, b = RunStore(serial.run_dir).rows(), RunStore(run.run_dir).rows()
+    assert len(b) == 4 and all(rows_equal(comparable(x), comparable(y)) for x, y in zip(a, b))
+
+
+def test_unreachable_scheduler_is_one_error(tmp_path):
+    with pytest.raises(HarnessError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:9"):
+        run_campaign(make_spec(episodes=1), tmp_path / "x", executor="dask", scheduler="tcp://127.0.0.1:9",
+                     task=seeded_task, progress=False)

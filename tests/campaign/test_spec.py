@@ -37,7 +37,7 @@ def test_counts_and_cells():
 
 PARAMS = {
     "illumination": {"uniform": [2, 9]},
-    "wind_speed_mps": {"choice": [0, 2, 4]},
+    "wind_speed_mps": {"choice": [0.5, 2, 4]},  # > 0: turbulence needs a mean wind
     "start_yaw_deg": {"normal": [0, 60], "clip": [-90, 90]},
     "wind_from_deg": 90,
     "turbulence": {"choice": ["none", "light"]},
@@ -49,11 +49,14 @@ def test_distributions_stay_in_support_and_are_per_episode():
     eps = sample_episodes(s)
     ill = [e.illumination for e in eps]
     assert 2 <= min(ill) and max(ill) <= 9 and max(ill) - min(ill) > 5
-    assert {e.wind.speed_mps for e in eps} == {0.0, 2.0, 4.0}
+    assert {e.wind.speed_mps for e in eps} == {0.5, 2.0, 4.0}
     yaw = [e.start.yaw_deg for e in eps]
     assert min(yaw) >= -90 and max(yaw) <= 90 and (-90 in yaw or 90 in yaw)  # clipped tails reached
     assert all(e.wind.from_deg == 90.0 for e in eps)
     assert {e.wind.turbulence for e in eps} == {"none", "light"}
+    # a combination the dynamics cannot fly is a spec error at load, not an ERROR row later
+    with pytest.raises(ConfigError, match="needs a mean wind"):
+        campaign_from_dict(spec(episodes=50, params={**PARAMS, "wind_speed_mps": {"choice": [0, 2]}}))
     # an episode's draws depend only on (root seed, index): same spec with more episodes agrees
     s2 = campaign_from_dict(spec(episodes=300, params=PARAMS))
     assert episode_spec(s2, 17) == eps[17]
