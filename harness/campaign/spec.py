@@ -323,7 +323,22 @@ def campaign_from_dict(data: dict, source: str = "<spec>") -> CampaignSpec:
         impls = {key: _impl_list(g[key], role, source, f"{p}.{key}") if key in g else getattr(top, key)
                  for key, role in roles.items()}
         groups.append(StackGroup(sites, impls["detectors"], impls["estimators"], impls["controllers"]))
-    return dataclasses.replace(top, groups=tuple(groups))
+    spec = dataclasses.replace(top, groups=tuple(groups))
+    _check_episodes(spec, source)
+    return spec
+
+
+def _check_episodes(spec: CampaignSpec, source: str) -> None:
+    """Sample every episode once: a combination of values that no episode can
+    fly (turbulence with no mean wind, say) is a spec error now, not an ERROR
+    row later. Sampling is cheap (tens of microseconds an episode)."""
+    from harness.campaign.sampler import sample_episodes
+
+    try:
+        sample_episodes(spec)
+    except (ValueError, TypeError) as e:
+        msg = e.message if isinstance(e, ConfigError) else str(e)
+        raise ConfigError(source, "campaign.params", f"a sampled episode is invalid: {msg}") from None
 
 
 def _check_sites(sites: tuple[str, ...], source: str, path: str) -> None:

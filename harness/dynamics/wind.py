@@ -31,3 +31,11 @@ class WindSpec:
     gust_mps: float = spec_field(0.0, lo=0.0, hi=10.0, doc="1-cos gust peak, m/s")
     gust_start_s: float = spec_field(10.0, lo=0.0, doc="gust start, s")
     gust_duration_s: float = spec_field(2.0, lo=0.0, lo_open=True, doc="gust duration, s")
+
+    def __post_init__(self):
+        # JSBSim's Dryden/Tustin turbulence is a frozen field the vehicle flies
+        # through at the mean wind's speed: without a mean wind a hovering
+        # vehicle feels none. Asking for it is an error, not a silent calm.
+        if self.turbulence != "none" and self.speed_mps <= 0.0:
+            raise ValueError(f"turbulence {self.turbulence!r} needs a mean wind (speed_mps > 0): "
+                             "JSBSim's turbulence moves with the mean wind")

@@ -56,5 +56,5 @@ def test_turbulence_moves_the_vehicle_and_needs_mean_wind(make_flight):
         b.append(turb.step(Setpoint.hold()).vel_ned_mps.copy())
     late = slice(20 * 5, None)  # after the velocity loop has taken up the mean wind
     assert np.std(np.array(b)[late], axis=0).max() > 3 * np.std(np.array(a)[late], axis=0).max()
-    with pytest.raises(HarnessError, match="needs a mean wind"):
-        make_flight(wind=WindSpec(speed_mps=0.0, turbulence="light"))
+    with pytest.raises(ValueError, match="needs a mean wind"):
+        WindSpec(speed_mps=0.0, turbulence="light")
