@@ -22,15 +22,16 @@ from harness.campaign.spec import load_campaign
 @click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
               help="Use an existing Dask cluster (implies --executor dask).")
 @click.option("--resume", is_flag=True, help="Run only the episodes that have no stored row yet.")
+@click.option("--retry-errors", is_flag=True, help="With --resume: also rerun episodes stored as ERROR.")
 @click.option("--no-report", is_flag=True, help="Store rows only; skip report.html.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, no_report, quiet):
+def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, retry_errors, no_report, quiet):
     """Run campaign SPEC (a TOML file) and write its results and report."""
     cspec = load_campaign(spec)  # a malformed spec stops here, before anything is written
     if scheduler:
         executor = "dask"
     run = run_campaign(cspec, out_dir, executor=executor, workers=workers, scheduler=scheduler,
-                       resume=resume, spec_text=spec.read_text(), progress=not quiet)
+                       resume=resume, retry_errors=retry_errors, spec_text=spec.read_text(), progress=not quiet)
     t = run.table
     landed = int((t["outcome"] == "LANDED").sum())
     click.echo(f"{run.run_dir}: {len(t)}/{run.n_episodes} episodes stored ({run.n_ran} run now in {run.wall_s:.1f} s), "

@@ -70,11 +70,17 @@ def run_campaign(
     workers: int | None = None,
     scheduler: str | None = None,
     resume: bool = False,
+    retry_errors: bool = False,
     task: Callable[[object], TaskResult] = run_task,
     spec_text: str | None = None,
     progress: bool = True,
 ) -> CampaignRun:
-    """Run (or resume) campaign ``spec`` into ``out_dir``."""
+    """Run (or resume) campaign ``spec`` into ``out_dir``.
+
+    resume: run only the episodes without a stored row. retry_errors: with
+    resume, also rerun episodes stored as ERROR (a harness failure since fixed,
+    e.g. a checkpoint that was missing); their rows are replaced atomically.
+    """
     run_dir = Path(out_dir) if out_dir is not None else default_run_dir(spec)
     store = RunStore(run_dir)
     episodes = sample_episodes(spec)
@@ -92,9 +98,10 @@ def run_campaign(
     else:
         store.create(manifest_for(spec, spec_text))
 
-    done = store.done_ids()
+    stored = store.rows()
+    done = {r["episode_id"] for r in stored if not (retry_errors and r["outcome"] == Outcome.ERROR.value)}
     todo = [e for e in episodes if episode_id(e) not in done]
-    ok = sum(1 for r in store.rows() if r["outcome"] == Outcome.LANDED.value) if done else 0
+    ok = sum(1 for r in stored if r["outcome"] == Outcome.LANDED.value and r["episode_id"] in done)
     finished = len(episodes) - len(todo)
     bar = tqdm(total=len(episodes), initial=finished, desc=spec.name, unit="ep", disable=not progress,
                file=sys.stderr, dynamic_ncols=True, smoothing=0.1)

@@ -53,10 +53,12 @@ def touchdown_scatter(df: pd.DataFrame) -> bytes:
     for ax, site in zip(axes.flat, sites):
         d = df[df["site"] == site]
         size = pad_size_m(site)
+        all_d = d
         if size is not None:
-            scale = float(pd.to_numeric(d["pad_scale"], errors="coerce").median() or 1.0)
+            scale = float(pd.to_numeric(all_d["pad_scale"], errors="coerce").median() or 1.0)
             ln, wd = size[0] * scale, size[1] * scale
             ax.add_patch(plt.Rectangle((-wd / 2, -ln / 2), wd, ln, fill=False, lw=2, color="0.3"))
+        d = d[pd.to_numeric(d["landing_error_north_m"], errors="coerce").notna()]
         for (stack, outcome), g in d.assign(stack=_stack(d)).groupby(["stack", "outcome"]):
             ax.scatter(g["landing_error_east_m"], g["landing_error_north_m"], s=22, alpha=0.8,
                        marker=OUTCOME_MARKERS.get(outcome, "o"), color=colors[stack],
@@ -92,19 +94,27 @@ def error_against(df: pd.DataFrame) -> bytes:
 
 
 def success_heatmap(summary: pd.DataFrame) -> bytes:
-    """Success rate per site (rows) and landing stack (columns)."""
+    """Success rate per site (rows) and landing stack (columns); grey: no flown episode."""
     s = summary.assign(stack=summary["detector"].astype(str) + " / " + summary["controller"].astype(str))
-    grid = s.pivot_table(index="site", columns="stack", values="success_rate", aggfunc="mean")
-    counts = s.pivot_table(index="site", columns="stack", values="flown", aggfunc="sum")
-    fig, ax = plt.subplots(figsize=(1.8 + 1.6 * grid.shape[1], 0.9 + 0.55 * grid.shape[0]))
-    im = ax.imshow(grid.to_numpy(float), vmin=0, vmax=1, cmap="RdYlGn", aspect="auto")
-    ax.set_xticks(range(grid.shape[1]), grid.columns, rotation=20, ha="right", fontsize=8)
-    ax.set_yticks(range(grid.shape[0]), grid.index)
-    for i in range(grid.shape[0]):
-        for j in range(grid.shape[1]):
-            v = grid.iat[i, j]
-            if np.isfinite(v):
-                ax.text(j, i, f"{100 * v:.0f}%\nn={int(counts.iat[i, j])}", ha="center", va="center", fontsize=8)
+    sites, stacks = sorted(s["site"].unique()), sorted(s["stack"].unique())
+    rate = np.full((len(sites), len(stacks)), np.nan)
+    text = [["" for _ in stacks] for _ in sites]
+    for _, r in s.iterrows():
+        i, j = sites.index(r["site"]), stacks.index(r["stack"])
+        flown, errors = int(r["flown"]), int(r["errors"])
+        if flown:
+            rate[i, j] = r["success_rate"]
+            text[i][j] = f"{100 * r['success_rate']:.0f}%\nn={flown}"
+        if errors:
+            text[i][j] += f"{chr(10) if text[i][j] else ''}{errors} error{'s' if errors > 1 else ''}"
+    fig, ax = plt.subplots(figsize=(1.8 + 1.6 * len(stacks), 0.9 + 0.6 * len(sites)))
+    ax.imshow(np.zeros_like(rate), cmap="Greys", vmin=0, vmax=5, aspect="auto")
+    im = ax.imshow(np.ma.masked_invalid(rate), vmin=0, vmax=1, cmap="RdYlGn", aspect="auto")
+    ax.set_xticks(range(len(stacks)), stacks, rotation=20, ha="right", fontsize=8)
+    ax.set_yticks(range(len(sites)), sites)
+    for i in range(len(sites)):
+        for j in range(len(stacks)):
+            ax.text(j, i, text[i][j], ha="center", va="center", fontsize=8)
     fig.colorbar(im, ax=ax, label="success rate")
     ax.set_title("Success rate")
     return _png(fig)

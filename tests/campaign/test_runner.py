@@ -77,6 +77,13 @@ def test_error_rows_do_not_stop_the_campaign(tmp_path, monkeypatch):
     assert list(err["index"]) == [1, 6]
     assert all("RuntimeError: episode" in r for r in err["reason"])
     assert all("Traceback" in tb and "asked to fail" in tb for tb in err["traceback"])
+    # the failure is fixed: --resume alone keeps the ERROR rows, --retry-errors reruns just those
+    monkeypatch.delenv("HARNESS_TEST_RAISE")
+    again = run_campaign(make_spec(), tmp_path / "run", executor="serial", task=seeded_task, resume=True, progress=False)
+    assert again.n_ran == 0
+    again = run_campaign(make_spec(), tmp_path / "run", executor="serial", task=seeded_task, resume=True,
+                         retry_errors=True, progress=False)
+    assert again.n_ran == 2 and len(again.table) == 8 and not (again.table.outcome == "ERROR").any()
 
 
 def test_serial_pool_dask_identical(tmp_path):

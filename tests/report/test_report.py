@@ -58,7 +58,7 @@ def test_fisher_drop():
 def run_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("rep") / "run"
     spec = campaign_from_dict({"campaign": {
-        "name": "rep", "root_seed": 2, "episodes": 8, "sites": ["L3", "L4"], "detectors": ["oracle", "gps"],
+        "name": "rep", "root_seed": 2, "episodes": 8, "sites": ["L3", "L4"], "detectors": ["frcnn", "gps", "aruco"],
         "controllers": ["paper"], "params": {"illumination": {"uniform": [2, 9]}, "wind_speed_mps": {"choice": [0, 4]},
                                              "start_east_m": {"uniform": [-2, 2]}}}})
     run_campaign(spec, out, executor="serial", task=seeded_task, progress=False)
@@ -68,19 +68,33 @@ def run_dir(tmp_path_factory):
 def test_report_files_and_content(run_dir):
     assert main(["report", str(run_dir)]) == 0
     summary = pd.read_csv(run_dir / "summary.csv")
-    assert len(summary) == 4  # 2 sites x 2 detectors
+    assert len(summary) == 6  # 2 sites x 3 detectors
     for c in ("success_rate", "success_lo95", "success_hi95", "landing_error_mean_m", "landing_error_median_m",
               "landing_error_p95_m", "cep50_m", "touchdown_speed_mean_mps", "landing_time_mean_s",
               "detection_accuracy_pct", "frame_ms_mean", "cpu_percent_mean"):
         assert summary[c].notna().all(), c
     assert (summary.success_lo95 <= summary.success_rate).all() and (summary.success_rate <= summary.success_hi95).all()
-    assert len(pd.read_csv(run_dir / "episodes.csv")) == 32
+    assert len(pd.read_csv(run_dir / "episodes.csv")) == 48
     page = (run_dir / "report.html").read_text()
     assert "http://" not in page and "https://" not in page  # opens offline
     assert page.count("data:image/png;base64,") >= 4
     # the paper's figures sit beside ours
     for figure in ("92.1", "98.4", "74.1", "0.16", "41.7", "1-3", "Wubben et al.", "Araar et al."):
         assert figure in page, figure
+    # Table II: ours (frcnn) beside the paper, per site; Table III: per method
+    t2 = pd.read_csv(run_dir / "table_ii.csv").set_index("site")
+    assert list(t2.index) == ["L1", "L2", "L3", "L4", "L5"]
+    assert t2.loc["L3", "paper_accuracy_pct"] == 96.8 and t2.loc["L4", "paper_frame_ms"] == 74.12
+    assert t2.loc["L3", "episodes"] == 8 and 85 <= t2.loc["L3", "accuracy_pct"] <= 100
+    assert t2.loc["L1", "episodes"] == 0 and math.isnan(t2.loc["L1", "accuracy_pct"])
+    t3 = pd.read_csv(run_dir / "table_iii.csv")
+    assert list(t3["paper_source"]) == ["Ours", "GPS-based", "Wubben et al.", "Araar et al."]
+    ours = t3.iloc[0]
+    rows = pd.read_csv(run_dir / "episodes.csv")
+    landed = rows[(rows.detector == "frcnn") & (rows.outcome == "LANDED")]
+    assert ours["accuracy_m"] == pytest.approx(landed["landing_error_m"].mean())
+    assert ours["time_s"] == pytest.approx(landed["landing_time_s"].mean())
+    assert str(ours["paper_accuracy_m"]) == "0.16" and str(ours["paper_time_s"]) == "41.7"
     failed = [r for r in RunStore(run_dir).rows() if r["outcome"] not in ("LANDED", "ERROR")]
     assert failed
     for r in failed:
@@ -118,7 +132,7 @@ def test_regress_gate(run_dir, tmp_path, capsys):
     import tomllib
     data = tomllib.loads(text)
     assert set(data["groups"]["all"]) == {"flown", "landed", "success_rate"}
-    le = data["groups"]["oracle / kalman / paper"]["landing_error_mean_m"]
+    le = data["groups"]["frcnn / kalman / paper"]["landing_error_mean_m"]
     text = text.replace(f"landing_error_mean_m = {le!r}", f"landing_error_mean_m = {le / 2 - 0.06!r}", 1)
     # gps: past the tolerance, but with a huge spread the move is not significant
     g = data["groups"]["gps / kalman / paper"]
@@ -136,8 +150,8 @@ def test_regress_gate(run_dir, tmp_path, capsys):
     import re
     cells = [re.split(r"\s{2,}", l) for l in out.splitlines()[2:] if l.strip()]
     verdict = {(c[0], c[1]): c[-1] for c in cells}
-    assert verdict[("oracle / kalman / paper", "landing_error_mean_m")] == "REGRESSED"
-    assert verdict[("all", "success_rate")] == "REGRESSED"  # 32/32 -> 27/32 is significant one-sided
+    assert verdict[("frcnn / kalman / paper", "landing_error_mean_m")] == "REGRESSED"
+    assert verdict[("all", "success_rate")] == "REGRESSED"  # 48/48 -> ~41/48 is significant one-sided
     assert verdict[("gps / kalman / paper", "landing_error_mean_m")] == "moved (n.s.)"
     assert verdict[("gps / kalman / paper", "landing_time_mean_s")] == "ok"
     root = ET.parse(junit).getroot()
