@@ -257,7 +257,6 @@ class ArucoDetector:
         dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, self.options.dictionary))
         params = cv2.aruco.DetectorParameters()
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
-        params.detectInvertedMarker = True
         self._detector = cv2.aruco.ArucoDetector(dictionary, params)
         self._stretch: tuple[float, float] | None = None
 
