@@ -162,6 +162,8 @@ def bench_episode_cmd(site, seed, as_json):
         res[f"{name}_wall_time_s"] = row["wall_time_s"]
         res[f"{name}_outcome"] = row["outcome"]
         res[f"{name}_mean_frame_ms"] = row["mean_frame_ms"]
+    # the baseline of this bench is the image-free loop: what perception costs
+    res["perception_slowdown"] = res["oracle_real_time_factor"] / res["full_real_time_factor"]
     if as_json:
         click.echo(json.dumps(res))
     else:
