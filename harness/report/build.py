@@ -32,7 +32,7 @@ MAX_FAILED_TRACKS = 8
 
 
 def _fmt(v, digits: int = 3) -> str:
-    if v is None:
+    if v is None or v is pd.NA:
         return "-"
     if isinstance(v, float):
         if math.isnan(v):
@@ -83,7 +83,8 @@ Error statistics over landed episodes: horizontal distance of the CG at rest to 
 CEP50 is the radius about the mean touchdown point holding half the touchdowns.</p>
 {{ summary_html }}
 <h2>Table II equivalent: detection accuracy, frame time, CPU (our method: frcnn)</h2>
-<p>Ours from this campaign beside the paper's Table II (dual-core i3-4010U, Gazebo).</p>
+<p>Ours from this campaign beside the paper's Table II (dual-core i3-4010U, Gazebo).
+"episodes" counts flown episodes; "errors" counts harness ERROR rows (e.g. a missing checkpoint), listed at the end.</p>
 {{ t2_html }}
 <h2>Table III equivalent: comparison with GPS-based and fiducial landing</h2>
 <p>Accuracy = mean landing error, m; landing speed = mean descent speed, m/s; time = landing time, s (landed episodes).</p>

@@ -49,6 +49,7 @@ def table_ii(df: pd.DataFrame, detector: str = OUR_DETECTOR) -> pd.DataFrame:
         rows.append({
             "site": site,
             "episodes": int(m["flown"]) if m else 0,
+            "errors": int(m["errors"]) if m else 0,
             "accuracy_pct": m["detection_accuracy_pct"] if m else math.nan,
             "paper_accuracy_pct": p[0],
             "frame_ms": m["frame_ms_mean"] if m else math.nan,
@@ -57,7 +58,7 @@ def table_ii(df: pd.DataFrame, detector: str = OUR_DETECTOR) -> pd.DataFrame:
             "paper_cpu_pct": p[2],
             "success_rate": m["success_rate"] if m else math.nan,
         })
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows).astype({"episodes": "Int64", "errors": "Int64"})
 
 
 def table_iii(df: pd.DataFrame) -> pd.DataFrame:
@@ -73,6 +74,7 @@ def table_iii(df: pd.DataFrame) -> pd.DataFrame:
                 "method": label if i == 0 else "",
                 "detector": det if i == 0 else "",
                 "episodes": (int(m["flown"]) if m else 0) if i == 0 else None,
+                "errors": (int(m["errors"]) if m else 0) if i == 0 else None,
                 "success_rate": (m["success_rate"] if m else math.nan) if i == 0 else math.nan,
                 "accuracy_m": (m["landing_error_mean_m"] if m else math.nan) if i == 0 else math.nan,
                 "landing_speed_mps": (m["descent_speed_mean_mps"] if m else math.nan) if i == 0 else math.nan,
@@ -83,4 +85,4 @@ def table_iii(df: pd.DataFrame) -> pd.DataFrame:
                 "paper_landing_speed_mps": pa[1],
                 "paper_time_s": pa[2] or "-",
             })
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows).astype({"episodes": "Int64", "errors": "Int64"})

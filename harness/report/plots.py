@@ -69,7 +69,10 @@ def touchdown_scatter(df: pd.DataFrame) -> bytes:
         ax.set_xlabel("east, m")
         ax.set_ylabel("north, m")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper right")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, loc="upper right")
+        else:
+            ax.text(0.5, 0.05, "no touchdown", transform=ax.transAxes, ha="center", color="0.4")
     for ax in list(axes.flat)[len(sites):]:
         ax.axis("off")
     return _png(fig)
@@ -88,7 +91,8 @@ def error_against(df: pd.DataFrame) -> bytes:
         ax.set_xlabel(label)
         ax.set_ylabel("landing error, m")
         ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=7)
+    if axes[0, 0].get_legend_handles_labels()[0]:
+        axes[0, 0].legend(fontsize=7)
     fig.suptitle("Landing error against conditions (landed episodes)")
     return _png(fig)
 
