@@ -27,8 +27,11 @@ def _png(fig) -> bytes:
     return buf.getvalue()
 
 
-def pad_size_m(site: str) -> tuple[float, float] | None:
-    """(length along north, width along east) of a site's pad, m; None if unknown."""
+def pad_outline_en_m(site: str, scale: float = 1.0) -> np.ndarray | None:
+    """(5, 2) closed outline of a site's pad as (east, north), m; None if the site is unknown.
+
+    The pad's length lies along its own north axis, turned by yaw_deg clockwise
+    from north, and centred at (pad.north_m, pad.east_m)."""
     from harness.camera.scene import load_site
     from harness.errors import HarnessError
 
@@ -36,7 +39,11 @@ def pad_size_m(site: str) -> tuple[float, float] | None:
         pad = load_site(site).pad
     except HarnessError:
         return None
-    return (pad.length_m, pad.width_m)
+    hl, hw = pad.length_m * scale / 2, pad.width_m * scale / 2
+    n = np.array([hl, hl, -hl, -hl, hl])
+    e = np.array([-hw, hw, hw, -hw, -hw])
+    c, s_ = math.cos(math.radians(pad.yaw_deg)), math.sin(math.radians(pad.yaw_deg))
+    return np.column_stack([pad.east_m + n * s_ + e * c, pad.north_m + n * c - e * s_])
 
 
 def _stack(df: pd.DataFrame) -> pd.Series:
@@ -52,12 +59,10 @@ def touchdown_scatter(df: pd.DataFrame) -> bytes:
     colors = {s: plt.cm.tab10(i % 10) for i, s in enumerate(stacks)}
     for ax, site in zip(axes.flat, sites):
         d = df[df["site"] == site]
-        size = pad_size_m(site)
-        all_d = d
-        if size is not None:
-            scale = float(pd.to_numeric(all_d["pad_scale"], errors="coerce").median() or 1.0)
-            ln, wd = size[0] * scale, size[1] * scale
-            ax.add_patch(plt.Rectangle((-wd / 2, -ln / 2), wd, ln, fill=False, lw=2, color="0.3"))
+        scale = float(pd.to_numeric(d["pad_scale"], errors="coerce").median() or 1.0)
+        outline = pad_outline_en_m(site, scale)
+        if outline is not None:
+            ax.plot(outline[:, 0], outline[:, 1], lw=2, color="0.3")
         d = d[pd.to_numeric(d["landing_error_north_m"], errors="coerce").notna()]
         for (stack, outcome), g in d.assign(stack=_stack(d)).groupby(["stack", "outcome"]):
             ax.scatter(g["landing_error_east_m"], g["landing_error_north_m"], s=22, alpha=0.8,

@@ -166,3 +166,17 @@ def test_regress_bad_baseline(run_dir, tmp_path, capsys):
     assert main(["regress", str(run_dir), "--baseline", str(bad)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: bad.toml: tolerances.landing_eror_mean_m: unknown metric") and "\n" not in err
+
+
+def test_pad_outline_follows_site_yaw():
+    from harness.camera.scene import load_site
+    from harness.report.plots import pad_outline_en_m
+
+    pad = load_site("L1").pad  # 1.8 m x 0.5 m, yaw 20 deg
+    o = pad_outline_en_m("L1")
+    # the first corner is front-left: north = hl cos - (-hw) sin ... check by inverse rotation
+    yaw = math.radians(pad.yaw_deg)
+    n_local = (o[:, 1] - pad.north_m) * math.cos(yaw) + (o[:, 0] - pad.east_m) * math.sin(yaw)
+    e_local = -(o[:, 1] - pad.north_m) * math.sin(yaw) + (o[:, 0] - pad.east_m) * math.cos(yaw)
+    assert np.allclose(np.abs(n_local), pad.length_m / 2) and np.allclose(np.abs(e_local), pad.width_m / 2)
+    assert pad_outline_en_m("no_such_site") is None
