@@ -7,7 +7,8 @@ steady-state rate a long campaign sees; pool start-up is reported apart.
 Episodes per minute = episodes / wall time of the timed batch * 60. On a
 shared machine the batches alternate (1, 2, 1, 2, ...) ``--repeat`` times and
 the best rate of each is kept, so a burst of someone else's load does not
-decide the ratio.
+decide the ratio; the cores other processes used meanwhile are reported too
+(on 2 cores, a speedup near 2 needs both free).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import os
 import time
 
 import click
+import psutil
 
 from harness.campaign.executors import make_pool, run_pool, run_task
 from harness.campaign.sampler import sample_episodes
@@ -46,18 +48,25 @@ def throughput(workers: int, episodes: int) -> dict:
         pids = set(pool.map(_warm, [1.0] * workers))
         warm_s = time.perf_counter() - t0
         rows = []
+        procs = [psutil.Process(p) for p in pids] + [psutil.Process()]
+        ours0 = sum(sum(p.cpu_times()[:2]) for p in procs)
+        sys0 = psutil.cpu_times()
         t1 = time.perf_counter()
         run_pool(bench_specs(episodes), rows.append, task=run_task, pool=pool)
         wall = time.perf_counter() - t1
+        sys1 = psutil.cpu_times()
+        ours = sum(sum(p.cpu_times()[:2]) for p in procs) - ours0
+        busy = (sum(sys1) - sys1.idle - getattr(sys1, "iowait", 0.0)) - (sum(sys0) - sys0.idle - getattr(sys0, "iowait", 0.0))
     finally:
         pool.shutdown(wait=True)
     outcomes = sorted({r.row["outcome"] for r in rows})
     return {"workers": workers, "warm_workers": len(pids), "episodes": len(rows), "wall_s": wall,
-            "episodes_per_min": 60.0 * len(rows) / wall, "startup_s": warm_s, "outcomes": outcomes}
+            "episodes_per_min": 60.0 * len(rows) / wall, "startup_s": warm_s, "outcomes": outcomes,
+            "our_cores": ours / wall, "other_cores": max(0.0, busy - ours) / wall}
 
 
 @click.command("campaign")
-@click.option("--episodes", type=click.IntRange(2, 10_000), default=8, show_default=True,
+@click.option("--episodes", type=click.IntRange(2, 10_000), default=24, show_default=True,
               help="Episodes in each timed batch (even numbers share 2 workers evenly).")
 @click.option("--repeat", type=click.IntRange(1, 20), default=2, show_default=True,
               help="Alternating batches per worker count; the best of each is reported.")
@@ -81,6 +90,8 @@ def bench_campaign_cmd(episodes, repeat, as_json):
         "pool_startup_s_2_workers": two["startup_s"],
         "all_episodes_per_min_1_worker": [r["episodes_per_min"] for r in runs[1]],
         "all_episodes_per_min_2_workers": [r["episodes_per_min"] for r in runs[2]],
+        "cores_used_by_bench_2_workers": two["our_cores"],
+        "cores_used_by_other_processes_2_workers": two["other_cores"],
         "cpu_count": os.cpu_count(),
         "load_avg_1min": os.getloadavg()[0],
         "outcomes": sorted(set(one["outcomes"]) | set(two["outcomes"])),
@@ -92,3 +103,5 @@ def bench_campaign_cmd(episodes, repeat, as_json):
     click.echo(f"  1 worker : {out['episodes_per_min_1_worker']:7.1f} episodes/min ({one['wall_s']:.1f} s)")
     click.echo(f"  2 workers: {out['episodes_per_min_2_workers']:7.1f} episodes/min ({two['wall_s']:.1f} s)")
     click.echo(f"  speedup_2_workers: {out['speedup_2_workers']:.2f}  (cores {out['cpu_count']}, load {out['load_avg_1min']:.2f})")
+    click.echo(f"  during the 2-worker batch: this bench used {two['our_cores']:.2f} cores, "
+               f"other processes {two['other_cores']:.2f} cores")
