@@ -29,6 +29,7 @@ from harness.report.metrics import summarize, summary_table
 from harness.report.paper import table_ii, table_iii
 
 MAX_FAILED_TRACKS = 8
+MAX_FAILED_STRIPS = 4  # failed episodes whose camera frames are re-rendered into the report
 
 
 def _fmt(v, digits: int = 3) -> str:
@@ -97,6 +98,10 @@ CEP50 is the radius about the mean touchdown point holding half the touchdowns.<
 <img alt="success heatmap" src="data:image/png;base64,{{ img_heat }}">
 <h2>Failed episodes</h2>
 {% if img_tracks %}<img alt="failed trajectories" src="data:image/png;base64,{{ img_tracks }}">{% endif %}
+{% for s in strips %}<p><b>{{ s.id }}</b> {{ s.outcome }} ({{ s.reason }}): camera frames re-rendered from its telemetry,
+truth green, detection red, estimate yellow; video: <code>{{ s.cmd }}</code><br>
+<img alt="frames of {{ s.id }}" src="data:image/jpeg;base64,{{ s.jpg }}"></p>
+{% endfor %}
 {% if failed %}
 <table><thead><tr><th>episode</th><th>site</th><th>stack</th><th>outcome</th><th>reason</th><th>replay</th></tr></thead><tbody>
 {% for f in failed %}<tr><td>{{ f.id }}</td><td>{{ f.site }}</td><td>{{ f.stack }}</td><td class="bad">{{ f.outcome }}</td><td>{{ f.reason }}</td><td><code>{{ f.cmd }}</code></td></tr>
@@ -134,6 +139,16 @@ def write_report(run_dir: str | Path) -> Path:
     def b64(data: bytes) -> str:
         return base64.b64encode(data).decode("ascii")
 
+    from harness.report.frames import frame_strip
+    from harness.scenario import EpisodeSpec
+
+    strips = []
+    for row, tel in tracks[:MAX_FAILED_STRIPS]:
+        jpg = frame_strip(EpisodeSpec.from_json(row["spec_json"]), tel)
+        if jpg is not None:
+            strips.append({"id": row["episode_id"], "outcome": row["outcome"], "reason": row["reason"], "jpg": b64(jpg),
+                           "cmd": replay_command(run_dir, row["episode_id"])})
+
     overall = summarize(df)
     show = ["site", "detector", "estimator", "controller", "flown", "landed", "errors", "success_rate", "success_lo95",
             "success_hi95", "landing_error_mean_m", "landing_error_median_m", "landing_error_p95_m", "cep50_m",
@@ -152,6 +167,7 @@ def write_report(run_dir: str | Path) -> Path:
         img_error=b64(plots.error_against(df)),
         img_heat=b64(plots.success_heatmap(summary)),
         img_tracks=b64(plots.failed_trajectories(tracks)) if tracks else "",
+        strips=strips,
         failed=[{"id": r["episode_id"], "site": r["site"], "stack": f"{r['detector']} / {r['estimator']} / {r['controller']}",
                  "outcome": r["outcome"], "reason": r["reason"], "cmd": replay_command(run_dir, r["episode_id"])}
                 for _, r in failed_rows.iterrows()],

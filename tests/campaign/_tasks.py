@@ -48,7 +48,9 @@ def seeded_episode(spec) -> SimpleNamespace:
         "t_s": t,
         "pos_n_m": spec.start.north_m * (1 - t / 2) + err_n * t / 2,
         "pos_e_m": spec.start.east_m * (1 - t / 2) + err_e * t / 2,
-        "alt_m": spec.start.alt_m * (1 - t / 2),
+        "alt_m": spec.start.alt_m * (1 - t / 2) + 0.3,
+        "vel_n_mps": 0.0, "vel_e_mps": 0.0, "vel_d_mps": spec.start.alt_m / 2,
+        "roll_rad": 0.0, "pitch_rad": 0.0, "yaw_rad": np.radians(spec.start.yaw_deg),
     })
     return SimpleNamespace(row=row, telemetry=tel)
 

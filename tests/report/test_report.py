@@ -99,6 +99,8 @@ def test_report_files_and_content(run_dir):
     assert failed
     for r in failed:
         assert f"harness run --from {run_dir} --episode {r['episode_id']}" in page
+    # camera frames of failed episodes, re-rendered from their telemetry
+    assert 1 <= page.count("data:image/jpeg;base64,") <= 4
 
 
 def test_report_renders_in_chromium(run_dir, tmp_path):
