@@ -28,7 +28,7 @@ from harness.errors import HarnessError
 from harness.perception.model import ModelConfig, build_model
 
 FORMAT = "harness-frcnn"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: ModelConfig.dilations
 
 _cache: dict[tuple[str, int, int], tuple[torch.nn.Module, dict]] = {}
 

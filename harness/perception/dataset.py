@@ -269,17 +269,24 @@ class SiteViews:
 
 
 def site_frames(site_name: str, n: int, seed: int, purpose: str, views: SiteViews = SiteViews(),
-                renderer=None, progress: bool = False) -> tuple[list, object]:
+                renderer=None, progress: bool = False, stratify_alt: bool = False) -> tuple[list, object]:
     """``n`` rendered frames of the site as it is (its own illumination,
     textures from the site's fixed stream, as an episode without overrides
     sees it), poses drawn from the ``purpose`` stream of ``seed`` -- so
-    "stage2" and "heldout" views never coincide."""
+    "stage2" and "heldout" views never coincide. ``stratify_alt`` draws view
+    i's altitude from the i-th of n equal altitude bins (a few photos of a
+    site taken at a spread of heights)."""
     rmod, smod, _, _ = _camera_libs()
     site = smod.load_site(site_name)
     scene = smod.build_scene(site)
     renderer = renderer or rmod.get_renderer()
     rng = Streams.from_seed(seed).rng(f"{purpose}:{site_name}")
     frames = []
-    for _ in tqdm(range(n), desc=f"render {site_name} {purpose}", disable=not progress, leave=False):
-        frames.append(render_view(renderer, scene, rng, renderer.camera, views))
+    for i in tqdm(range(n), desc=f"render {site_name} {purpose}", disable=not progress, leave=False):
+        v = views
+        if stratify_alt:
+            step = (views.alt_max_m - views.alt_min_m) / n
+            v = dataclasses.replace(views, alt_min_m=views.alt_min_m + i * step,
+                                    alt_max_m=views.alt_min_m + (i + 1) * step)
+        frames.append(render_view(renderer, scene, rng, renderer.camera, v))
     return frames, scene

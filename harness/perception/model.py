@@ -29,9 +29,11 @@ class ModelConfig:
     width: channels of the backbone's last stage (the feature map), stride 16.
     anchor_sizes_px: anchor side lengths (sqrt of area), pixels at input scale.
     anchor_ratios: anchor height/width ratios.
+    dilations: dilation of each stride-16 block after the last downsampling.
     """
 
     width: int = spec_field(64, lo=8, hi=512)
+    dilations: tuple[int, ...] = (2, 4, 8)
     anchor_sizes_px: tuple[int, ...] = (24, 48, 96, 192, 384)
     anchor_ratios: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0, 4.0)
     box_head_dim: int = spec_field(128, lo=16, hi=2048)
@@ -47,25 +49,28 @@ class ModelConfig:
     score_thresh: float = 0.05
 
 
-def _conv_bn(cin: int, cout: int, stride: int, groups: int = 1, k: int = 3) -> nn.Sequential:
+def _conv_bn(cin: int, cout: int, stride: int, groups: int = 1, k: int = 3, dilation: int = 1) -> nn.Sequential:
     return nn.Sequential(
-        nn.Conv2d(cin, cout, k, stride, k // 2, groups=groups, bias=False),
+        nn.Conv2d(cin, cout, k, stride, dilation * (k // 2), dilation=dilation, groups=groups, bias=False),
         nn.BatchNorm2d(cout),
         nn.ReLU(inplace=True),
     )
 
 
-def _dw_block(cin: int, cout: int, stride: int) -> nn.Sequential:
-    """Depthwise 3x3 then pointwise 1x1 (MobileNet-v1 style)."""
-    return nn.Sequential(_conv_bn(cin, cin, stride, groups=cin), _conv_bn(cin, cout, 1, k=1))
+def _dw_block(cin: int, cout: int, stride: int, dilation: int = 1) -> nn.Sequential:
+    """Depthwise 3x3 (optionally dilated) then pointwise 1x1 (MobileNet-v1 style)."""
+    return nn.Sequential(_conv_bn(cin, cin, stride, groups=cin, dilation=dilation), _conv_bn(cin, cout, 1, k=1))
 
 
 class SmallBackbone(nn.Module):
     """Grayscale (1 channel) to one stride-16 feature map of ``width`` channels."""
 
-    def __init__(self, width: int = 64):
+    def __init__(self, width: int = 64, dilations: tuple[int, ...] = (2, 4, 8)):
         super().__init__()
         w = width
+        # dilated blocks at stride 16 widen the receptive field to about the
+        # whole image, so a pad filling the frame (1 m up) is still seen whole
+        tail = [_dw_block(w, w, 1, d) for d in dilations]
         self.body = nn.Sequential(
             _conv_bn(1, 16, 2),  # /2
             _dw_block(16, 24, 2),  # /4
@@ -73,8 +78,7 @@ class SmallBackbone(nn.Module):
             _dw_block(32, 48, 2),  # /8
             _dw_block(48, 48, 1),
             _dw_block(48, w, 2),  # /16
-            _dw_block(w, w, 1),
-            _dw_block(w, w, 1),
+            *tail,
         )
         self.out_channels = w
 
@@ -85,7 +89,7 @@ class SmallBackbone(nn.Module):
 def build_model(cfg: ModelConfig | None = None) -> FasterRCNN:
     """A freshly initialised detector (no pretrained weights exist here)."""
     cfg = cfg or ModelConfig()
-    backbone = SmallBackbone(cfg.width)
+    backbone = SmallBackbone(cfg.width, tuple(cfg.dilations))
     anchors = AnchorGenerator(sizes=(tuple(cfg.anchor_sizes_px),), aspect_ratios=(tuple(cfg.anchor_ratios),))
     roi = MultiScaleRoIAlign(featmap_names=["0"], output_size=7, sampling_ratio=2)
     head = TwoMLPHead(cfg.width * 7 * 7, cfg.box_head_dim)

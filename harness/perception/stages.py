@@ -4,7 +4,8 @@ Stage 1: a fresh model trained on a rendered stage-1 dataset directory,
 evaluated on its val and test splits, saved with its config and history.
 Stage 2: a stage-1 checkpoint fine-tuned on ``images`` (25, the paper's)
 augmented views of one site, rendered from ``base_views`` frames of the site
-as it is; then evaluated on ``eval_frames`` held-out renders of that site
+as it is, at a spread of altitudes (1-12 m in equal bins); then evaluated
+on ``eval_frames`` held-out renders of that site
 (other poses, the site's own illumination and textures).
 """
 
@@ -67,7 +68,7 @@ def run_stage1(data_dir: str | Path, out: str | Path, cfg: TrainConfig = STAGE1,
 def stage2_samples(site: str, images: int, base_views: int, seed: int, views: SiteViews = SiteViews(),
                    aug: AugmentSpec = AugmentSpec()) -> list:
     """``images`` augmented (gray, boxes) samples from ``base_views`` renders of ``site``."""
-    frames, _ = site_frames(site, base_views, seed, "stage2", views)
+    frames, _ = site_frames(site, base_views, seed, "stage2", views, stratify_alt=True)
     rng = Streams.from_seed(seed).rng(f"augment:{site}")
     samples = []
     for k in range(images):
@@ -88,7 +89,7 @@ def run_stage2(site: str, stage1: str | Path, out: str | Path, cfg: TrainConfig 
     meta = {"stage": "stage2", "site": site, "stage1": {"path": str(stage1), "train": meta1.get("train", {}),
                                                         "dataset_seed": meta1.get("dataset", {}).get("info", {}).get("seed")},
             "train": hist, "train_config": to_dict(cfg), "images": images, "base_views": base_views,
-            "render_augment_s": round(prep_s, 2), "augment": to_dict(AugmentSpec()),
+            "render_augment_s": round(prep_s, 2), "base_altitudes": "stratified 1-12 m", "augment": to_dict(AugmentSpec()),
             "parameters": parameter_count(model), **_provenance(command)}
     if eval_frames:
         frames, _ = site_frames(site, eval_frames, cfg.seed, "heldout")

@@ -51,7 +51,7 @@ def test_training_on_renders_lowers_the_loss():
     samples = [(clahe_gray(f.image), np.asarray(f.truth.bbox_clipped_xyxy, np.float32)[None]) for f in frames]
     model = new_model(ModelConfig(), 0)
     cfg = TrainConfig(max_epochs=10, min_epochs=10, target_loss=0.0, lr=2e-3, batch_size=4, warmup_iters=2,
-                      flips=False, threads=2)
+                      flips=False, threads=1)
     h = train(model, samples, cfg, progress=False)
     assert h["iterations"] == 10
     assert min(h["epoch_losses"][-3:]) < 0.7 * h["epoch_losses"][0]
@@ -100,3 +100,11 @@ def test_cli_missing_checkpoint_is_one_line_error(tmp_path, capsys):
     assert rc == 2 and len(err) == 1 and err[0].startswith("error: checkpoint") and "none.pt" in err[0]
     rc = main(["train", "stage2", "--site", "L9", "--quiet"])
     assert rc == 2 and "unknown site" in capsys.readouterr().err
+
+
+def test_bench_detector_json_is_one_object(capsys):
+    rc = main(["bench", "detector", "--json", "--frames", "4", "--no-baseline"])
+    out = capsys.readouterr().out.strip().splitlines()
+    assert rc == 0 and len(out) == 1
+    r = json.loads(out[0])
+    assert r["ms_per_frame"] > 0 and r["frames"] == 4 and r["threads"] == 1 and r["image"] == "640x480"
