@@ -52,6 +52,11 @@ def body_to_ned(v_fwd: float, v_right: float, yaw_rad: float) -> tuple[float, fl
     return c * v_fwd - s * v_right, s * v_fwd + c * v_right
 
 
+def _image_fill(s, camera) -> float:
+    """sqrt of the share of the image's area the pad's box covers (1: fills it)."""
+    return math.sqrt(max(0.0, s.w_px * s.h_px) / (camera.width_px * camera.height_px))
+
+
 def _clamp(x: float, lo: float, hi: float) -> float:
     return max(lo, min(hi, x))
 
@@ -70,6 +75,16 @@ class PaperController:
       setpoint the same way).
     - Final landing sequence: once aligned below ``final_alt_m`` (0.3 m), stop
       commanding and let the autopilot descend at ``land_speed_mps``.
+    - Our one addition: a large pad outgrows the camera's view well above
+      0.3 m (L3, 1.2 m long, fills a 60 deg image below about 1.4 m), where a
+      box no longer says where the pad's centre is and detectors degrade.
+      The final landing sequence therefore also starts when the aligned
+      pad's box fills ``commit_fill`` of the image (square root of the area
+      share, so a long pad counts by its area), or
+      when the detections stop below ``blind_commit_alt_m`` right after an
+      aligned step (the paper's 0.3 m rule cannot fire there; hovering blind
+      would only end in TARGET_LOST). Set commit_fill = 1 and
+      blind_commit_alt_m = 0 for the paper's rule alone.
     - Without a valid estimate (none yet, or older than ``hold_after_s``):
       hold position and altitude.
     """
@@ -92,6 +107,8 @@ class PaperController:
         align_tol_px: float = spec_field(40.0, lo=0.0, lo_open=True)
         align_tol_theta_rad: float = spec_field(0.15, lo=0.0, lo_open=True)
         final_alt_m: float = spec_field(0.3, lo=0.0)
+        blind_commit_alt_m: float = spec_field(1.5, lo=0.0, doc="land blind when detections stop below this, m")
+        commit_fill: float = spec_field(0.7, lo=0.0, lo_open=True, hi=1.0, doc="land once sqrt(box area / image area) reaches this")
         land_speed_mps: float = spec_field(0.25, lo=0.0, lo_open=True)
         hold_after_s: float = spec_field(0.5, lo=0.0)
 
@@ -122,7 +139,7 @@ class PaperController:
         if self.landing:
             return Setpoint(np.array([0.0, 0.0, o.land_speed_mps]), 0.0, land=True)
         if not estimate.valid or estimate.age_s > o.hold_after_s:
-            if h_m < o.final_alt_m and self.was_aligned:
+            if h_m < max(o.final_alt_m, o.blind_commit_alt_m) and self.was_aligned:
                 # a pad larger than the view near the ground: the last step was
                 # aligned, so the final landing sequence starts
                 self.landing = True
@@ -136,7 +153,8 @@ class PaperController:
         yaw_rate = self.pid_yaw(s.theta_rad)
         aligned = abs(ex) < o.align_tol_px and abs(ey) < o.align_tol_px and abs(s.theta_rad) < o.align_tol_theta_rad
         self.was_aligned = aligned
-        if aligned and h_m < o.final_alt_m:
+        fill = _image_fill(s, self.ctx.camera)
+        if aligned and (h_m < o.final_alt_m or fill >= o.commit_fill):
             self.landing = True
             return Setpoint(np.array([0.0, 0.0, o.land_speed_mps]), 0.0, land=True)
         z_e = o.k_alt_m_per_px * abs(s.w_px - s.h_px)
@@ -162,7 +180,9 @@ class ImprovedController:
       on theta.
     - Continuous descent inside a cone: descend at a speed that falls off with
       the horizontal error (fast high, slow near the ground), hold while the
-      error exceeds the cone; final landing below ``final_alt_m``.
+      error exceeds the cone; final landing below ``final_alt_m``, or blind
+      from below ``blind_commit_alt_m`` when the pad outgrows the view right
+      after a centred step (as in PaperController).
     """
 
     @dataclass(frozen=True)
@@ -180,6 +200,8 @@ class ImprovedController:
         final_alt_m: float = spec_field(0.3, lo=0.0)
         land_speed_mps: float = spec_field(0.3, lo=0.0, lo_open=True)
         land_tol_m: float = spec_field(0.05, lo=0.0, lo_open=True)
+        blind_commit_alt_m: float = spec_field(1.5, lo=0.0, doc="land blind when detections stop below this, m")
+        commit_fill: float = spec_field(0.7, lo=0.0, lo_open=True, hi=1.0, doc="land once sqrt(box area / image area) reaches this")
         hold_after_s: float = spec_field(0.5, lo=0.0)
 
     def __init__(self, options: "ImprovedController.Options | None" = None):
@@ -194,6 +216,7 @@ class ImprovedController:
         self.prev_err: np.ndarray | None = None
         self.yaw_pid = Pid(self.opt.kp_yaw, 0.05, 0.05, self.opt.max_yaw_rate_rps, ctx.control_dt_s)
         self.landing = False
+        self.was_centred = False
         self.hold_alt_m: float | None = None
 
     def pad_offset_ned_m(self, xc: float, yc: float, state: VehicleState, h_cam_m: float) -> np.ndarray:
@@ -210,6 +233,9 @@ class ImprovedController:
         if self.landing:
             return Setpoint(np.array([0.0, 0.0, o.land_speed_mps]), 0.0, land=True)
         if not estimate.valid or estimate.age_s > o.hold_after_s:
+            if h_m < o.blind_commit_alt_m and self.was_centred:
+                self.landing = True  # the pad outgrew the view right above it
+                return Setpoint(np.array([0.0, 0.0, o.land_speed_mps]), 0.0, land=True)
             self.prev_err = None
             self.hold_alt_m = h_m if self.hold_alt_m is None else self.hold_alt_m
             return Setpoint(np.array([0.0, 0.0, _clamp(0.8 * (h_m - self.hold_alt_m), -0.5, 0.5)]), 0.0)
@@ -232,7 +258,10 @@ class ImprovedController:
         yaw_rate = self.yaw_pid(s.theta_rad)
         e = float(np.hypot(*err))
         cone = max(o.cone_min_m, o.cone_m_per_m * h_m)
-        if h_m < o.final_alt_m and e < max(o.land_tol_m, cone) and abs(s.theta_rad) < 0.15:
+        self.was_centred = e < cone
+        fill = _image_fill(s, self.ctx.camera)
+        low = h_m < o.final_alt_m or fill >= o.commit_fill
+        if low and e < max(o.land_tol_m, cone) and abs(s.theta_rad) < 0.15:
             self.landing = True
             return Setpoint(np.array([0.0, 0.0, o.land_speed_mps]), 0.0, land=True)
         base = o.descent_high_mps if h_m > o.slow_alt_m else o.descent_low_mps
