@@ -54,12 +54,12 @@ def write_card(models_dir: Path) -> Path:
         "## Stage 2 (one checkpoint per site, models/stage2/<site>.pt)",
         "",
         "Fine-tuned from stage 1 on 25 augmented images (shift, rotation, zoom, brightness: the paper's list) made "
-        "from 5 renders of the site as it is; evaluated on 100 held-out renders of the same site (other poses, "
+        "from 5 renders of the site as it is (altitudes stratified over 1-12 m); evaluated on 100 held-out renders of the same site (other poses, "
         "altitudes 1-12 m). Accuracy and false detections are those of the oriented path (its box is the same as the "
         "plain path's). ms per frame: CLAHE + inference on one thread, shared machine.",
         "",
-        "| site | accuracy % | false det. | ms/frame | CPU % | epochs | final loss | train s | theta err oriented (deg, mean / p90) | theta err plain box (deg, mean / p90) | paper accuracy % / ms / epochs |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| site | accuracy % | false det. | ms/frame | CPU % | epochs | final loss | train s | s to loss 0.5 (epoch) | theta err oriented (deg, mean / p90) | theta err plain box (deg, mean / p90) | paper accuracy % / ms / epochs |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     cmds = []
     for p in sorted((models_dir / "stage2").glob("*.pt")):
@@ -71,6 +71,7 @@ def write_card(models_dir: Path) -> Path:
         lines.append(
             f"| {m['site']} | {_pct(o.get('accuracy'))} | {o.get('false_detections', '-')} | {pl.get('mean_ms', '-')} | "
             f"{pl.get('cpu_percent', '-')} | {h['epochs']} | {h['final_loss']:.3f} | {h['train_s']:.0f} | "
+            f"{h.get('seconds_to_target', '-')} ({h.get('first_epoch_at_target', '-')}) | "
             f"{o.get('theta_err_deg_mean', '-')} / {o.get('theta_err_deg_p90', '-')} | "
             f"{pl.get('theta_err_deg_mean', '-')} / {pl.get('theta_err_deg_p90', '-')} | {paper_s} |")
         cmds.append(f"- {m['site']}: `{m.get('command', '')}` (stop: {h['stop']}, target loss {h['target_loss']}, "

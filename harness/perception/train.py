@@ -101,6 +101,7 @@ def train(model: torch.nn.Module, samples: list, cfg: TrainConfig, desc: str = "
 
     sched = torch.optim.lr_scheduler.LambdaLR(opt, lr_at)
     losses: list[float] = []
+    epoch_end_s: list[float] = []
     parts_last: dict = {}
     stop = "max_epochs"
     it = 0
@@ -131,6 +132,7 @@ def train(model: torch.nn.Module, samples: list, cfg: TrainConfig, desc: str = "
                     bar.set_postfix(epoch=epoch + 1, loss=f"{acc / (k + 1):.3f}")
                 mean = acc / per_epoch
                 losses.append(mean)
+                epoch_end_s.append(round(time.perf_counter() - t0, 2))
                 parts_last = {name: v / per_epoch for name, v in parts.items()}
                 if epoch + 1 >= cfg.min_epochs and mean <= cfg.target_loss:
                     stop = "target_loss"
@@ -151,6 +153,8 @@ def train(model: torch.nn.Module, samples: list, cfg: TrainConfig, desc: str = "
         "target_loss": cfg.target_loss,
         "reached_target": bool(losses[-1] <= cfg.target_loss),
         "first_epoch_at_target": next((i + 1 for i, v in enumerate(losses) if v <= cfg.target_loss), None),
+        "seconds_to_target": next((epoch_end_s[i] for i, v in enumerate(losses) if v <= cfg.target_loss), None),
+        "epoch_end_s": epoch_end_s,
         "stop": stop,
         "train_s": round(time.perf_counter() - t0, 2),
         "images": n,
