@@ -14,7 +14,7 @@ Ends: LANDED (at rest on the skids after the autopilot's land detector fired),
 CRASHED (as the dynamics judge it), TARGET_LOST (no accepted detection for
 ``LOST_TIMEOUT_S`` in flight), TIMEOUT (spec.timeout_s of simulated time).
 Landing error is the horizontal distance of the vehicle's CG at rest from the
-pad centre (the world origin), m; heading error is the yaw relative to the
+pad centre (the world origin unless the site offsets its pad), m; heading error is the yaw relative to the
 pad, folded by 90 degrees like theta.
 """
 
@@ -150,7 +150,8 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
         sim_time_s=float(final.t_s), wall_time_s=time.perf_counter() - wall0,
     )
     if touchdown is not None:
-        n, e = float(final.pos_ned_m[0]), float(final.pos_ned_m[1])
+        n = float(final.pos_ned_m[0] - scene.pad_center_ned_m[0])
+        e = float(final.pos_ned_m[1] - scene.pad_center_ned_m[1])
         metrics.update(
             landing_error_m=math.hypot(n, e), landing_error_north_m=n, landing_error_east_m=e,
             heading_error_rad=abs(fold_quarter(final.yaw_rad - scene.pad_yaw_rad)),
