@@ -63,12 +63,15 @@ def test_aruco_finds_the_rendered_marker_and_stretches_it_to_the_pad():
     rng = np.random.default_rng(1)
     det = ArucoDetector()
     det.reset(_ctx(scene, r))
-    found = 0
-    for _ in range(5):
+    found = shown = 0
+    for _ in range(30):
+        if shown == 10:
+            break
         st = sample_pose(rng, r.camera, scene.pad_center_ned_m, 2.0, 5.0, 3.0)
-        f = r.render(scene, st)
-        if f.truth.in_frame_fraction < 1.0:
+        if scene.truth(r.camera, st).in_frame_fraction < 1.0:
             continue
+        shown += 1
+        f = r.render(scene, st)
         d = det.detect(f)
         if d is None:
             continue
@@ -77,7 +80,7 @@ def test_aruco_finds_the_rendered_marker_and_stretches_it_to_the_pad():
         # corners match the pad's corners up to the corner order
         dist = np.linalg.norm(d.corners_px[:, None] - f.truth.corners_px[None], axis=2)
         assert dist.min(axis=1).max() < 0.06 * np.ptp(f.truth.corners_px[:, 0]) + 2.0
-    assert found >= 3
+    assert shown == 10 and found >= 7  # ArUco misses some oblique views
 
 
 def test_gps_without_error_matches_the_scene_truth():
