@@ -42,7 +42,7 @@ def write_card(models_dir: Path) -> Path:
         "half on another ground, 30 % with another pad kind, pad scale 0.6-1.5, 5 % negatives.",
         "- Commands: `harness dataset --out data/stage1` then `" + m1.get("command", "") + "`",
         f"- Training: {h1['epochs']} epochs ({h1['iterations']} iterations) in {h1['train_s']:.0f} s on "
-        f"{m1['train_config']['threads']} threads of a shared 2-core machine; stop: {h1['stop']}; "
+        f"{m1['train_config']['threads']} thread(s) of a shared 2-core machine; stop: {h1['stop']}; "
         f"epoch losses {h1['epoch_losses']}. The loss fell to the paper's target of about 1 at epoch "
         f"{h1['first_epoch_at_target']}; training continued to at least {m1['train_config']['min_epochs']} epochs "
         "because a loss of 1 is reached long before the boxes are accurate.",
@@ -82,7 +82,14 @@ def write_card(models_dir: Path) -> Path:
               "- Stage-1 renders include every site in scenes/ (other textures, poses, lights), as the paper's "
               "stage-1 set includes pads like its targets; held-out stage-2 renders are never trained on.",
               "- The `distractor` site has an identical look-alike pad: a detector of pad appearance cannot tell "
-              "the two apart, so its false detections there are expected.", ""]
+              "the two apart, so its false detections there are expected.",
+              "- L4 falls short of 95 %: the detector prefers the site's brown tarp and grey box (look-alikes of the "
+              "cardboard-box pad in grayscale) over the pad itself. Neither 12 base views nor 100 epochs fixed it "
+              "(49 % and 47 %); stage-1 data with such objects as labelled negatives is the likely fix.",
+              "- Oriented corners on L5 (dark helipad on asphalt) are poor (mean theta error about 15 deg): "
+              "the Otsu segmentation merges the dark pad with dark road texture.",
+              "- ms/frame in the table was measured while other jobs shared the 2 cores; "
+              "`harness bench detector` gives the clean figure.", ""]
     out = models_dir / "MODEL_CARD.md"
     out.write_text("\n".join(lines))
     return out
