@@ -28,10 +28,11 @@ def _png(fig) -> bytes:
 
 
 def pad_outline_en_m(site: str, scale: float = 1.0) -> np.ndarray | None:
-    """(5, 2) closed outline of a site's pad as (east, north), m; None if the site is unknown.
+    """(5, 2) closed outline of a site's pad as (east, north), m, about the pad's
+    centre (landing errors are relative to it); None if the site is unknown.
 
     The pad's length lies along its own north axis, turned by yaw_deg clockwise
-    from north, and centred at (pad.north_m, pad.east_m)."""
+    from north."""
     from harness.camera.scene import load_site
     from harness.errors import HarnessError
 
@@ -43,7 +44,7 @@ def pad_outline_en_m(site: str, scale: float = 1.0) -> np.ndarray | None:
     n = np.array([hl, hl, -hl, -hl, hl])
     e = np.array([-hw, hw, hw, -hw, -hw])
     c, s_ = math.cos(math.radians(pad.yaw_deg)), math.sin(math.radians(pad.yaw_deg))
-    return np.column_stack([pad.east_m + n * s_ + e * c, pad.north_m + n * c - e * s_])
+    return np.column_stack([n * s_ + e * c, n * c - e * s_])
 
 
 def _stack(df: pd.DataFrame) -> pd.Series:

@@ -176,9 +176,9 @@ def test_pad_outline_follows_site_yaw():
 
     pad = load_site("L1").pad  # 1.8 m x 0.5 m, yaw 20 deg
     o = pad_outline_en_m("L1")
-    # the first corner is front-left: north = hl cos - (-hw) sin ... check by inverse rotation
+    # turned back by the pad's yaw, every corner sits at (+-L/2, +-W/2) about the pad centre
     yaw = math.radians(pad.yaw_deg)
-    n_local = (o[:, 1] - pad.north_m) * math.cos(yaw) + (o[:, 0] - pad.east_m) * math.sin(yaw)
-    e_local = -(o[:, 1] - pad.north_m) * math.sin(yaw) + (o[:, 0] - pad.east_m) * math.cos(yaw)
+    n_local = o[:, 1] * math.cos(yaw) + o[:, 0] * math.sin(yaw)
+    e_local = -o[:, 1] * math.sin(yaw) + o[:, 0] * math.cos(yaw)
     assert np.allclose(np.abs(n_local), pad.length_m / 2) and np.allclose(np.abs(e_local), pad.width_m / 2)
     assert pad_outline_en_m("no_such_site") is None
