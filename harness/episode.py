@@ -53,20 +53,29 @@ def _nan_states():
     return [math.nan] * 5
 
 
+def episode_scene(spec: EpisodeSpec, streams: Streams | None = None):
+    """(SiteSpec, Scene) of an episode: the site as it always is (textures and
+    clutter from the site's own fixed stream, as its detector saw it when
+    fine-tuned) with the episode's conditions (illumination, pad scale, an
+    occluder placed from the episode's "occluder" stream)."""
+    from harness.camera.scene import build_scene, load_site
+
+    streams = streams or Streams(episode_seed(spec.root_seed, spec.index))
+    site = load_site(spec.site)
+    scene = build_scene(site, illumination=spec.illumination, occlusion=spec.occlusion,
+                        pad_scale=spec.pad_scale, rng=None, episode_rng=streams.rng("occluder"))
+    return site, scene
+
+
 def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOutput:
     """Fly one episode. Raises on internal failure (the campaign stores it as ERROR)."""
     from harness.camera.renderer import default_camera, get_renderer
-    from harness.camera.scene import build_scene, load_site
     from harness.dynamics.flight import Flight
     from harness.perception.metrics import DetectionStats
 
     wall0 = time.perf_counter()
     streams = Streams(episode_seed(spec.root_seed, spec.index))
-    site = load_site(spec.site)
-    scene = build_scene(
-        site, illumination=spec.illumination, occlusion=spec.occlusion,
-        pad_scale=spec.pad_scale, rng=streams.rng("texture"),
-    )
+    site, scene = episode_scene(spec, streams)
     illumination = spec.illumination if spec.illumination is not None else site.illumination
     detector = plugins.build("detector", spec.detector, spec.detector_options, path="detector")
     estimator = plugins.build("estimator", spec.estimator, spec.estimator_options, path="estimator")

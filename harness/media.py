@@ -62,10 +62,9 @@ def trajectory_plot(telemetry, row: dict, path: Path) -> Path:
     ax.plot(telemetry["pos_e_m"], telemetry["pos_n_m"], lw=1.2, label="track")
     ax.plot(telemetry["pos_e_m"].iloc[-1], telemetry["pos_n_m"].iloc[-1], "rx", ms=9, label="end")
     try:
-        from harness.camera.scene import build_scene, load_site
+        from harness.episode import episode_scene
 
-        spec = EpisodeSpec.from_json(row["spec_json"])
-        scene = build_scene(load_site(spec.site), pad_scale=spec.pad_scale, rng=np.random.default_rng(0))
+        _, scene = episode_scene(EpisodeSpec.from_json(row["spec_json"]))
         c = np.asarray(scene.pad_corners_ned_m)
         ax.fill(c[:, 1], c[:, 0], fc="0.85", ec="k", lw=1, label="pad")
     except Exception as e:  # the plot still shows the track without the outline

@@ -24,6 +24,12 @@ Call ``apply(backend)`` before importing pyrender (the renderer does). It:
    (here a 300 m ground), so one texel is tens of centimetres and the depth
    bias metres, and a box's shadow disappears.
 
+6. Keeps triton out of the process (``block_triton``). triton ships its own
+   LLVM, which clashes with the one Mesa's llvmpipe has loaded: importing
+   torch/torchvision after an OSMesa context exists segfaults inside
+   triton's import (seen with torch 2.14.1 + Mesa 22.3). The harness never
+   uses triton (no torch.compile, CPU inference); torch treats it as absent.
+
 tests/camera/test_camera_gl.py fails if any workaround stops working.
 """
 
@@ -158,6 +164,13 @@ def install_tight_shadows(pyrender_renderer, focus: ShadowFocus) -> None:
     pyrender_renderer._get_light_cam_matrices = light_cam_matrices
 
 
+def block_triton() -> None:
+    """Make ``import triton`` fail cleanly unless it is already imported."""
+    import sys
+
+    sys.modules.setdefault("triton", None)
+
+
 def apply(backend: str = "osmesa") -> str:
     """Apply every workaround (idempotent); returns the backend in effect."""
     global _applied
@@ -168,6 +181,7 @@ def apply(backend: str = "osmesa") -> str:
                 "(one renderer per process)"
             )
         return _applied
+    block_triton()
     select_platform(backend)
     check_pyopengl()
     patch_numpy()

@@ -406,6 +406,7 @@ def build_scene(
     occlusion: float = 0.0,
     pad_scale: float = 1.0,
     rng: np.random.Generator | None = None,
+    episode_rng: np.random.Generator | None = None,
 ) -> Scene:
     """Build a site's scene (numpy/OpenCV only, no OpenGL).
 
@@ -414,6 +415,11 @@ def build_scene(
     ``rng``). pad_scale: multiplies the pad's length and width. rng: the
     scene's random stream (textures, clutter, occluder placement); None uses a
     fixed stream derived from the site name, so a scene is always reproducible.
+    episode_rng: where given, the added occluder's placement comes from it
+    instead of ``rng``. Episodes pass ``rng=None`` and their own stream here:
+    a site is one physical place (its textures and clutter are the same in
+    every episode and in the images its detector was fine-tuned on), while
+    the occluder is part of the episode's conditions.
     """
     if not isinstance(site, SiteSpec):
         raise HarnessError(f"build_scene needs a SiteSpec (use load_site), got {type(site).__name__}")
@@ -426,10 +432,16 @@ def build_scene(
         raise ConfigError(site.name or "<site>", "pad_scale", f"must be > 0, got {pad_scale!r}")
     if rng is None:
         rng = np.random.default_rng(zlib.crc32(site.name.encode()))
-    try:  # identity of the stream's starting point, for Scene.key
-        key_seed = int(rng.bit_generator.state["state"]["state"])
-    except (KeyError, TypeError, ValueError):
-        key_seed = 0
+    def _state(g) -> int:  # identity of a stream's starting point, for Scene.key
+        try:
+            return int(g.bit_generator.state["state"]["state"])
+        except (KeyError, TypeError, ValueError, AttributeError):
+            return 0
+
+    key_seed = _state(rng)
+    occ_rng = rng if episode_rng is None else episode_rng
+    if episode_rng is not None:
+        key_seed = f"{key_seed}/{_state(episode_rng)}"
     pad = site.pad
     L, W = pad.length_m * pad_scale, pad.width_m * pad_scale
     yaw = math.radians(pad.yaw_deg)
@@ -463,8 +475,8 @@ def build_scene(
     occ_tops: list[np.ndarray] = []
     occ_specs = list(site.occluders)
     if occlusion > 0.0:
-        x, y, ln, wd = _occluder_for(occlusion, L, W, rng)
-        kind = OCCLUDER_KINDS[int(rng.integers(len(OCCLUDER_KINDS)))]
+        x, y, ln, wd = _occluder_for(occlusion, L, W, occ_rng)
+        kind = OCCLUDER_KINDS[int(occ_rng.integers(len(OCCLUDER_KINDS)))]
         occ_specs.append(OccluderSpec(kind=kind, x_m=x, y_m=y, length_m=ln, width_m=wd))
     for i, o in enumerate(occ_specs):
         c_ne = centre + _rot2(yaw) @ np.array([o.x_m, o.y_m]) * (pad_scale if i < len(site.occluders) else 1.0)

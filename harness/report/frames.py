@@ -42,11 +42,10 @@ def frame_strip(spec: EpisodeSpec, telemetry: pd.DataFrame, n_frames: int = 4, w
         return None
     os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
     from harness.camera.renderer import get_renderer
-    from harness.camera.scene import build_scene, load_site
+    from harness.episode import episode_scene
 
     streams = Streams(episode_seed(spec.root_seed, spec.index))
-    scene = build_scene(load_site(spec.site), illumination=spec.illumination, occlusion=spec.occlusion,
-                        pad_scale=spec.pad_scale, rng=streams.rng("texture"))
+    _, scene = episode_scene(spec, streams)
     renderer = get_renderer(backend=spec.gl)
     picks = np.unique(np.linspace(0, len(telemetry) - 1, n_frames).round().astype(int))
     tiles = []

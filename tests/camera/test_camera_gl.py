@@ -106,3 +106,26 @@ def test_bench_render_json_has_ms_per_frame():
 
     out = run_bench(frames=5, warmup=1, backends=("osmesa",), baseline=False)
     assert out["ms_per_frame"] > 0 and json.loads(json.dumps(out))["configs"][0]["programs_compiled"] >= 1
+
+
+def test_torch_imports_after_an_osmesa_render():
+    """Without gl_compat.block_triton, importing torchvision after a render segfaults."""
+    import subprocess
+    import sys
+
+    code = (
+        "import numpy as np\n"
+        "from harness.camera.renderer import get_renderer\n"
+        "from harness.camera.scene import build_scene, load_site\n"
+        "from harness.types import VehicleState\n"
+        "r = get_renderer(backend='osmesa')\n"
+        "z = np.zeros(3)\n"
+        "r.render(build_scene(load_site('L3')), VehicleState(0.0, np.array([0, 0, -5.0]), z, z, z))\n"
+        "import torchvision\n"
+        "from harness.perception.frcnn import FrcnnDetector\n"
+        "print('ok')\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                         env={**__import__("os").environ, "PYOPENGL_PLATFORM": "osmesa"})
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip().endswith("ok")
