@@ -53,8 +53,10 @@ def body_to_ned(v_fwd: float, v_right: float, yaw_rad: float) -> tuple[float, fl
 
 
 def _image_fill(s, camera) -> float:
-    """sqrt of the share of the image's area the pad's box covers (1: fills it)."""
-    return math.sqrt(max(0.0, s.w_px * s.h_px) / (camera.width_px * camera.height_px))
+    """The pad box's longer side over the image's shorter side (1: the box
+    spans the image). W and H follow the pad's edges, not the image axes
+    (theta is folded), hence the conservative pairing."""
+    return max(s.w_px, s.h_px) / min(camera.width_px, camera.height_px)
 
 
 def _clamp(x: float, lo: float, hi: float) -> float:
@@ -79,8 +81,8 @@ class PaperController:
       0.3 m (L3, 1.2 m long, fills a 60 deg image below about 1.4 m), where a
       box no longer says where the pad's centre is and detectors degrade.
       The final landing sequence therefore also starts when the aligned
-      pad's box fills ``commit_fill`` of the image (square root of the area
-      share, so a long pad counts by its area), or
+      pad's box spans ``commit_fill`` of the image's width or height (beyond
+      that the image edges soon clip the box along that direction), or
       when the detections stop below ``blind_commit_alt_m`` right after an
       aligned step (the paper's 0.3 m rule cannot fire there; hovering blind
       would only end in TARGET_LOST). Set commit_fill = 1 and
@@ -108,7 +110,7 @@ class PaperController:
         align_tol_theta_rad: float = spec_field(0.15, lo=0.0, lo_open=True)
         final_alt_m: float = spec_field(0.3, lo=0.0)
         blind_commit_alt_m: float = spec_field(1.5, lo=0.0, doc="land blind when detections stop below this, m")
-        commit_fill: float = spec_field(0.7, lo=0.0, lo_open=True, hi=1.0, doc="land once sqrt(box area / image area) reaches this")
+        commit_fill: float = spec_field(0.6, lo=0.0, lo_open=True, hi=1.0, doc="land once the box spans this share of the image")
         land_speed_mps: float = spec_field(0.25, lo=0.0, lo_open=True)
         hold_after_s: float = spec_field(0.5, lo=0.0)
 
@@ -201,7 +203,7 @@ class ImprovedController:
         land_speed_mps: float = spec_field(0.3, lo=0.0, lo_open=True)
         land_tol_m: float = spec_field(0.05, lo=0.0, lo_open=True)
         blind_commit_alt_m: float = spec_field(1.5, lo=0.0, doc="land blind when detections stop below this, m")
-        commit_fill: float = spec_field(0.7, lo=0.0, lo_open=True, hi=1.0, doc="land once sqrt(box area / image area) reaches this")
+        commit_fill: float = spec_field(0.6, lo=0.0, lo_open=True, hi=1.0, doc="land once the box spans this share of the image")
         hold_after_s: float = spec_field(0.5, lo=0.0)
 
     def __init__(self, options: "ImprovedController.Options | None" = None):
