@@ -257,6 +257,9 @@ class ArucoDetector:
         dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, self.options.dictionary))
         params = cv2.aruco.DetectorParameters()
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+        # a marker seen from low altitude runs up to the image edge: keep candidates
+        # whose corners touch it (the default drops those within 3 px)
+        params.minDistanceToBorder = 0
         self._detector = cv2.aruco.ArucoDetector(dictionary, params)
         self._stretch: tuple[float, float] | None = None
 
