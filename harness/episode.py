@@ -15,7 +15,8 @@ CRASHED (as the dynamics judge it), TARGET_LOST (no accepted detection for
 ``LOST_TIMEOUT_S`` in flight), TIMEOUT (spec.timeout_s of simulated time).
 Landing error is the horizontal distance of the vehicle's CG at rest from the
 pad centre (the world origin unless the site offsets its pad), m; heading error is the yaw relative to the
-pad, folded by 90 degrees like theta.
+pad, folded by 90 degrees like theta; on_pad says whether the CG at rest is
+over the pad's footprint (a GPS landing 2 m off is LANDED but not on the pad).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 import pandas as pd
 
@@ -151,7 +153,8 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
     row = spec_columns(spec, illumination)
     metrics = dict(
         outcome=outcome.value, reason=reason,
-        landing_error_m=None, landing_error_north_m=None, landing_error_east_m=None, heading_error_rad=None,
+        landing_error_m=None, landing_error_north_m=None, landing_error_east_m=None, on_pad=None,
+        heading_error_rad=None,
         touchdown_speed_mps=None, mean_descent_speed_mps=None, landing_time_s=None,
         detection_accuracy=stats.accuracy, false_detections=int(stats.false_detections),
         frames=int(stats.frames), frames_visible=int(stats.frames_visible),
@@ -163,6 +166,7 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
         e = float(final.pos_ned_m[1] - scene.pad_center_ned_m[1])
         metrics.update(
             landing_error_m=math.hypot(n, e), landing_error_north_m=n, landing_error_east_m=e,
+            on_pad=_over_pad(final.pos_ned_m, scene.pad_corners_ned_m),
             heading_error_rad=abs(fold_quarter(final.yaw_rad - scene.pad_yaw_rad)),
             touchdown_speed_mps=float(touchdown.vel_ned_mps[2]),
             landing_time_s=float(touchdown.t_s),
@@ -171,6 +175,12 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
     row.update(metrics)
     row.update(provenance_columns(spec))
     return EpisodeOutput(row, telemetry, frames)
+
+
+def _over_pad(pos_ned_m, pad_corners_ned_m) -> bool:
+    """Whether the CG at rest lies over the pad's footprint (north/east polygon)."""
+    poly = np.ascontiguousarray(np.asarray(pad_corners_ned_m, np.float32)[:, :2]).reshape(-1, 1, 2)
+    return bool(cv2.pointPolygonTest(poly, (float(pos_ned_m[0]), float(pos_ned_m[1])), False) >= 0)
 
 
 def _telemetry_row(state, truth, det, est, sp, ms: float) -> dict:

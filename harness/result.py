@@ -24,7 +24,7 @@ SPEC_COLUMNS = (
 )
 METRIC_COLUMNS = (
     "outcome", "reason",
-    "landing_error_m", "landing_error_north_m", "landing_error_east_m", "heading_error_rad",
+    "landing_error_m", "landing_error_north_m", "landing_error_east_m", "on_pad", "heading_error_rad",
     "touchdown_speed_mps", "mean_descent_speed_mps", "landing_time_s",
     "detection_accuracy", "false_detections", "frames", "frames_visible",
     "mean_frame_ms", "cpu_percent", "sim_time_s", "wall_time_s",

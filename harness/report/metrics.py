@@ -78,6 +78,8 @@ def summarize(df: pd.DataFrame) -> dict:
         "success_rate": k / n if n else math.nan,
         "success_lo95": lo,
         "success_hi95": hi,
+        "on_pad_rate": (int(landed["on_pad"].fillna(False).astype(bool).sum()) / n if n else math.nan)
+        if "on_pad" in landed else math.nan,
         "landing_error_mean_m": float(err.mean()) if len(err) else math.nan,
         "landing_error_std_m": _std(err),
         "landing_error_median_m": float(np.median(err)) if len(err) else math.nan,

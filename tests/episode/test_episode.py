@@ -26,7 +26,7 @@ def test_oracle_lands_on_l3_and_telemetry_has_truth_and_estimates():
     out = run_episode(EpisodeSpec(site="L3", detector="oracle", root_seed=1, start=StartSpec(alt_m=10.0, north_m=1.0, east_m=1.0, yaw_deg=20)))
     r = out.row
     assert r["outcome"] == "LANDED", r["reason"]
-    assert r["landing_error_m"] < 0.15
+    assert r["landing_error_m"] < 0.15 and r["on_pad"] is True
     assert 0 < r["touchdown_speed_mps"] < 0.6
     assert r["landing_time_s"] < 60
     t = out.telemetry
