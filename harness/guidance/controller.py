@@ -104,7 +104,7 @@ class PaperController:
         k_alt_m_per_px: float = spec_field(1e-4, lo=0.0, doc="K of Z_e = K |W - H|, m/px")
         z_step_m: float = spec_field(0.5, lo=0.0, lo_open=True, doc="Z_f, m")
         z_reached_m: float = spec_field(0.15, lo=0.0, lo_open=True, doc="a step counts as reached within this, m")
-        kz_per_s: float = spec_field(0.8, lo=0.0, lo_open=True, doc="vertical speed per metre of altitude error, 1/s")
+        kz_per_s: float = spec_field(1.0, lo=0.0, lo_open=True, doc="vertical speed per metre of altitude error, 1/s")
         max_descent_mps: float = spec_field(0.5, lo=0.0, lo_open=True)
         align_tol_px: float = spec_field(40.0, lo=0.0, lo_open=True)
         align_tol_theta_rad: float = spec_field(0.15, lo=0.0, lo_open=True)
