@@ -70,3 +70,18 @@ def test_run_cli_json_and_one_line_errors(tmp_path):
                          capture_output=True, text=True)
     assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1
     assert "nope.mod:Cls" in out.stderr
+
+
+@pytest.mark.slow
+def test_oracle_l3_calm_mean_error_over_20_seeds():
+    """Issue 6: oracle detector, calm air, L3: mean landing error <= 0.10 m over 20 seeds."""
+    errs = []
+    for seed in range(20):
+        rng = np.random.default_rng(seed)
+        start = StartSpec(alt_m=float(rng.uniform(8, 12)), north_m=float(rng.uniform(-1.5, 1.5)),
+                          east_m=float(rng.uniform(-1.5, 1.5)), yaw_deg=float(rng.uniform(-40, 40)))
+        r = run_episode(EpisodeSpec(site="L3", detector="oracle", root_seed=seed, start=start)).row
+        assert r["outcome"] == "LANDED", (seed, r["reason"])
+        errs.append(r["landing_error_m"])
+    print(f"oracle L3 calm, 20 seeds: mean {np.mean(errs):.4f} m, max {np.max(errs):.4f} m")
+    assert np.mean(errs) <= 0.10
