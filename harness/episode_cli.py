@@ -154,8 +154,8 @@ def bench_episode_cmd(site, seed, as_json):
     res = {}
     for name, det in (("oracle", "oracle"), ("full", "frcnn")):
         spec = EpisodeSpec(site=site, detector=det, root_seed=seed)
-        if det == "frcnn":  # warm the per-process model and renderer caches outside the timing
-            run_episode(spec.replace(timeout_s=1.0))
+        # warm the per-process caches (imports, model, renderer) outside the timing
+        run_episode(spec.replace(timeout_s=1.0))
         row = run_episode(spec).row
         res[f"{name}_real_time_factor"] = row["sim_time_s"] / row["wall_time_s"]
         res[f"{name}_sim_time_s"] = row["sim_time_s"]
