@@ -25,7 +25,10 @@ def test_paper_sites_match_table_i():
         s = load_site(name)
         assert (s.illumination, s.ground, s.pad.length_m, s.pad.width_m) == (illum, ground, L, W), name
     l4 = build_scene(load_site("L4"), rng=np.random.default_rng(0))
-    assert len(l4.meshes) > 10  # other objects in view
+    # the paper's "multiple visually different objects" in view: none a look-alike pad
+    l4_site = load_site("L4")
+    assert len(l4_site.distractors) >= 3 and all(d.kind != "lookalike" for d in l4_site.distractors)
+    assert len(l4.meshes) >= 2 + 2 * len(l4_site.distractors)
 
 
 def test_every_site_builds_and_kinds_are_covered():
