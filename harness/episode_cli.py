@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 
 import click
@@ -150,7 +149,6 @@ def bench_episode_cmd(site, seed, as_json):
     from harness.episode import run_episode
 
     torch.set_num_threads(1)
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
     res = {}
     for name, det in (("oracle", "oracle"), ("full", "frcnn")):
         spec = EpisodeSpec(site=site, detector=det, root_seed=seed)
