@@ -137,7 +137,7 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
                 reason = status.reason
                 break
             if settle_until is None:
-                if t - last_seen_t > LOST_TIMEOUT_S:
+                if t - last_seen_t > LOST_TIMEOUT_S and not sp.land:  # a committed landing needs no target
                     outcome, reason = Outcome.TARGET_LOST, f"no accepted detection for {LOST_TIMEOUT_S:.0f} s"
                     break
                 if t >= spec.timeout_s:
