@@ -83,9 +83,10 @@ def write_card(models_dir: Path) -> Path:
               "stage-1 set includes pads like its targets; held-out stage-2 renders are never trained on.",
               "- The `distractor` site has an identical look-alike pad: a detector of pad appearance cannot tell "
               "the two apart, so its false detections there are expected.",
-              "- L4 falls short of 95 %: the detector prefers the site's brown tarp and grey box (look-alikes of the "
-              "cardboard-box pad in grayscale) over the pad itself. Neither 12 base views nor 100 epochs fixed it "
-              "(49 % and 47 %); stage-1 data with such objects as labelled negatives is the likely fix.",
+              "- L4 falls short of 95 %: the 0.5 m cardboard box on grass has little grayscale contrast and is "
+              "23-35 px wide from 8-12 m, where most misses are. Replacing L4's brown look-alike clutter with the "
+              "paper's visually different objects raised it from 45 % to 81 %; a stronger stage 1 (more data, "
+              "such objects as labelled negatives; its val accuracy is 59.5 %) is the likely next step.",
               "- Oriented corners on L5 (dark helipad on asphalt) are poor (mean theta error about 15 deg): "
               "the Otsu segmentation merges the dark pad with dark road texture.",
               "- ms/frame in the table was measured while other jobs shared the 2 cores; "
