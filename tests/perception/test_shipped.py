@@ -58,8 +58,8 @@ def test_site_checkpoint_is_the_default_and_theta_is_real():
 
 L4_SHORT = pytest.mark.xfail(
     strict=True,
-    reason="known shortfall: on L4 the detector prefers the site's brown tarp and grey box over the cardboard-box "
-    "pad (45 % held-out); strict, so this turns red the day L4 reaches 95 %",
+    reason="known shortfall (issue 5): the 0.5 m cardboard box on grass is hard to see in grayscale from 8-12 m "
+    "(81 % held-out); strict, so this turns red the day L4 reaches 95 %",
 )
 
 
