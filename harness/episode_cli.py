@@ -118,11 +118,6 @@ def run_cmd(site_or_spec, detector, controller, seed, out_dir, video, from_dir, 
         if stored is not None:
             raise HarnessError("a replay runs the stored spec as it was: drop --detector/--controller/--seed")
         spec = spec.replace(**changes)
-    from harness import plugins
-
-    for role in ("detector", "estimator", "controller"):  # fail fast on a bad plug-in name
-        cls = plugins.resolve_class(role, getattr(spec, role), path=role)
-        plugins.validate_options(cls, getattr(spec, f"{role}_options"), path=f"{role}_options")
     out = run_episode(spec, record_frames=bool(video))
     _print_row(out.row, as_json)
     if out_dir:
