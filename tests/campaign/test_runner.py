@@ -125,15 +125,21 @@ def _resume_and_check(out: str, n: int = 20):
     assert len(pd.read_parquet(Path(out) / "episodes.parquet")) == n
 
 
-def test_ctrl_c_then_resume(tmp_path):
-    out = str(tmp_path / "run")
+def _start_run_and_wait(out: str, n_done: int):
+    """Start the slow test campaign in a subprocess; return once n_done rows are stored."""
     env = dict(os.environ, HARNESS_TEST_SLEEP_S="0.4")
     proc = subprocess.Popen([sys.executable, "-c", KILL_SCRIPT.format(here=str(HERE), out=out, resume=False)],
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     store = RunStore(out)
     deadline = time.time() + 60
-    while len(store.done_ids()) < 3 and time.time() < deadline:
+    while len(store.done_ids()) < n_done and time.time() < deadline:
         time.sleep(0.05)
+    return proc, store
+
+
+def test_ctrl_c_then_resume(tmp_path):
+    out = str(tmp_path / "run")
+    proc, store = _start_run_and_wait(out, 3)
     proc.send_signal(signal.SIGINT)
     proc.communicate(timeout=60)
     assert proc.returncode != 0
@@ -143,13 +149,7 @@ def test_ctrl_c_then_resume(tmp_path):
 
 def test_sigkill_worker_then_resume(tmp_path):
     out = str(tmp_path / "run")
-    env = dict(os.environ, HARNESS_TEST_SLEEP_S="0.4")
-    proc = subprocess.Popen([sys.executable, "-c", KILL_SCRIPT.format(here=str(HERE), out=out, resume=False)],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    store = RunStore(out)
-    deadline = time.time() + 60
-    while len(store.done_ids()) < 4 and time.time() < deadline:
-        time.sleep(0.05)
+    proc, store = _start_run_and_wait(out, 4)
     workers = [c for c in psutil.Process(proc.pid).children(recursive=True) if "spawn_main" in " ".join(c.cmdline())]
     assert workers, "no pool worker found"
     os.kill(workers[0].pid, signal.SIGKILL)
