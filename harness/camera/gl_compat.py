@@ -24,7 +24,15 @@ Call ``apply(backend)`` before importing pyrender (the renderer does). It:
    (here a 300 m ground), so one texel is tens of centimetres and the depth
    bias metres, and a box's shadow disappears.
 
-6. Keeps triton out of the process (``block_triton``). triton ships its own
+6. Draws meshes in a fixed order (``install_draw_order``). pyrender sorts
+   opaque meshes by the distance of their node's origin to the camera; our
+   meshes all sit at the identity pose (vertices in world coordinates), so
+   every key ties and the order falls back to ``Scene.mesh_nodes``, a set
+   ordered by object ids, which differ from process to process. Where two
+   surfaces tie in depth (an edge pixel), draw order picks the colour, so
+   the same frame rendered in two processes differed in a few pixels.
+
+7. Keeps triton out of the process (``block_triton``). triton ships its own
    LLVM, which clashes with the one Mesa's llvmpipe has loaded: importing
    torch/torchvision after an OSMesa context exists segfaults inside
    triton's import (seen with torch 2.14.1 + Mesa 22.3). The harness never
@@ -162,6 +170,22 @@ def install_tight_shadows(pyrender_renderer, focus: ShadowFocus) -> None:
         return np.linalg.inv(pose), cam.get_projection_matrix()
 
     pyrender_renderer._get_light_cam_matrices = light_cam_matrices
+
+
+def install_draw_order(pyrender_renderer) -> None:
+    """Sort meshes as pyrender does (opaque first, far to near) with ties
+    broken by ``node.harness_order`` (the order the scene added them in)."""
+
+    def sorted_mesh_nodes(scene):
+        cam_loc = scene.get_pose(scene.main_camera_node)[:3, 3]
+
+        def key(n):
+            return (bool(n.mesh.is_transparent), -float(np.linalg.norm(scene.get_pose(n)[:3, 3] - cam_loc)),
+                    getattr(n, "harness_order", 0))
+
+        return sorted(scene.mesh_nodes, key=key)
+
+    pyrender_renderer._sorted_mesh_nodes = sorted_mesh_nodes
 
 
 def block_triton() -> None:

@@ -102,6 +102,7 @@ class Renderer:
         self._osr._renderer._program_cache = self.program_cache
         self._shadow_focus = gl_compat.ShadowFocus()
         gl_compat.install_tight_shadows(self._osr._renderer, self._shadow_focus)
+        gl_compat.install_draw_order(self._osr._renderer)
         K = self.camera.K
         self._pcam = pyrender.IntrinsicsCamera(K[0, 0], K[1, 1], K[0, 2] + 0.5, K[1, 2] + 0.5,
                                                znear=ZNEAR_M, zfar=ZFAR_M)
@@ -129,10 +130,11 @@ class Renderer:
         pr = self._pr
         ps = pr.Scene(ambient_light=scene.light.ambient_rgb, bg_color=(0.0, 0.0, 0.0, 0.0))
         self._pad_nodes = []
-        for m in scene.meshes:
+        for i, m in enumerate(scene.meshes):
             prim = pr.Primitive(positions=m.positions_m, normals=m.normals, texcoord_0=m.uv,
                                 indices=m.faces, material=self._material(m, 1.0 if m.is_pad else 0.0))
             node = ps.add(pr.Mesh([prim]), name=m.name)
+            node.harness_order = i  # a fixed draw order (gl_compat.install_draw_order)
             if m.is_pad:
                 self._pad_nodes.append(node)
         sun = pr.DirectionalLight(color=np.ones(3), intensity=float(scene.light.sun_intensity))

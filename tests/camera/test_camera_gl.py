@@ -74,11 +74,15 @@ def test_memory_bounded_over_1000_frames(renderer):
 
 
 def test_two_spawn_workers_match_a_serial_run():
+    # L4's box and distractors have many edges where two surfaces tie in
+    # depth: with pyrender's own draw order (a set's order, which changes
+    # from process to process) a few edge pixels there differed
     rng = np.random.default_rng(7)
-    poses = [tuple(v) for v in np.column_stack([rng.uniform(-1, 1, 6), rng.uniform(-1, 1, 6), rng.uniform(3, 9, 6),
-                                                rng.uniform(-0.1, 0.1, 6), rng.uniform(-0.1, 0.1, 6),
-                                                rng.uniform(-3, 3, 6)]).tolist()]
-    jobs = [("L1", 1, poses[:3]), ("occluded", 2, poses[3:])]
+    n = 16
+    poses = [tuple(v) for v in np.column_stack([rng.uniform(-2, 2, n), rng.uniform(-2, 2, n), rng.uniform(3, 12, n),
+                                                rng.uniform(-0.1, 0.1, n), rng.uniform(-0.1, 0.1, n),
+                                                rng.uniform(-3, 3, n)]).tolist()]
+    jobs = [("L1", 1, poses[:3]), ("occluded", 2, poses[3:6]), ("L4", 3, poses[6:])]
     serial = [render_digests(*j) for j in jobs]
     ctx = multiprocessing.get_context("spawn")
     with concurrent.futures.ProcessPoolExecutor(2, mp_context=ctx) as ex:
