@@ -12,6 +12,20 @@ PAPER_TABLE_II = {"L1": (92.1, 62.11, 72.78, 50), "L2": (97.5, 62.64, 75.23, 50)
                   "L4": (98.4, 74.12, 74.13, 80), "L5": (95.2, 70.62, 77.89, 100)}
 
 
+def _levels(cfg: dict) -> str:
+    if cfg.get("fine_level"):
+        return (f"two feature levels of {cfg['width']} channels (stride 8, with the upsampled stride-16 map added, "
+                "and stride 16 with dilated blocks) and a depthwise-separable RPN head shared by both")
+    return f"one stride-16 feature map of {cfg['width']} channels"
+
+
+def _anchor_text(cfg: dict) -> str:
+    sizes = list(cfg["anchor_sizes_px"])
+    if cfg.get("fine_level"):
+        h = len(sizes) // 2
+        return f"{sizes[:h]} on stride 8 and {sizes[h:]} on stride 16"
+    return str(sizes)
+
 def _pct(v) -> str:
     return "-" if v is None else f"{100 * v:.1f}"
 
@@ -29,9 +43,8 @@ def write_card(models_dir: Path) -> Path:
         "",
         "## Model",
         f"- torchvision `FasterRCNN` (RPN with anchors, RoI Align 7x7, two-layer box head of {cfg['box_head_dim']}, NMS) "
-        f"on a {m1['parameters']:,}-parameter depthwise-separable backbone, one stride-16 feature map of {cfg['width']} channels "
-        "(harness/perception/model.py).",
-        f"- Anchors: sizes {cfg['anchor_sizes_px']} px, ratios {cfg['anchor_ratios']}. Input: 640x480 8-bit grayscale after CLAHE "
+        f"on a {m1['parameters']:,}-parameter depthwise-separable backbone, " + _levels(cfg) + " (harness/perception/model.py).",
+        f"- Anchors: sizes {_anchor_text(cfg)} px, ratios {cfg['anchor_ratios']}. Input: 640x480 8-bit grayscale after CLAHE "
         "(clip 2.0, 8x8 tiles), never rescaled.",
         f"- Weights stored in fp16 ({s1_path.stat().st_size / 1e6:.2f} MB per checkpoint), loaded with `torch.load(weights_only=True)`.",
         "- No pretrained weights: stage 1 starts from a seeded random initialisation.",
@@ -40,7 +53,8 @@ def write_card(models_dir: Path) -> Path:
         f"- Dataset: {info['images']} renders ({info['counts']}), seed {info['seed']}, sites {', '.join(info['sites'])}; "
         "altitudes 1-12 m, tilt std 7 deg, yaw uniform, illumination 1-10, 30 % of scenes with an occluder (5-50 %), "
         "half on another ground, 30 % with another pad kind, pad scale 0.6-1.5, 5 % negatives.",
-        "- Commands: `harness dataset --out data/stage1` then `" + m1.get("command", "") + "`",
+        f"- Commands: `harness dataset --out data/stage1 --images {info['images']} --seed {info['seed']}` then `"
+        + m1.get("command", "") + "`",
         f"- Training: {h1['epochs']} epochs ({h1['iterations']} iterations) in {h1['train_s']:.0f} s on "
         f"{m1['train_config']['threads']} thread(s) of a shared 2-core machine; stop: {h1['stop']}; "
         f"epoch losses {h1['epoch_losses']}. The loss fell to the paper's target of about 1 at epoch "
@@ -83,11 +97,14 @@ def write_card(models_dir: Path) -> Path:
               "stage-1 set includes pads like its targets; held-out stage-2 renders are never trained on.",
               "- The `distractor` site has an identical look-alike pad: a detector of pad appearance cannot tell "
               "the two apart, so its false detections there are expected.",
-              "- L4 falls short of 95 %: the 0.5 m cardboard box on grass has little grayscale contrast and is "
-              "23-35 px wide from 8-12 m, where most misses are. Replacing L4's brown look-alike clutter with the "
-              "paper's visually different objects raised it from 45 % to 81 %; a stronger stage 1 (more data, "
-              "such objects as labelled negatives; its val accuracy is 59.5 %) is the likely next step.",
-              "- Oriented corners on L5 (dark helipad on asphalt) are poor (mean theta error about 15 deg): "
+              "- L4 is the hard site: its 0.5 m cardboard box on grass is 25-50 px wide from 7-12 m. History: "
+              "with one stride-16 feature map and 450 stage-1 renders it reached 81 %; 900 renders alone gave 92 %; "
+              "the stride-8 level for small pads and 900 renders gave the figure above.",
+              "- Stage 1 alone is a generic detector, not a site's: on 40 held-out renders per site "
+              "(measured once, 2026-12-14) it scores L1 97.5 %, L2 95 %, L3 10 %, L4 92.5 %, L5 100 %. On L3 "
+              "(a light-grey pad on plain concrete under dim light) it draws one box round the whole frame, the "
+              "look of a pad filling the view from 1 m; the L3 fine-tune removes that (100 % above).",
+              "- Oriented corners on L5 (dark helipad on asphalt) are poor (mean theta error 13-15 deg): "
               "the Otsu segmentation merges the dark pad with dark road texture.",
               "- ms/frame in the table was measured while other jobs shared the 2 cores; "
               "`harness bench detector` gives the clean figure.", ""]

@@ -25,10 +25,10 @@ import torch
 
 from harness.config import ConfigError, from_dict, to_dict
 from harness.errors import HarnessError
-from harness.perception.model import ModelConfig, build_model
+from harness.perception.model import ModelConfig, build_model, fuse_batchnorm
 
 FORMAT = "harness-frcnn"
-FORMAT_VERSION = 2  # 2: ModelConfig.dilations
+FORMAT_VERSION = 3  # 2: ModelConfig.dilations; 3: ModelConfig.fine_level (stride-8 level)
 
 _cache: dict[tuple[str, int, int], tuple[torch.nn.Module, dict]] = {}
 
@@ -37,6 +37,16 @@ def _plain(v):
     if hasattr(v, "item"):
         return v.item()
     return str(v)
+
+
+def round_to_stored_precision(model: torch.nn.Module) -> torch.nn.Module:
+    """Round ``model``'s floating weights and buffers to fp16 and back, in
+    place, so that evaluating it measures exactly the checkpoint's model."""
+    with torch.no_grad():
+        for v in model.state_dict().values():
+            if v.is_floating_point():
+                v.copy_(v.half().to(v.dtype))
+    return model
 
 
 def save_checkpoint(path: str | Path, model: torch.nn.Module, cfg: ModelConfig, meta: dict) -> Path:
@@ -105,7 +115,8 @@ def load_checkpoint(path: str | Path, dtype: torch.dtype = torch.float32) -> tup
 
 
 def cached_model(path: str | Path) -> tuple[torch.nn.Module, ModelConfig, dict]:
-    """load_checkpoint once per process and file version."""
+    """load_checkpoint once per process and file version, BatchNorm folded
+    into the convolutions (inference only; to fine-tune, use load_checkpoint)."""
     p = Path(path).resolve()
     if not p.is_file():
         raise HarnessError(f"checkpoint {path}: no such file (train one with `harness train stage1|stage2`)")
@@ -114,6 +125,6 @@ def cached_model(path: str | Path) -> tuple[torch.nn.Module, ModelConfig, dict]:
     hit = _cache.get(key)
     if hit is None:
         model, cfg, meta = load_checkpoint(p)
-        hit = _cache[key] = (model, {"cfg": cfg, "meta": meta})
+        hit = _cache[key] = (fuse_batchnorm(model), {"cfg": cfg, "meta": meta})
     model, extra = hit
     return model, extra["cfg"], extra["meta"]

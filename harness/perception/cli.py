@@ -22,7 +22,7 @@ def _command() -> str:
 @click.command("dataset")
 @click.option("--out", type=click.Path(file_okay=False), default="data/stage1", show_default=True,
               help="directory to write images/ and annotations.json into")
-@click.option("--images", type=int, default=450, show_default=True, help="number of images")
+@click.option("--images", type=int, default=900, show_default=True, help="number of images")
 @click.option("--seed", type=int, default=0, show_default=True, help="root seed of scenes, poses and splits")
 @click.option("--sites", default="", help="comma-separated site names (default: every site in scenes/)")
 @click.option("--quiet", is_flag=True, help="no progress bar")

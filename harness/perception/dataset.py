@@ -57,7 +57,7 @@ SPLITS = ("train", "val", "test")
 class DatasetSpec:
     """What the stage-1 dataset covers (see the module docstring)."""
 
-    images: int = spec_field(450, lo=10, hi=100000)
+    images: int = spec_field(900, lo=10, hi=100000)
     seed: int = spec_field(0, lo=0)
     sites: tuple[str, ...] = ()  # empty: every site in scenes/
     views_per_scene: int = spec_field(5, lo=1, hi=100)

@@ -23,7 +23,7 @@ from harness import __version__
 from harness.config import to_dict
 from harness.errors import HarnessError
 from harness.perception.augment import AugmentSpec, augment
-from harness.perception.checkpoint import load_checkpoint, save_checkpoint
+from harness.perception.checkpoint import load_checkpoint, round_to_stored_precision, save_checkpoint
 from harness.perception.dataset import SiteViews, load_dataset, site_frames, split_samples
 from harness.perception.evaluation import evaluate_frames
 from harness.perception.model import ModelConfig, parameter_count
@@ -53,6 +53,7 @@ def run_stage1(data_dir: str | Path, out: str | Path, cfg: TrainConfig = STAGE1,
     model = new_model(model_cfg, cfg.seed)
     hist = train(model, train_s, cfg, desc="stage1", progress=progress)
     del train_s
+    round_to_stored_precision(model)
     evals = {}
     for split in ("val", "test"):
         _, items = split_samples(data_dir, split)
@@ -86,6 +87,7 @@ def run_stage2(site: str, stage1: str | Path, out: str | Path, cfg: TrainConfig 
     samples = stage2_samples(site, images, base_views, cfg.seed)
     prep_s = time.perf_counter() - t0
     hist = train(model, samples, cfg, desc=f"stage2 {site}", progress=progress)
+    round_to_stored_precision(model)  # evaluate the model the file holds
     meta = {"stage": "stage2", "site": site, "stage1": {"path": str(stage1), "train": meta1.get("train", {}),
                                                         "dataset_seed": meta1.get("dataset", {}).get("info", {}).get("seed")},
             "train": hist, "train_config": to_dict(cfg), "images": images, "base_views": base_views,

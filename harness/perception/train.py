@@ -49,8 +49,8 @@ class TrainConfig:
     threads: int = spec_field(2, lo=1, hi=256, doc="torch intra-op threads while training")
 
 
-STAGE1 = TrainConfig(max_epochs=24, min_epochs=24, target_loss=1.0, lr=2e-3, batch_size=4, warmup_iters=40,
-                     max_time_s=1500.0, threads=1)
+STAGE1 = TrainConfig(max_epochs=18, min_epochs=18, target_loss=1.0, lr=2e-3, batch_size=4, warmup_iters=40,
+                     max_time_s=4000.0, threads=1)
 STAGE2 = TrainConfig(max_epochs=50, min_epochs=40, target_loss=0.5, lr=5e-4, batch_size=5, warmup_iters=5,
                      max_time_s=300.0, threads=1)
 

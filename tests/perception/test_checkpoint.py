@@ -3,7 +3,7 @@ import pytest
 import torch
 
 from harness.errors import HarnessError
-from harness.perception.checkpoint import cached_model, load_checkpoint, save_checkpoint
+from harness.perception.checkpoint import cached_model, load_checkpoint, round_to_stored_precision, save_checkpoint
 from harness.perception.frcnn import FrcnnDetector
 from harness.perception.model import ModelConfig, build_model, parameter_count
 from harness.perception.train import new_model
@@ -28,13 +28,18 @@ def test_round_trip_keeps_config_meta_and_outputs(tmp_path):
     assert blob["meta"]["epochs"] == 3
     m2, cfg, meta = load_checkpoint(p)
     assert cfg == SMALL and meta["stage"] == "test"
-    x = [torch.rand(1, 96, 128)]
+    x = torch.rand(1, 1, 96, 128)
     with torch.inference_mode():
-        m(x)
-        f1 = m.backbone(x[0][None])
-        f2 = m2.backbone(x[0][None])
+        f1, f2 = m.backbone(x), m2.backbone(x)
+    assert list(f1) == ["0", "1"]  # stride 8 and stride 16
     # fp16 storage: close, not equal
-    assert torch.allclose(f1, f2, atol=2e-2, rtol=2e-2)
+    assert all(torch.allclose(f1[k], f2[k], atol=2e-2, rtol=2e-2) for k in f1)
+    assert not all(torch.equal(f1[k], f2[k]) for k in f1)
+    # what training evaluates before saving is exactly what the file holds
+    round_to_stored_precision(m)
+    with torch.inference_mode():
+        f3 = m.backbone(x)
+    assert all(torch.equal(f3[k], f2[k]) for k in f1)
 
 
 def test_missing_checkpoint_is_one_clear_error(tmp_path):
@@ -87,3 +92,22 @@ def test_cached_model_loads_once(tmp_path):
     d1 = FrcnnDetector(FrcnnDetector.Options(checkpoint=str(p)))
     d2 = FrcnnDetector(FrcnnDetector.Options(checkpoint=str(p)))
     assert d1.model is d2.model is a
+
+
+def test_inference_model_has_batchnorm_folded_and_same_outputs(tmp_path):
+    m = new_model(SMALL, 0)
+    g = torch.Generator().manual_seed(3)
+    for mod in m.modules():  # non-trivial running statistics, as after training
+        if isinstance(mod, torch.nn.BatchNorm2d):
+            mod.running_mean.copy_(torch.randn(mod.num_features, generator=g) * 0.1)
+            mod.running_var.copy_(torch.rand(mod.num_features, generator=g) + 0.5)
+    p = save_checkpoint(tmp_path / "bn.pt", m, SMALL, {})
+    plain, _, _ = load_checkpoint(p)
+    fused, _, _ = cached_model(p)
+    assert any(isinstance(x, torch.nn.BatchNorm2d) for x in plain.modules())
+    assert not any(isinstance(x, torch.nn.BatchNorm2d) for x in fused.modules())
+    x = torch.rand(1, 1, 96, 128, generator=g)
+    with torch.inference_mode():
+        a, b = plain.backbone(x), fused.backbone(x)
+    assert all(torch.allclose(a[k], b[k], atol=1e-4) for k in a)
+    assert not all(torch.equal(a[k], b[k]) for k in a)  # it did change the arithmetic

@@ -8,8 +8,9 @@ import pytest
 from harness.camera.renderer import get_renderer
 from harness.camera.scene import build_scene, load_site
 from harness.guidance.states import fold_quarter, states_from_corners
-from harness.perception.checkpoint import read_checkpoint
-from harness.perception.dataset import sample_pose
+from harness.perception.checkpoint import load_checkpoint, read_checkpoint
+from harness.perception.dataset import sample_pose, site_frames
+from harness.perception.evaluation import evaluate_frames
 from harness.perception.frcnn import MODELS_DIR, FrcnnDetector
 from harness.perception.metrics import iou_xyxy
 from harness.plugins import EpisodeContext, build
@@ -29,14 +30,16 @@ def _frames(site, n, seed):
 
 
 def test_shipped_stage1_checkpoint_finds_the_pad():
+    # stage 1 alone is a generic detector; the model card lists where it is
+    # weak (L3's low-contrast pad, which stage 2 fixes); L1 is not such a site
     det = build("detector", "frcnn", {"checkpoint": str(MODELS_DIR / "stage1.pt")})
-    scene, r, frames = _frames("L3", 3, 7)
+    scene, r, frames = _frames("L1", 4, 7)
     det.reset(EpisodeContext(scene, r.camera, scene.pad_size_m, 0.05, Streams.from_seed(0)))
     ious = []
     for f in frames:
         d = det.detect(f)
         ious.append(0.0 if d is None else iou_xyxy(d.bbox_xyxy, f.truth.bbox_clipped_xyxy))
-    assert max(ious) >= 0.5, ious
+    assert sum(i >= 0.5 for i in ious) >= 3, ious
 
 
 def test_site_checkpoint_is_the_default_and_theta_is_real():
@@ -56,15 +59,16 @@ def test_site_checkpoint_is_the_default_and_theta_is_real():
     assert np.mean(errs_o) < math.radians(6.0) < np.mean(errs_p)
 
 
-L4_SHORT = pytest.mark.xfail(
-    strict=True,
-    reason="known shortfall (issue 5): the 0.5 m cardboard box on grass is hard to see in grayscale from 8-12 m "
-    "(81 % held-out); strict, so this turns red the day L4 reaches 95 %",
-)
-
-
-@pytest.mark.parametrize("site", ["L1", "L2", "L3", pytest.param("L4", marks=L4_SHORT), "L5"])
-def test_each_paper_site_ships_a_fine_tuned_checkpoint(site):
-    meta = read_checkpoint(MODELS_DIR / "stage2" / f"{site}.pt")["meta"]
+@pytest.mark.parametrize("site", ["L1", "L2", "L3", "L4", "L5"])
+def test_each_paper_site_checkpoint_reaches_95_percent_on_held_out_renders(site):
+    """The issue's bar, re-measured here: 100 held-out renders of the site
+    (the poses stage 2 never saw), the shipped stage-2 checkpoint."""
+    path = MODELS_DIR / "stage2" / f"{site}.pt"
+    meta = read_checkpoint(path)["meta"]
     assert meta["stage"] == "stage2" and meta["site"] == site
-    assert meta["heldout"]["oriented"]["accuracy"] >= 0.95
+    frames, _ = site_frames(site, 100, meta["train_config"]["seed"], "heldout")
+    model, _, _ = load_checkpoint(path)
+    acc = evaluate_frames(model, frames)["oriented"]["accuracy"]
+    assert acc >= 0.95, f"{site}: {acc:.2f}"
+    # the renders are deterministic, so the figure in the model card is this one
+    assert abs(acc - meta["heldout"]["oriented"]["accuracy"]) <= 0.02
