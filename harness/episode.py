@@ -21,6 +21,7 @@ over the pad's footprint (a GPS landing 2 m off is LANDED but not on the pad).
 
 from __future__ import annotations
 
+import inspect
 import math
 import time
 from dataclasses import dataclass, field
@@ -101,6 +102,7 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
         detector.reset(ctx)
         estimator.reset(ctx)
         controller.reset(ctx)
+        takes_state = "state" in inspect.signature(estimator.update).parameters
         stats = DetectionStats()
         rows, frames = [], []
         cpu_s = det_wall_s = 0.0
@@ -121,7 +123,7 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
             cpu_s += time.process_time() - c0
             det_wall_s += ms / 1e3
             stats.add(truth, det, ms)
-            est = estimator.update(t, det)
+            est = estimator.update(t, det, state=state) if takes_state else estimator.update(t, det)
             sp = controller.step(t, est, state)
             if est.accepted:
                 last_seen_t = t

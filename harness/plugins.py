@@ -68,7 +68,13 @@ class Detector(Protocol):
 
 @runtime_checkable
 class Estimator(Protocol):
-    """Turns detections (or their absence: None) into an Estimate."""
+    """Turns detections (or their absence: None) into an Estimate.
+
+    An ``update`` that also takes a ``state`` keyword is given the vehicle
+    state the frame was taken in (VehicleState: the attitude the autopilot's
+    navigation knows), e.g. to predict the image motion of the camera's own
+    rotation; the two-argument form below is enough otherwise.
+    """
 
     def reset(self, ctx: EpisodeContext) -> None: ...
 

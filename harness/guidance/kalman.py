@@ -13,6 +13,15 @@ detection's corners (harness.guidance.states).
   estimate. Only when no measurement has been accepted for ``reacquire_s``
   does the filter re-initialise on a new one.
 - theta's innovation is folded into [-pi/4, pi/4) (a box has 90 deg symmetry).
+- The vehicle's own rotation is predicted, not left to the process noise:
+  given the vehicle state (``update(..., state=)``, the attitude the
+  autopilot's navigation knows), the predicted centroid and theta are moved
+  by the rotation of the camera since the previous step, exactly for a pure
+  rotation (p' = K R_now^T R_prev K^-1 p). Tilting 10 deg moves the pad about
+  100 px whatever its size; without this, white-acceleration noise either
+  gates those correct detections out or must be so loose that the gate stops
+  nothing. The constant-velocity states then carry only the motion that
+  translation causes. Without ``state`` the filter runs as before.
 
 Noise values (defaults, documented in Options): measurement sigma 3 px for the
 centroid, 0.05 rad for theta, 4 px for W and H; process noise as white
@@ -34,10 +43,11 @@ from dataclasses import dataclass
 import numpy as np
 from filterpy.kalman import KalmanFilter
 
+from harness import frames
 from harness.config import spec_field
 from harness.guidance.states import fold_quarter, states_from_corners
 from harness.plugins import EpisodeContext
-from harness.types import Detection, Estimate, ImageStates
+from harness.types import Detection, Estimate, ImageStates, VehicleState
 
 N_STATES = 5
 
@@ -56,6 +66,7 @@ class KalmanEstimator:
         gate_chi2: float = spec_field(20.5, lo=0.0, lo_open=True, doc="Mahalanobis gate, chi-square 5 dof")
         reacquire_s: float = spec_field(3.0, lo=0.0, doc="re-initialise after this long without an accepted measurement")
         ref_size_px: float = spec_field(100.0, lo=0.0, lo_open=True, doc="pad size at which the pixel sigmas hold")
+        rotation_compensation: bool = spec_field(True, doc="predict the image motion of the camera's own rotation (needs state)")
 
     def __init__(self, options: "KalmanEstimator.Options | None" = None):
         self.opt = options or KalmanEstimator.Options()
@@ -63,11 +74,30 @@ class KalmanEstimator:
         self.dt_s = 0.05
         self.last_accept_t_s = -np.inf
         self.t_s = 0.0
+        self.camera = None
+        self.R_WC_prev: np.ndarray | None = None
 
     def reset(self, ctx: EpisodeContext) -> None:
         self.dt_s = ctx.control_dt_s
         self.kf = None
         self.last_accept_t_s = -np.inf
+        self.camera = ctx.camera
+        self.R_WC_prev = None
+
+    def _rotate_prediction(self, R_prev: np.ndarray, R_now: np.ndarray) -> None:
+        """Move the state's centroid and theta by the camera rotation from
+        R_prev to R_now (camera-to-world rotations, OpenCV camera axes)."""
+        K = self.camera.K
+        H = K @ R_now.T @ R_prev @ np.linalg.inv(K)  # pixel homography of a pure rotation
+        x = self.kf.x
+        c, d = np.array([x[0], x[1], 1.0]), np.array([np.cos(x[2]), np.sin(x[2]), 0.0])
+        pts = H @ np.column_stack([c, c + 10.0 * d])
+        if np.any(pts[2] <= 1e-6):  # the point left the half-space in front of the camera
+            return
+        pts = pts[:2] / pts[2]
+        x[0], x[1] = pts[0, 0], pts[1, 0]
+        e = pts[:, 1] - pts[:, 0]
+        x[2] = fold_quarter(float(np.arctan2(e[1], e[0])))
 
     def _make_filter(self, z: np.ndarray) -> KalmanFilter:
         o, dt = self.opt, self.dt_s
@@ -107,8 +137,14 @@ class KalmanEstimator:
         states = ImageStates(float(x[0]), float(x[1]), fold_quarter(float(x[2])), float(x[3]), float(x[4]))
         return Estimate(states, x[N_STATES:].copy(), self.t_s - self.last_accept_t_s, accepted)
 
-    def update(self, t_s: float, detection: Detection | None) -> Estimate:
+    def update(self, t_s: float, detection: Detection | None, state: VehicleState | None = None) -> Estimate:
+        """One step at ``t_s``; ``state`` (optional) is the vehicle state the
+        frame was taken in (used for rotation compensation)."""
         self.t_s = t_s
+        R_WC = None
+        if state is not None and self.opt.rotation_compensation and self.camera is not None:
+            R_WC = frames.camera_pose_world(state.pos_ned_m, state.euler_rad, self.camera.R_BC, self.camera.t_BC_m)[0]
+        R_prev, self.R_WC_prev = self.R_WC_prev, R_WC
         z = None if detection is None else states_from_corners(detection.corners_px).as_array()
         if self.kf is None:
             if z is None:
@@ -118,6 +154,8 @@ class KalmanEstimator:
             return self._estimate(True)
         self._scale_noise()
         self.kf.predict()
+        if R_WC is not None and R_prev is not None:
+            self._rotate_prediction(R_prev, R_WC)
         self.kf.x[2] = fold_quarter(self.kf.x[2])
         if z is None:
             return self._estimate(False)

@@ -76,3 +76,39 @@ def test_passthrough_holds_last(ctx):
     p.update(0.05, box(10, 20))
     e = p.update(0.10, None)
     assert e.valid and not e.accepted and e.age_s == pytest.approx(0.05)
+
+
+def _pad_views(ctx, pitch_deg):
+    """Detections of a 0.5 m pad on the ground 10 m below a vehicle hovering
+    still while it pitches through ``pitch_deg`` (one entry per step)."""
+    from harness import frames
+    from harness.types import VehicleState
+
+    pad = np.array([[0.25, 0.25, 0.0], [0.25, -0.25, 0.0], [-0.25, -0.25, 0.0], [-0.25, 0.25, 0.0]]) + [1.0, 0.5, 0]
+    cam, out = ctx.camera, []
+    for k, p in enumerate(pitch_deg):
+        st = VehicleState(k * 0.05, np.array([0.0, 0.0, -10.0]), np.zeros(3), np.radians([0.0, p, 20.0]), np.zeros(3))
+        R_WC, t_WC = frames.camera_pose_world(st.pos_ned_m, st.euler_rad, cam.R_BC, cam.t_BC_m)
+        c = frames.project_world(pad, cam.K, R_WC, t_WC)
+        out.append((st, Detection(c, np.r_[c.min(axis=0), c.max(axis=0)], 1.0)))
+    return out
+
+
+def test_the_vehicles_own_rotation_is_predicted_not_gated(ctx):
+    # hover, then pitch 12 deg in 0.3 s (the pad, 28 px wide, jumps about
+    # 110 px in the image), hold, then level again
+    pitch = [0.0] * 10 + [2.0 * k for k in range(1, 7)] + [12.0] * 10 + [12.0 - 3.0 * k for k in range(1, 5)] + [0.0] * 5
+    views = _pad_views(ctx, pitch)
+    with_state, without = KalmanEstimator(), KalmanEstimator()
+    with_state.reset(ctx)
+    without.reset(ctx)
+    acc_with, acc_without, err = [], [], []
+    for st, det in views:
+        a = with_state.update(st.t_s, det, state=st)
+        b = without.update(st.t_s, det)
+        acc_with.append(a.accepted)
+        acc_without.append(b.accepted)
+        z = det.corners_px.mean(axis=0)
+        err.append(np.hypot(a.states.xc_px - z[0], a.states.yc_px - z[1]))
+    assert all(acc_with) and max(err) < 3.0
+    assert not all(acc_without)  # what the plain constant-velocity model does with the same views
