@@ -179,7 +179,8 @@ class FixedAnchorGenerator(AnchorGenerator):
         if self.training:
             return super().forward(image_list, feature_maps)
         key = (tuple(image_list.tensors.shape), tuple(tuple(f.shape[-2:]) for f in feature_maps),
-               tuple(tuple(s) for s in image_list.image_sizes), image_list.tensors.dtype)
+               tuple(tuple(s) for s in image_list.image_sizes), image_list.tensors.dtype,
+               torch.is_inference_mode_enabled())  # inference tensors may not enter autograd
         if self._memo is None or self._memo[0] != key:
             self._memo = (key, super().forward(image_list, feature_maps))
         return self._memo[1]
