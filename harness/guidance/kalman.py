@@ -75,6 +75,7 @@ class KalmanEstimator:
         self.last_accept_t_s = -np.inf
         self.t_s = 0.0
         self.camera = None
+        self.K_inv: np.ndarray | None = None
         self.R_WC_prev: np.ndarray | None = None
 
     def reset(self, ctx: EpisodeContext) -> None:
@@ -82,13 +83,13 @@ class KalmanEstimator:
         self.kf = None
         self.last_accept_t_s = -np.inf
         self.camera = ctx.camera
+        self.K_inv = np.linalg.inv(ctx.camera.K)
         self.R_WC_prev = None
 
     def _rotate_prediction(self, R_prev: np.ndarray, R_now: np.ndarray) -> None:
         """Move the state's centroid and theta by the camera rotation from
         R_prev to R_now (camera-to-world rotations, OpenCV camera axes)."""
-        K = self.camera.K
-        H = K @ R_now.T @ R_prev @ np.linalg.inv(K)  # pixel homography of a pure rotation
+        H = self.camera.K @ R_now.T @ R_prev @ self.K_inv  # pixel homography of a pure rotation
         x = self.kf.x
         c, d = np.array([x[0], x[1], 1.0]), np.array([np.cos(x[2]), np.sin(x[2]), 0.0])
         pts = H @ np.column_stack([c, c + 10.0 * d])

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from harness.perception.checkpoint import read_checkpoint
+from harness.perception.model import anchor_levels
 
 PAPER_TABLE_II = {"L1": (92.1, 62.11, 72.78, 50), "L2": (97.5, 62.64, 75.23, 50), "L3": (96.8, 66.56, 63.70, 70),
                   "L4": (98.4, 74.12, 74.13, 80), "L5": (95.2, 70.62, 77.89, 100)}
@@ -20,11 +21,10 @@ def _levels(cfg: dict) -> str:
 
 
 def _anchor_text(cfg: dict) -> str:
-    sizes = list(cfg["anchor_sizes_px"])
-    if cfg.get("fine_level"):
-        h = len(sizes) // 2
-        return f"{sizes[:h]} on stride 8 and {sizes[h:]} on stride 16"
-    return str(sizes)
+    levels = [list(x) for x in anchor_levels(cfg["anchor_sizes_px"], bool(cfg.get("fine_level")))]
+    if len(levels) == 2:
+        return f"{levels[0]} on stride 8 and {levels[1]} on stride 16"
+    return str(levels[0])
 
 def _pct(v) -> str:
     return "-" if v is None else f"{100 * v:.1f}"

@@ -124,22 +124,28 @@ class LightRPNHead(nn.Module):
         return [self.cls_logits(t) for t in feats], [self.bbox_pred(t) for t in feats]
 
 
+def anchor_levels(sizes, fine_level: bool) -> tuple[tuple[int, ...], ...]:
+    """Anchor sizes per feature level: all on stride 16, or with ``fine_level``
+    the first half on stride 8 and the rest on stride 16."""
+    sizes = tuple(sizes)
+    if not fine_level:
+        return (sizes,)
+    if len(sizes) % 2:
+        raise ValueError("fine_level needs an even number of anchor sizes (half per level)")
+    half = len(sizes) // 2
+    return sizes[:half], sizes[half:]
+
+
 def build_model(cfg: ModelConfig | None = None) -> FasterRCNN:
     """A freshly initialised detector (no pretrained weights exist here)."""
     cfg = cfg or ModelConfig()
     backbone = SmallBackbone(cfg.width, tuple(cfg.dilations), cfg.fine_level)
-    sizes, ratios = tuple(cfg.anchor_sizes_px), tuple(cfg.anchor_ratios)
+    levels, ratios = anchor_levels(cfg.anchor_sizes_px, cfg.fine_level), tuple(cfg.anchor_ratios)
+    anchors = FixedAnchorGenerator(sizes=levels, aspect_ratios=(ratios,) * len(levels))
+    roi = MultiScaleRoIAlign(featmap_names=[str(i) for i in range(len(levels))], output_size=7, sampling_ratio=2)
     extra = {}
     if cfg.fine_level:
-        if len(sizes) % 2:
-            raise ValueError("fine_level needs an even number of anchor sizes (half per level)")
-        half = len(sizes) // 2
-        anchors = FixedAnchorGenerator(sizes=(sizes[:half], sizes[half:]), aspect_ratios=(ratios, ratios))
-        roi = MultiScaleRoIAlign(featmap_names=["0", "1"], output_size=7, sampling_ratio=2)
-        extra["rpn_head"] = LightRPNHead(cfg.width, half * len(ratios))
-    else:
-        anchors = FixedAnchorGenerator(sizes=(sizes,), aspect_ratios=(ratios,))
-        roi = MultiScaleRoIAlign(featmap_names=["0"], output_size=7, sampling_ratio=2)
+        extra["rpn_head"] = LightRPNHead(cfg.width, len(levels[0]) * len(ratios))
     head = TwoMLPHead(cfg.width * 7 * 7, cfg.box_head_dim)
     from torchvision.models.detection.faster_rcnn import FastRCNNPredictor
 
