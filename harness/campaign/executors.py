@@ -19,6 +19,7 @@ store the same way whichever executor ran them.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import multiprocessing
 import os
@@ -30,7 +31,7 @@ import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable
+from typing import Any, Callable, Iterable, Iterator
 
 import pandas as pd
 
@@ -179,29 +180,69 @@ def run_pool(
             pool.shutdown(wait=True)
 
 
-def run_dask(
-    specs: Iterable[EpisodeSpec], on_result: Callable[[TaskResult], None], task: Callable = run_task,
-    workers: int | None = None, scheduler: str | None = None, **_: Any,
-) -> None:
-    from distributed import Client, LocalCluster, as_completed as dask_completed
+def _dask_client(workers: int | None, scheduler: str | None):
+    """(client, cluster or None): an existing cluster's client, or a local cluster's."""
+    from distributed import Client, LocalCluster
 
-    specs = list(specs)
-    cluster = None
     if scheduler:
         try:
-            client = Client(scheduler, timeout="10s")
+            return Client(scheduler, timeout="10s"), None
         except (OSError, TimeoutError) as e:
             raise HarnessError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from None
-    else:
-        cluster = LocalCluster(
-            n_workers=workers or default_workers(), threads_per_worker=1, processes=True,
-            dashboard_address=None, silence_logs=40,
-        )
-        client = Client(cluster)
+    cluster = LocalCluster(
+        n_workers=workers or default_workers(), threads_per_worker=1, processes=True,
+        dashboard_address=None, silence_logs=40,
+    )
+    return Client(cluster), cluster
+
+
+def run_dask(
+    specs: Iterable[EpisodeSpec], on_result: Callable[[TaskResult], None], task: Callable = run_task,
+    workers: int | None = None, scheduler: str | None = None, client: Any = None, **_: Any,
+) -> None:
+    from distributed import as_completed as dask_completed
+
+    specs = list(specs)
+    own = client is None
+    cluster = None
+    if own:
+        client, cluster = _dask_client(workers, scheduler)
     try:
         futures = [client.submit(task, s, pure=False) for s in specs]
         for fut in dask_completed(futures):
             on_result(fut.result())
+    finally:
+        if own:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+
+@contextlib.contextmanager
+def open_executor(executor: str, task: Callable = run_task, workers: int | None = None,
+                  scheduler: str | None = None) -> Iterator[Callable[[list[EpisodeSpec], Callable[[TaskResult], None]], None]]:
+    """A ``run(specs, on_result)`` that keeps its workers between calls.
+
+    For callers that run many small batches, each chosen from the results of
+    the one before (harness.search): a fresh process pool or Dask cluster per
+    batch would pay the workers' start (imports, renderer, detector) every
+    time. The rows are the same as ``execute``'s.
+    """
+    if executor not in EXECUTORS:
+        raise HarnessError(f"unknown executor {executor!r}; use one of {', '.join(EXECUTORS)}")
+    if executor == "serial":
+        yield lambda specs, on_result: run_serial(specs, on_result, task=task)
+        return
+    if executor == "pool":
+        pool = make_pool(workers or default_workers())
+        try:
+            yield lambda specs, on_result: run_pool(specs, on_result, task=task, pool=pool) if specs else None
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        return
+    client, cluster = _dask_client(workers, scheduler)
+    try:
+        yield lambda specs, on_result: run_dask(specs, on_result, task=task, client=client) if specs else None
     finally:
         client.close()
         if cluster is not None:

@@ -44,6 +44,14 @@ def episode_spec(spec: CampaignSpec, index: int, cell_table: list[dict] | None =
         dist = spec.params[name]
         if dist.kind != "grid":
             values[name] = dist.sample(rng)
+    return build_episode(spec, cell, values, index)
+
+
+def build_episode(spec: CampaignSpec, cell: dict, values: dict, index: int) -> EpisodeSpec:
+    """The EpisodeSpec of one episode of ``spec`` from its cell (site and stack),
+    its parameter values (every campaign parameter, grid ones included) and
+    its index (which seeds it): one builder for the sampler and the failure
+    search (harness.search), so a searched episode is an ordinary one."""
     parts: dict[str, dict] = {"": {}, "wind": {}, "start": {}, "nav": {}, "latency": {}, "fault": {}}
     for name, value in values.items():
         _, fname, where = PARAMS[name]
