@@ -12,10 +12,11 @@ rate (harness.report.metrics).
 A campaign sets the criteria in ``[campaign.success]``; they travel inside each
 EpisodeSpec, so a replayed row is judged exactly as the stored one.
 
-The margin (``pad_margin_m``) is the signed distance of the CG at rest from the
+The pad margin (``pad_margin_m``) is the signed distance of the CG at rest from the
 pad's edge, m: positive inside the footprint, negative outside; it says how
-close a landing came to failing (or to succeeding), which a failure search
-can minimise.
+close a landing came to failing (or to succeeding). ``robustness_margin``
+combines it with the margins of the other criteria into the one number the
+failure search (harness.search) minimises: negative exactly on a failure.
 """
 
 from __future__ import annotations
@@ -94,3 +95,60 @@ def judge(
         if not hdg <= criteria.max_heading_deg:
             return False, f"heading error {hdg:.1f} deg over the {criteria.max_heading_deg:g} deg limit"
     return True, ""
+
+
+#: Chosen here: the robustness margin of an episode that did not come to rest
+#: (crashed, target lost, timed out, flew away, the stack raised). Below every
+#: landed margin a campaign can produce (start offsets are within 20 m,
+#: StartSpec), so a failure search ranks these worst; rank-based samplers
+#: (TPE) use only the order.
+NOT_LANDED_MARGIN = -100.0
+#: Chosen here: how many degrees of heading margin weigh as one unit (1 m of
+#: pad margin, 1 m/s of touchdown margin): 10 deg, the README's example limit.
+HEADING_MARGIN_DEG_PER_UNIT = 10.0
+#: Chosen here: the margin of a landing called off the pad whose recorded pad
+#: margin is not below zero (or missing): just below zero, so the sign still
+#: follows the verdict; 1 micrometre is far below any figure that matters.
+OFF_PAD_MIN_MARGIN_M = 1e-6
+
+
+def robustness_margin(row: dict, criteria: SuccessCriteria) -> float:
+    """How far an episode was from failing: negative exactly when ``judge``
+    calls it a failure, growing with the distance from failing.
+
+    The smallest of the margins of each criterion the campaign sets, each in
+    its own unit (m, m/s; the heading's divided by
+    HEADING_MARGIN_DEG_PER_UNIT): ``pad_margin_m`` (with ``on_pad``),
+    ``max_error_m - landing_error_m``, ``max_touchdown_mps -
+    touchdown_speed_mps``, ``max_heading_deg - heading error``. An episode
+    that did not land scores NOT_LANDED_MARGIN; a harness error has no
+    verdict and no margin (nan). One definition beside the verdict, so the
+    failure search (harness.search) minimises exactly what the verdict
+    judges.
+    """
+    outcome = Outcome(row["outcome"])
+    if outcome is Outcome.HARNESS_ERROR:
+        return math.nan
+    if not outcome.landed:
+        return NOT_LANDED_MARGIN
+
+    def num(key: str) -> float:
+        v = row.get(key)
+        return math.nan if v is None else float(v)
+
+    terms = [criteria.max_touchdown_mps - num("touchdown_speed_mps")]
+    if criteria.on_pad:
+        pad = num("pad_margin_m")
+        # the outcome is the verdict's own word on the pad; the margin only says how far
+        if outcome is Outcome.LANDED_OFF_PAD:
+            terms.append(pad if pad < 0.0 else -OFF_PAD_MIN_MARGIN_M)
+        else:
+            terms.append(pad if pad >= 0.0 else 0.0)
+    if criteria.max_error_m is not None:
+        terms.append(criteria.max_error_m - num("landing_error_m"))
+    if criteria.max_heading_deg is not None:
+        hdg = math.degrees(abs(num("heading_error_rad")))
+        terms.append((criteria.max_heading_deg - hdg) / HEADING_MARGIN_DEG_PER_UNIT)
+    if any(not math.isfinite(t) for t in terms):
+        return NOT_LANDED_MARGIN  # the verdict fails a missing figure (nan <= limit is false)
+    return float(min(terms))
