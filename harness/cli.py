@@ -23,6 +23,7 @@ COMMANDS: dict[str, str] = {
     "report": "harness.report.cli:report_cmd",
     "regress": "harness.report.cli:regress_cmd",
     "compare": "harness.report.compare:compare_cmd",
+    "search": "harness.search.cli:search_cmd",
     "dataset": "harness.perception.cli:dataset_cmd",
     "train": "harness.perception.cli:train_cmd",
     "scenes": "harness.camera.cli:scenes_cmd",
