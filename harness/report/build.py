@@ -148,6 +148,28 @@ detection therefore counts against it.</p>
 <img alt="error against conditions" src="data:image/png;base64,{{ img_error }}">
 <h2>Success-rate heatmap</h2>
 <img alt="success heatmap" src="data:image/png;base64,{{ img_heat }}">
+{% if search %}<h2>Failures found</h2>
+<p>This run is a failure search (<code>harness search</code>, sampler <b>{{ search.sampler }}</b>, seed {{ search.seed }}):
+{{ search.episodes }} episodes chosen adaptively to minimise the robustness margin (negative exactly when an episode
+fails the success criteria), then {{ search.shrink_episodes }} episodes shrinking each distinct failure toward the
+campaign's nominal values. <b>{{ search.failures_found }} failing episodes</b> ({{ search.rate }} of those flown;
+{{ search.distinct_failures }} distinct), lowest margin {{ search.min_margin }}.
+{% if search.random %}Random sampling of the same space with the same budget and seed
+(<code>{{ search.random.run_dir }}</code>) found {{ search.random.failures_found }} in {{ search.random.episodes }}:
+<b>{{ search.ratio_text }}</b>.{% endif %}
+The rates elsewhere in this report are over these searched episodes, not a random sample of the campaign: they
+estimate nothing about its failure probability.</p>
+{% for f in search.shrunk %}<h3>{{ f.shrunk_id }}: {{ f.kind }} (shrunk from {{ f.episode_id }}{% if not f.complete %}; the shrink budget ran out{% endif %})</h3>
+<p>Margin {{ f.margin }} found, {{ f.shrunk_margin }} shrunk, after {{ f.shrink_episodes }} shrinking episodes.
+Replay: <code>{{ f.replay }}</code></p>
+<table><thead><tr><th>parameter</th><th>nominal</th><th>found ({{ f.episode_id }})</th><th>shrunk ({{ f.shrunk_id }})</th><th>off nominal</th></tr></thead><tbody>
+{% for p in f.params %}<tr><td>{{ p.name }}</td><td>{{ p.nominal }}</td><td>{{ p.found }}</td><td>{{ p.shrunk }}</td><td{% if p.changed %} class="bad"{% endif %}>{{ "yes" if p.changed else "no" }}</td></tr>
+{% endfor %}</tbody></table>
+{% if f.jpg %}<p>Camera frames re-rendered from its telemetry, truth green, detection red, estimate yellow:<br>
+<img alt="frames of {{ f.shrunk_id }}" src="data:image/jpeg;base64,{{ f.jpg }}"></p>
+{% else %}<p>No frames: {{ f.no_frames }}.</p>{% endif %}
+{% endfor %}{% if search.not_shrunk %}<p>Not shrunk (the shrink budget ran out first): {{ search.not_shrunk|join(", ") }}.</p>{% endif %}
+{% endif %}
 <h2>Failed episodes</h2>
 {% if img_tracks %}<img alt="failed trajectories" src="data:image/png;base64,{{ img_tracks }}">{% endif %}
 {% for s in strips %}<p><b>{{ s.id }}</b> {{ s.outcome }} ({{ s.reason }}): camera frames re-rendered from its telemetry,
@@ -169,6 +191,43 @@ truth green, detection red, estimate yellow; video: <code>{{ s.cmd }}</code><br>
 <p>Files: episodes.csv, episodes.parquet, summary.csv, table_ii.csv, table_iii.csv, telemetry/&lt;episode&gt;.parquet.</p>
 </body></html>
 """, autoescape=True)
+
+
+def _search_section(run_dir: Path, store: RunStore) -> dict | None:
+    """The "Failures found" section of a failure search's run (its search.json,
+    harness.search), each shrunk counterexample with its parameters against
+    nominal, its frame strip (for a detector that sees images) and replay."""
+    import json
+
+    from harness.plugins import resolve_class
+    from harness.report.frames import frame_strip
+    from harness.scenario import EpisodeSpec
+
+    path = run_dir / "search.json"
+    if not path.is_file():
+        return None
+    s = json.loads(path.read_text())
+    shrunk = []
+    for f in s["shrunk"]:
+        row = json.loads(store.row_path(f["shrunk_id"]).read_text())
+        jpg, no_frames = None, ""
+        if not getattr(resolve_class("detector", row["detector"]), "needs_image", True):
+            no_frames = f"the {row['detector']} detector is image-free, so this episode rendered no camera frames"
+        else:
+            tel = store.telemetry(f["shrunk_id"])
+            data = frame_strip(EpisodeSpec.from_json(row["spec_json"]), tel) if tel is not None else None
+            if data is None:
+                no_frames = "no telemetry with the vehicle's pose to render them from"
+            else:
+                jpg = base64.b64encode(data).decode("ascii")
+        params = [{"name": d["name"], "nominal": _fmt(d["nominal"]), "found": _fmt(f["original_values"][d["name"]]),
+                   "shrunk": _fmt(f["values"][d["name"]]), "changed": d["name"] in f["changed"]}
+                  for d in s["dimensions"]]
+        shrunk.append({**f, "margin": _fmt(f["margin"]), "shrunk_margin": _fmt(f["shrunk_margin"]), "params": params,
+                       "jpg": jpg, "no_frames": no_frames})
+    rate = s["failures_per_episode"]
+    return {**s, "shrunk": shrunk, "min_margin": _fmt(s["min_margin"]),
+            "rate": "-" if rate is None else f"{100 * rate:.1f} %"}
 
 
 def write_report(run_dir: str | Path) -> Path:
@@ -222,7 +281,9 @@ def write_report(run_dir: str | Path) -> Path:
                  "cmd": replay_command(run_dir, r["episode_id"])}
                 for _, r in df[df["outcome"] == outcome].iterrows()]
 
+    search = _search_section(run_dir, store)
     page = TEMPLATE.render(
+        search=search,
         name=manifest.get("campaign", run_dir.name), run_dir=str(run_dir), n_rows=len(df),
         n_expected=manifest.get("n_episodes", len(df)),
         successes=overall["successes"], n_failed=overall["failures"], errors=overall["errors"],
