@@ -112,3 +112,14 @@ def test_real_failures_replay_and_report(tmp_path, capsys):
     html = (out / "report.html").read_text()
     assert "Failures found" in html and f"harness run --from {out} --episode {replay_id}" in html
     assert "image-free" in html and f["shrunk_id"] in html
+
+
+@pytest.mark.parametrize("sampler", ["cmaes", "random"])
+def test_other_samplers_fly_the_same_space(tmp_path, sampler):
+    kw = dict(budget=16, sampler=sampler, executor="serial", shrink_budget=0, task=corner_task, progress=False)
+    a = run_search(corner_spec(), tmp_path / "a", **kw)
+    b = run_search(corner_spec(), tmp_path / "b", **kw)  # seeded: the same episodes again
+    ra, rb = RunStore(a.run_dir).rows(), RunStore(b.run_dir).rows()
+    assert a.summary["sampler"] == sampler and a.summary["episodes"] == 16
+    assert all(rows_equal(comparable(x), comparable(y)) for x, y in zip(ra, rb))
+    assert len({r["wind_speed_mps"] for r in ra}) == 16  # a search, not one point repeated
