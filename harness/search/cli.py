@@ -20,10 +20,14 @@ def _fmt(v) -> str:
     return f"{v:.3g}" if isinstance(v, float) else str(v)
 
 
+def _n(k: int, word: str) -> str:
+    return f"{k} {word}{'' if k == 1 else 's'}"
+
+
 def format_summary(s: dict) -> list[str]:
     """The search's result in lines, as the command prints it."""
     rate = s["failures_per_episode"]
-    lines = [f"{s['run_dir']}: {s['sampler']} search, {s['episodes']} episodes: {s['failures_found']} failures "
+    lines = [f"{s['run_dir']}: {s['sampler']} search, {s['episodes']} episodes: {_n(s['failures_found'], 'failure')} "
              f"({100 * rate:.1f} % of episodes; {s['distinct_failures']} distinct), lowest margin "
              f"{_fmt(s['min_margin'])}; shrinking spent {s['shrink_episodes']} episodes"
              if rate is not None else f"{s['run_dir']}: no episode flown"]
@@ -36,8 +40,9 @@ def format_summary(s: dict) -> list[str]:
         lines.append(f"  not shrunk (shrink budget spent): {', '.join(s['not_shrunk'])}")
     if "random" in s:
         r = s["random"]
-        lines.append(f"random sampling, same space, budget and seed ({r['run_dir']}): {r['failures_found']} failures "
-                     f"in {r['episodes']} episodes; {s['ratio_text']}")
+        rate_r = r["failures_per_episode"] or 0.0
+        lines.append(f"random sampling, same space, budget and seed ({r['run_dir']}): {_n(r['failures_found'], 'failure')} "
+                     f"in {r['episodes']} episodes ({100 * rate_r:.1f} %); {s['ratio_text']}")
     return lines
 
 

@@ -123,3 +123,16 @@ def test_other_samplers_fly_the_same_space(tmp_path, sampler):
     assert a.summary["sampler"] == sampler and a.summary["episodes"] == 16
     assert all(rows_equal(comparable(x), comparable(y)) for x, y in zip(ra, rb))
     assert len({r["wind_speed_mps"] for r in ra}) == 16  # a search, not one point repeated
+
+
+def test_report_shows_frames_of_a_rendered_stack(tmp_path):
+    # the seeded (non-flying) episode records a pose track, so the report re-renders frames of a camera stack
+    from _tasks import seeded_task
+    from harness.report.build import write_report
+
+    spec = corner_spec(detectors=["frcnn"], params={"start_north_m": {"uniform": [-2, 2]}, "wind_speed_mps": {"uniform": [0, 4]}})
+    res = run_search(spec, tmp_path / "r", budget=12, executor="serial", shrink_budget=2, task=seeded_task, progress=False)
+    assert res.summary["shrunk"], "the seeded episode fails about one time in five"
+    html = write_report(res.run_dir).read_text()
+    f = res.summary["shrunk"][0]
+    assert f'alt="frames of {f["shrunk_id"]}"' in html and "image-free" not in html
