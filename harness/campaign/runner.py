@@ -48,8 +48,13 @@ class _BoundReached(Exception):
     """Raised from the result callback to stop the executor (``until_bound``)."""
 
 
-def manifest_for(spec: CampaignSpec, spec_text: str | None = None) -> dict:
-    episodes = sample_episodes(spec)
+def manifest_for(spec: CampaignSpec, spec_text: str | None = None, episode_ids: list[str] | None = None,
+                 **extra) -> dict:
+    """The run manifest: the campaign, its hash and text, the episode ids (by
+    default the sampler's), provenance; ``extra`` keys beside them (a search's
+    settings, harness.search)."""
+    if episode_ids is None:
+        episode_ids = [episode_id(e) for e in sample_episodes(spec)]
     return {
         "campaign": spec.name,
         "campaign_hash": spec.hash(),
@@ -57,14 +62,40 @@ def manifest_for(spec: CampaignSpec, spec_text: str | None = None) -> dict:
         "campaign_source": spec.source,
         "campaign_text": spec_text,
         "root_seed": spec.root_seed,
-        "n_episodes": len(episodes),
-        "episode_ids": [episode_id(e) for e in episodes],
+        "n_episodes": len(episode_ids),
+        "episode_ids": list(episode_ids),
         "version": __version__,
         **git_provenance(),
         "python": sys.version.split()[0],
         "host": platform.node(),
         "created_unix_s": time.time(),
+        **extra,
     }
+
+
+def open_run(run_dir: Path, spec: CampaignSpec, resume: bool, manifest: Callable[[], dict],
+             same: Callable[[dict], str | None] = lambda old: None) -> RunStore:
+    """The store of run ``run_dir``: a new one (written with ``manifest()``), or,
+    with ``resume``, the existing run of the same campaign. ``same(old_manifest)``
+    may name a further difference that makes resuming wrong (None: none)."""
+    store = RunStore(run_dir)
+    if store.exists():
+        old = store.manifest()
+        if not resume:
+            raise HarnessError(f"{run_dir} already holds a run of {old.get('campaign')!r}; pass --resume to finish it or choose another --out")
+        if old.get("campaign_hash") != spec.hash():
+            raise HarnessError(
+                f"{run_dir} holds campaign {old.get('campaign')!r} with hash {old.get('campaign_hash')}, "
+                f"not this spec ({spec.hash()}); --resume needs the same campaign"
+            )
+        why = same(old)
+        if why:
+            raise HarnessError(f"{run_dir}: {why}")
+    elif run_dir.exists() and any(run_dir.iterdir()):
+        raise HarnessError(f"{run_dir} exists and is not a campaign run; choose another --out")
+    else:
+        store.create(manifest())
+    return store
 
 
 def git_provenance() -> dict:
@@ -107,21 +138,8 @@ def run_campaign(
     stored row is the same as ever.
     """
     run_dir = Path(out_dir) if out_dir is not None else default_run_dir(spec)
-    store = RunStore(run_dir)
     episodes = sample_episodes(spec)
-    if store.exists():
-        old = store.manifest()
-        if not resume:
-            raise HarnessError(f"{run_dir} already holds a run of {old.get('campaign')!r}; pass --resume to finish it or choose another --out")
-        if old.get("campaign_hash") != spec.hash():
-            raise HarnessError(
-                f"{run_dir} holds campaign {old.get('campaign')!r} with hash {old.get('campaign_hash')}, "
-                f"not this spec ({spec.hash()}); --resume needs the same campaign"
-            )
-    elif run_dir.exists() and any(run_dir.iterdir()):
-        raise HarnessError(f"{run_dir} exists and is not a campaign run; choose another --out")
-    else:
-        store.create(manifest_for(spec, spec_text))
+    store = open_run(run_dir, spec, resume, lambda: manifest_for(spec, spec_text, [episode_id(e) for e in episodes]))
 
     stored = store.rows()
     harness_error = Outcome.HARNESS_ERROR.value

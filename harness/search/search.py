@@ -34,10 +34,9 @@ from typing import Callable
 from tqdm import tqdm
 
 from harness.campaign.executors import EXECUTORS, TaskResult, open_executor, run_task
-from harness.campaign.runner import git_provenance
+from harness.campaign.runner import manifest_for, open_run
 from harness.campaign.spec import CampaignSpec
 from harness.campaign.store import RunStore, atomic_write_bytes
-from harness.config import to_dict
 from harness.errors import HarnessError
 from harness.result import episode_id
 from harness.search.shrink import DEFAULT_STEPS_PER_DIMENSION, Shrinker, distinct_failures, failure_kind, values_of
@@ -149,33 +148,6 @@ def _settings(sampler: str, budget: int, batch: int, shrink_budget: int, shrink_
             "shrink_steps": shrink_steps, "seed": seed}
 
 
-def _open_store(spec: CampaignSpec, run_dir: Path, settings: dict, resume: bool, spec_text: str | None) -> RunStore:
-    store = RunStore(run_dir)
-    if store.exists():
-        old = store.manifest()
-        if not resume:
-            raise HarnessError(f"{run_dir} already holds a run of {old.get('campaign')!r}; pass --resume to finish it "
-                               "or choose another --out")
-        if old.get("campaign_hash") != spec.hash() or old.get("search") != settings:
-            raise HarnessError(f"{run_dir} holds another run (campaign hash {old.get('campaign_hash')}, search "
-                               f"{old.get('search')}); --resume needs the same campaign and search settings")
-        return store
-    if run_dir.exists() and any(run_dir.iterdir()):
-        raise HarnessError(f"{run_dir} exists and is not a campaign run; choose another --out")
-    store.create(_manifest(spec, settings, spec_text, []))
-    return store
-
-
-def _manifest(spec: CampaignSpec, settings: dict, spec_text: str | None, ids: list[str]) -> dict:
-    from harness import __version__
-
-    return {"campaign": spec.name, "campaign_hash": spec.hash(), "campaign_spec": to_dict(spec),
-            "campaign_source": spec.source, "campaign_text": spec_text, "root_seed": spec.root_seed,
-            "n_episodes": len(ids) or settings["budget"], "episode_ids": ids, "search": settings,
-            "version": __version__, **git_provenance(), "python": sys.version.split()[0],
-            "created_unix_s": time.time()}
-
-
 def run_search(
     spec: CampaignSpec,
     out_dir: str | Path | None = None,
@@ -212,7 +184,11 @@ def run_search(
     run_dir = Path(out_dir) if out_dir is not None else Path("reports") / "runs" / f"{spec.name}-search"
     if compare_random and sampler != "random":
         _check_random_dir(run_dir / "random", resume)
-    store = _open_store(spec, run_dir, settings, resume, spec_text)
+    store = open_run(
+        run_dir, spec, resume, lambda: manifest_for(spec, spec_text, [], search=settings, n_episodes=budget),
+        same=lambda old: None if old.get("search") == settings else
+        f"holds a search with settings {old.get('search')}, not {settings}; "
+        "--resume needs the same campaign and search settings")
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(direction="minimize", sampler=make_sampler(sampler, seed, budget))
@@ -262,7 +238,7 @@ def run_search(
             store.put(row)
             s.current_row = row
     rows = store.rows()
-    store.create(_manifest(spec, settings, spec_text, [r["episode_id"] for r in rows]))
+    store.create(manifest_for(spec, spec_text, [r["episode_id"] for r in rows], search=settings))
     store.merge()
     summary = _summary(spec, space, run_dir, settings, trial_rows, failures, distinct, shrinkers, not_started,
                        spent, invalid, wall_s)
@@ -338,10 +314,6 @@ def _shrink(space, distinct, flyer, budget, batch, shrink_budget, steps):
     order = {r["episode_id"]: i for i, r in enumerate(distinct)}
     finished.sort(key=lambda s: order[s.original["episode_id"]])
     return spent, finished, pending
-
-
-def _plain(v):
-    return v.item() if hasattr(v, "item") else v
 
 
 def _summary(spec, space, run_dir, settings, trial_rows, failures, distinct, shrinkers, not_started, spent,
