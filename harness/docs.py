@@ -151,7 +151,6 @@ def bench_rows(b: dict) -> list[tuple[str, str, str]]:
     """(bench, figure, baseline in the same run) per bench, from the benches' own keys."""
     d, r, det, ep, c = (b[k] for k in ("dynamics", "render", "detector", "episode", "campaign"))
     pbr = _pbr_ms(r)
-    threads = det["threads"]
     return [
         ("`bench dynamics`",
          f"{d['real_time_factor']:.0f}x real time ({d['steps_per_s']:,.0f} steps/s, {d['physics_hz']} Hz, "
@@ -160,9 +159,7 @@ def bench_rows(b: dict) -> list[tuple[str, str, str]]:
         ("`bench render`",
          f"{r['ms_per_frame']:.1f} ms per {r['width_px']}x{r['height_px']} frame with ground truth (OSMesa, Lambert shader)",
          f"pyrender's PBR shader: {pbr:.1f} ms" if pbr is not None else "pyrender's PBR shader: not run"),
-        ("`bench detector`",
-         f"{det['ms_per_frame']:.1f} ms per frame (CLAHE + Faster R-CNN, {threads} thread{'s' if threads != 1 else ''})",
-         f"torchvision mobilenet-v3-320 Faster R-CNN: {_num(det.get('baseline_ms_per_frame'), '.1f')} ms"),
+        _detector_row(det),
         ("`bench episode`",
          f"oracle loop {ep['oracle_real_time_factor']:.0f}x real time, full perception {ep['full_real_time_factor']:.2f}x",
          f"perception costs {ep['perception_slowdown']:.0f}x"),
@@ -170,6 +167,27 @@ def bench_rows(b: dict) -> list[tuple[str, str, str]]:
          f"{c['episodes_per_min_2_workers']:.0f} oracle episodes/min on 2 workers",
          f"1 worker: {c['episodes_per_min_1_worker']:.0f}/min (speed-up {c['speedup_2_workers']:.2f})"),
     ]
+
+
+def _detector_row(det: dict) -> tuple[str, str, str]:
+    """The detector's row. A bench of both runtimes (``torch_ms_per_frame`` and
+    ``onnx_ms_per_frame``, harness/perception/bench.py) names the runtime of
+    its figure and puts the other beside the reference; an older bench.json
+    without them renders as it always did."""
+    threads = det["threads"]
+    th = f"{threads} thread{'s' if threads != 1 else ''}"
+    ref = f"torchvision mobilenet-v3-320 Faster R-CNN: {_num(det.get('baseline_ms_per_frame'), '.1f')} ms"
+    if "torch_ms_per_frame" not in det or "onnx_ms_per_frame" not in det:
+        return "`bench detector`", f"{det['ms_per_frame']:.1f} ms per frame (CLAHE + Faster R-CNN, {th})", ref
+    runtime = det.get("runtime", "onnx")
+    other = "torch" if runtime == "onnx" else "onnx"
+    figure = f"{det['ms_per_frame']:.1f} ms per frame (CLAHE + Faster R-CNN on the {runtime} runtime, {th})"
+    if "export_s" in det:
+        figure += f"; ONNX export at load {det['export_s']:.1f} s"
+    return ("`bench detector`", figure,
+            f"the {other} runtime: {det[f'{other}_ms_per_frame']:.1f} ms "
+            f"(onnx {det['onnx_speedup_vs_torch']:.2f}x faster, the same boxes on {det['runtime_accepted_agree']} "
+            f"frames); {ref}")
 
 
 def render_bench(doc: dict) -> str:

@@ -45,6 +45,22 @@ def _heldout(meta: dict, key: str):
     return meta.get("heldout", {}).get("oriented", {}).get(key)
 
 
+def _runtime_text(metas: list[dict]) -> str:
+    """Which inference runtime measured the stage-2 figures (recorded by evaluate_frames; checkpoints
+    evaluated before it recorded one ran on torch, then the only runtime), and which one the detector
+    runs on by default (FrcnnDetector.Options)."""
+    from harness.perception.frcnn import FrcnnDetector
+
+    measured = _common(metas, lambda m: m.get("heldout", {}).get("runtime", "torch"))
+    default = FrcnnDetector.Options().runtime
+    text = f"Accuracy, false detections and ms/frame were measured on the {measured} runtime."
+    if default != measured:
+        text += (f" The detector runs on the {default} runtime by default, which gives the same boxes "
+                 "(IoU >= 0.99 and the same accepted set on held-out renders of every checkpoint: "
+                 "tests/perception/test_onnx.py); `harness bench detector` times both.")
+    return text
+
+
 def _stage2_metas(models_dir: Path) -> list[dict]:
     return [read_checkpoint(p)["meta"] for p in sorted((models_dir / "stage2").glob("*.pt"))]
 
@@ -101,7 +117,8 @@ def render_card(models_dir: Path) -> str:
         f"from {_common(metas, lambda m: m.get('base_views'))} renders of the site as it is (altitudes stratified over "
         f"1-12 m); evaluated on {_common(metas, lambda m: _heldout(m, 'frames'))} held-out renders of the same site "
         "(other poses, altitudes 1-12 m). Accuracy and false detections are those of the oriented path (its box is the same as the "
-        "plain path's). ms per frame: CLAHE + inference on one thread, shared machine.",
+        "plain path's). ms per frame: CLAHE + inference on one thread, shared machine. "
+        + _runtime_text(metas),
         "",
         "| site | accuracy % | false det. | ms/frame | CPU % | epochs | final loss | train s | s to loss 0.5 (epoch) | theta err oriented (deg, mean / p90) | theta err plain box (deg, mean / p90) | paper accuracy % / ms / epochs |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",

@@ -6,7 +6,10 @@ theta (rad) is the paper's image state: the angle of the pad's first edge to
 the image horizontal, folded into [-pi/4, pi/4) (harness.guidance.states).
 The plain-box path always reports theta = 0; the oriented path measures it.
 Timing covers CLAHE preprocessing and inference (plus corner recovery on the
-oriented path), on ``threads`` torch threads.
+oriented path), on ``threads`` torch threads. The model is a torch model or a
+runner of runtime.py; the result's ``runtime`` says which ran ("torch" for a
+torch model: training evaluates the model it has just trained), so the model
+card can say which runtime measured its figures.
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ def _theta_err(det: Detection, truth) -> float:
 
 
 def evaluate_frames(model: torch.nn.Module, frames: list, score_threshold: float = 0.5, threads: int = 1) -> dict:
-    """Metrics of ``model`` on rendered ``frames`` (harness Frames with truth)."""
+    """Metrics of ``model`` (torch model or runner) on rendered ``frames`` (harness Frames with truth)."""
     old = torch.get_num_threads()
     torch.set_num_threads(threads)
     plain, orient = DetectionStats(), DetectionStats()
@@ -76,4 +79,5 @@ def evaluate_frames(model: torch.nn.Module, frames: list, score_threshold: float
         }
 
     return {"plain": row(plain, th_plain), "oriented": row(orient, th_orient), "oriented_fallbacks": fallbacks,
-            "threads": threads, "score_threshold": score_threshold}
+            "threads": threads, "score_threshold": score_threshold,
+            "runtime": "torch" if isinstance(model, torch.nn.Module) else model.name}

@@ -4,7 +4,10 @@ Detection, with the pad's oriented corners recovered inside the box.
 Checkpoints: by default ``models/stage2/<site name>.pt`` (the site's
 fine-tuned detector, ``harness train stage2 --site NAME``);
 ``Options.checkpoint`` names another file. Each file is loaded once per
-process. Pixels: image frame, x right, y down, pixel centres at integers.
+process. Inference runs on ``Options.runtime``: ``onnx`` (default; the
+checkpoint exported to ONNX Runtime at load, harness/perception/runtime.py)
+or ``torch``; both give the same boxes. Pixels: image frame, x right, y
+down, pixel centres at integers.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from harness.errors import HarnessError
 from harness.perception.checkpoint import cached_model
 from harness.perception.oriented import oriented_corners
 from harness.perception.preprocess import CLIP_LIMIT, TILES, clahe_gray
+from harness.perception.runtime import RUNTIMES, TorchRunner, make_runner
 from harness.plugins import EpisodeContext
 from harness.types import Detection, Frame
 
@@ -35,18 +39,18 @@ def image_tensor(gray: np.ndarray) -> torch.Tensor:
     return torch.from_numpy(np.ascontiguousarray(gray)).to(torch.float32).div_(255.0).unsqueeze(0)
 
 
-def best_box(model: torch.nn.Module, gray: np.ndarray, score_threshold: float) -> tuple[np.ndarray, float] | None:
-    """The highest-scoring pad box (x0, y0, x1, y1) and its score, or None."""
-    with torch.inference_mode():
-        out = model([image_tensor(gray)])[0]
-    scores = out["scores"]
-    if scores.numel() == 0:
+def best_box(model, gray: np.ndarray, score_threshold: float) -> tuple[np.ndarray, float] | None:
+    """The highest-scoring pad box (x0, y0, x1, y1) and its score, or None.
+    ``model``: a torch model (run by torch) or a runner of runtime.py."""
+    runner = TorchRunner(model) if isinstance(model, torch.nn.Module) else model
+    boxes, scores = runner(gray)
+    if len(scores) == 0:
         return None
-    i = int(torch.argmax(scores))
+    i = int(np.argmax(scores))
     s = float(scores[i])
     if s < score_threshold:
         return None
-    return out["boxes"][i].numpy().astype(float), s
+    return np.asarray(boxes[i], dtype=float), s
 
 
 class FrcnnDetector:
@@ -62,19 +66,32 @@ class FrcnnDetector:
         oriented: bool = spec_field(True, doc="recover the pad's oriented corners inside the box; False: box corners (the paper)")
         clahe_clip: float = spec_field(CLIP_LIMIT, lo=0.1, hi=40.0, doc="CLAHE clip limit")
         clahe_tiles: int = spec_field(TILES, lo=1, hi=64, doc="CLAHE tiles per side")
-        torch_threads: int = spec_field(1, lo=0, hi=256, doc="torch intra-op threads (a worker is one core); 0 leaves torch's own")
+        runtime: str = spec_field("onnx", choices=RUNTIMES,
+                                  doc="inference runtime: onnx (ONNX Runtime, the same boxes in about a third of the "
+                                      "time) or torch (torchvision's model as trained)")
+        torch_threads: int = spec_field(1, lo=0, hi=256, doc="intra-op threads of the runtime, torch or onnx (a worker "
+                                        "is one core; the name is kept for existing specs); 0 leaves the runtime's own")
 
     def __init__(self, options: "FrcnnDetector.Options | None" = None):
         self.options = options or FrcnnDetector.Options()
         self.model = None
+        self.runner = None
         self.checkpoint_path: Path | None = None
         self.meta: dict = {}
         if self.options.checkpoint:
             self._load(Path(self.options.checkpoint))
 
-    def _load(self, path: Path) -> None:
-        self.model, _, self.meta = cached_model(path)
+    def _load(self, path: Path, height: int | None = None, width: int | None = None) -> None:
+        """Load the checkpoint and make its runner: for the onnx runtime the
+        graph is exported here (or read from the cache), so a failing export
+        is reported at load, before anything flies. The default size is the
+        one the model was built for (its transform's min and max size:
+        640x480, the fixed camera)."""
+        self.model, cfg, self.meta = cached_model(path)
         self.checkpoint_path = path
+        h, w = height or cfg.min_size_px, width or cfg.max_size_px
+        o = self.options
+        self.runner = make_runner(o.runtime, path, h, w, o.torch_threads)
 
     def preflight(self, site_name: str) -> None:
         """Load (and so check) the checkpoint this detector will use at
@@ -97,8 +114,9 @@ class FrcnnDetector:
     def reset(self, ctx: EpisodeContext) -> None:
         if self.options.torch_threads:
             torch.set_num_threads(self.options.torch_threads)
-        if not self.options.checkpoint:
-            self._load(self._site_checkpoint(ctx.site_name))
+        cam = ctx.camera
+        path = self.checkpoint_path if self.options.checkpoint else self._site_checkpoint(ctx.site_name)
+        self._load(path, cam.height_px, cam.width_px)
 
     def detect(self, frame: Frame) -> Detection | None:
         if self.model is None:
@@ -107,7 +125,7 @@ class FrcnnDetector:
             raise HarnessError("frcnn detector needs a rendered image (frame.image is None)")
         o = self.options
         gray = clahe_gray(frame.image, o.clahe_clip, o.clahe_tiles)
-        hit = best_box(self.model, gray, o.score_threshold)
+        hit = best_box(self.runner, gray, o.score_threshold)
         if hit is None:
             return None
         box, score = hit
