@@ -14,9 +14,9 @@ predictor) and reproducing torchvision's arithmetic step by step:
   CLAHE image (/255, the transform's mean/std: ``input_table``, applied by
   the runtime), zero-padded to its size_divisible; never rescaled (export
   refuses a size the model would rescale);
-- RPN: objectness and deltas in torchvision's (H, W, A) order per level,
-  top ``pre_nms_top_n`` per level *before* decoding (decoding is per anchor,
-  so decoding only the kept ones gives the same boxes), decode with the RPN
+- RPN: objectness per level, its top ``pre_nms_top_n`` per level *before*
+  the deltas are computed and decoded (both are per anchor, so computing
+  them for the kept anchors only gives the same boxes), decode with the RPN
   box coder, clip, drop boxes under ``min_size``, NMS per level by
   torchvision's coordinate trick, keep ``post_nms_top_n``;
 - RoI: torchvision's FPN level rule, RoI Align per level on that level's
@@ -81,14 +81,22 @@ class _Level(nn.Module):
         self.cells = height * width
         self.k = k  # proposals kept per level before NMS
 
-    def top_deltas(self, objectness: torch.Tensor, deltas: torch.Tensor):
+    def top_deltas(self, objectness: torch.Tensor, t: torch.Tensor, bbox_pred: nn.Conv2d):
         """(top-k logits, their (k, 4) deltas, their anchor indices) of one
-        level's (1, A, H, W) objectness and (1, 4A, H, W) deltas."""
+        level's (1, A, H, W) objectness and (1, C, H, W) head features.
+
+        The deltas come from the head's 1x1 ``bbox_pred`` conv applied to the
+        k kept positions only (k x 4 x C products instead of the whole
+        4A-channel map: 0.4 ms here); the same products, summed in another
+        order, so equal to float rounding."""
         top, idx = objectness.reshape(-1).topk(self.k)
-        # anchor j = a * HW + hw; its delta i sits at (4a + i) * HW + hw = j + 3a * HW + i * HW
-        base = idx + torch.div(idx, self.cells, rounding_mode="floor") * (3 * self.cells)
-        rows = base[:, None] + torch.arange(4, dtype=idx.dtype)[None, :] * self.cells
-        return top, deltas.reshape(-1)[rows], idx
+        a = torch.div(idx, self.cells, rounding_mode="floor")  # anchor j = a * HW + hw
+        hw = idx - a * self.cells
+        c = t.shape[1]
+        feat = t.reshape(c, self.cells).index_select(1, hw).t()  # (k, C)
+        w = bbox_pred.weight.reshape(self.n_anchors, 4, c).index_select(0, a)  # (k, 4, C)
+        b = bbox_pred.bias.reshape(self.n_anchors, 4).index_select(0, a)
+        return top, torch.matmul(w, feat.unsqueeze(-1)).squeeze(-1) + b, idx
 
 
 def _decode(deltas: torch.Tensor, widths, heights, ctr_x, ctr_y, weights, clip: float) -> torch.Tensor:
@@ -150,6 +158,10 @@ class ExportableFrcnn(nn.Module):
         self.box_head, self.box_predictor = rh.box_head, rh.box_predictor
         pool = rh.box_roi_pool
         self.featmap_names = list(pool.featmap_names)
+        pred = rpn.head.bbox_pred
+        if not (isinstance(pred, nn.Conv2d) and pred.kernel_size == (1, 1) and pred.stride == (1, 1)
+                and pred.groups == 1 and pred.bias is not None):
+            raise HarnessError("onnx runtime: export expects the RPN head's bbox_pred to be a biased 1x1 conv")
         if rh.box_predictor.cls_score.out_features != 2:
             raise HarnessError("onnx runtime: export handles one object class (pad) plus background only")
 
@@ -188,11 +200,11 @@ class ExportableFrcnn(nn.Module):
         if self.pad_h or self.pad_w:
             x = F.pad(x, (0, self.pad_w, 0, self.pad_h))
         feats = self._features(x)
-        objectness, deltas = self.rpn_head(list(feats.values()))
-
+        head = self.rpn_head
         boxes_l, scores_l, group_l = [], [], []
-        for i, (lvl, obj, dlt) in enumerate(zip(self.levels, objectness, deltas)):
-            top, d, idx = lvl.top_deltas(obj, dlt)
+        for i, (lvl, f) in enumerate(zip(self.levels, feats.values())):
+            t = head.conv(f)  # torchvision's RPNHead and LightRPNHead: conv, then the two 1x1 convs
+            top, d, idx = lvl.top_deltas(head.cls_logits(t), t, head.bbox_pred)
             b = _decode(d, lvl.widths[idx], lvl.heights[idx], lvl.ctr_x[idx], lvl.ctr_y[idx],
                         self.rpn_weights, self.rpn_clip)
             boxes_l.append(_clip(b, self.height, self.width))
