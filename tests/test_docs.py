@@ -163,6 +163,19 @@ def test_bench_block_states_date_command_and_figures():
         assert figure in text, figure
 
 
+def test_bench_block_names_both_detector_runtimes_when_measured():
+    """A bench of both runtimes (harness/perception/bench.py) names the runtime of the figure and puts
+    the other runtime beside the reference; an older file without them renders as before (above)."""
+    doc = _bench_doc()
+    doc["benches"]["detector"].update({"ms_per_frame": 8.2, "runtime": "onnx", "onnx_ms_per_frame": 8.2,
+                                       "torch_ms_per_frame": 22.6, "onnx_speedup_vs_torch": 2.76,
+                                       "runtime_accepted_agree": "30/30", "export_s": 1.4})
+    text = docs.render_bench(doc)
+    for figure in ("8.2 ms per frame (CLAHE + Faster R-CNN on the onnx runtime, 1 thread)", "ONNX export at load 1.4 s",
+                   "the torch runtime: 22.6 ms (onnx 2.76x faster, the same boxes on 30/30 frames)", "95.5 ms"):
+        assert figure in text, figure
+
+
 def test_bench_file_missing_a_bench_is_a_clear_error(tmp_path):
     doc = _bench_doc()
     del doc["benches"]["episode"]

@@ -114,3 +114,7 @@ def test_bench_detector_json_is_one_object(capsys):
     assert rc == 0 and len(out) == 1
     r = json.loads(out[0])
     assert r["ms_per_frame"] > 0 and r["frames"] == 4 and r["threads"] == 1 and r["image"] == "640x480"
+    # both runtimes in the same run, on the same frames (what the README's bench row and bench all carry)
+    assert r["runtime"] == "onnx" and r["ms_per_frame"] == r["onnx_ms_per_frame"]
+    assert r["onnx_speedup_vs_torch"] == round(r["torch_ms_per_frame"] / r["onnx_ms_per_frame"], 2)
+    assert r["export_s"] > 0 and r["runtime_accepted_agree"] == "4/4" and r["runtime_box_iou_min"] >= 0.99
