@@ -4,11 +4,13 @@ torchvision's Faster R-CNN spends most of its inference time outside the
 convolutions: anchor decoding, per-level top-k, proposal NMS, RoI Align and
 box decoding run as many small torch calls from Python (12-14 ms of a 22 ms
 frame on one thread). Exporting torchvision's own model works but keeps its
-tracing fallbacks, which cost about as much in ONNX Runtime (every one of the
-90k anchors decoded before the top-k, RoI features merged by a scatter, a
-resize by 1.0). ``ExportableFrcnn`` is a traceable re-implementation of the
-same inference, sharing the trained modules (backbone, RPN head, box head,
-predictor) and reproducing torchvision's arithmetic step by step:
+tracing fallbacks (every one of the 90k anchors decoded before the top-k, RoI
+features merged by a scatter, a resize by 1.0): about 14 ms a frame in ONNX
+Runtime, against about 9 ms for the graph below (one thread, L3 checkpoint,
+measured here while writing it). ``ExportableFrcnn`` is a traceable
+re-implementation of the same inference, sharing the trained modules
+(backbone, RPN head, box head, predictor) and reproducing torchvision's
+arithmetic step by step:
 
 - input: the (1, 1, H, W) float32 image torch's transform makes from the
   CLAHE image (/255, the transform's mean/std: ``input_table``, applied by
@@ -64,9 +66,8 @@ class _Level(nn.Module):
 
     torchvision orders a level's anchors (H, W, A); the RPN head's outputs are
     (A, H, W). The anchors are stored here in the head's order, so the top-k
-    runs on the objectness map as it is and only the k kept deltas are
-    gathered, without transposing the whole map (0.3 ms here). Only the order
-    of exactly tied scores can differ from torchvision's."""
+    runs on the objectness map as it is, without transposing it. Only the
+    order of exactly tied scores can differ from torchvision's."""
 
     def __init__(self, anchors: torch.Tensor, n_anchors: int, height: int, width: int, k: int):
         super().__init__()
