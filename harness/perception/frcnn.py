@@ -67,8 +67,8 @@ class FrcnnDetector:
         clahe_clip: float = spec_field(CLIP_LIMIT, lo=0.1, hi=40.0, doc="CLAHE clip limit")
         clahe_tiles: int = spec_field(TILES, lo=1, hi=64, doc="CLAHE tiles per side")
         runtime: str = spec_field("onnx", choices=RUNTIMES,
-                                  doc="inference runtime: onnx (ONNX Runtime, the same boxes in about a third of the "
-                                      "time) or torch (torchvision's model as trained)")
+                                  doc="inference runtime: onnx (ONNX Runtime, the same boxes faster: `harness bench "
+                                      "detector` times both) or torch (torchvision's model as trained)")
         torch_threads: int = spec_field(1, lo=0, hi=256, doc="intra-op threads of the runtime, torch or onnx (a worker "
                                         "is one core; the name is kept for existing specs); 0 leaves the runtime's own")
 

@@ -5,8 +5,8 @@ run by ONNX Runtime on the CPU), behind one call::
     boxes, scores = runner(gray)   # (N, 4) float32 x0, y0, x1, y1; (N,) highest first
 
 Torch stays the training runtime and the reference; onnx gives the same
-boxes (tests/perception/test_onnx.py) in about a third of the time on one
-thread, because the RPN, RoI and NMS steps run inside the runtime instead of
+boxes (tests/perception/test_onnx.py) 2.5-3 times faster on one thread
+(``harness bench detector``, measured while writing this), because the RPN, RoI and NMS steps run inside the runtime instead of
 as Python-side torch calls.
 
 The ONNX graph is made from the checkpoint (.pt) when it is loaded, never
