@@ -54,15 +54,152 @@ SETTLE_S = 1.0  # simulated after the land detector fires, to see the vehicle at
 class EpisodeOutput:
     """row: the result row (harness.result.COLUMNS). telemetry: one row per
     control step, truth and estimates side by side. frames: RGB images with
-    their detections when recording was asked for, else empty."""
+    their detections when recording was asked for, else empty. stages: the
+    host's wall time per stage of the loop (StageTimes): machine-dependent,
+    so kept out of the row, which must be the same on every machine."""
 
     row: dict
     telemetry: pd.DataFrame
     frames: list = field(default_factory=list)
+    stages: "StageTimes | None" = None
 
 
-def _nan_states():
-    return [math.nan] * 5
+#: The stages of one control step, in loop order, as StageTimes reports them.
+#: render: the camera image with its truth (Renderer.render); truth: the
+#: analytic ground truth of an image-free step (Scene.truth); detect: the
+#: detector's detect() (its preprocessing included; ``harness bench episode``
+#: splits that off); estimate, control: the estimator's update() and the
+#: controller's step(); telemetry: the step's telemetry record; physics: the
+#: flight's control period (JSBSim, autopilot, navigation); other: the rest of
+#: the loop (latency and frame-policy bookkeeping, contract checks, end rules).
+STAGES = ("render", "truth", "detect", "estimate", "control", "telemetry", "physics", "other")
+
+
+@dataclass
+class StageTimes:
+    """Host wall time per stage of one episode's loop, s (STAGES), with the
+    set-up before it and the scoring after it.
+
+    Why always on: each control step reads ``time.perf_counter`` at most 11
+    times (some 0.1 us each; ``harness bench episode`` measures it and reports
+    the share, well under 1 % of an oracle step), so there is no switch to
+    forget and no second code path to keep equal. Never in the row: rows are
+    machine-independent, these are not."""
+
+    steps: int = 0
+    setup_s: float = 0.0
+    loop_s: float = 0.0
+    finish_s: float = 0.0
+    stage_s: dict = field(default_factory=lambda: dict.fromkeys(STAGES, 0.0))
+    clock_reads: int = 0
+
+    def per_step_ms(self) -> dict:
+        """Mean wall time per control step of each stage, ms."""
+        n = max(self.steps, 1)
+        return {k: 1e3 * v / n for k, v in self.stage_s.items()}
+
+
+#: Telemetry columns, in order, by kind: floats, flags (bool) and counts
+#: (int). One preallocated array per kind, one column per field, a row per
+#: control step; the DataFrame is built once, at the end of the episode.
+_STATE_NAMES = ("xc_px", "yc_px", "theta_rad", "w_px", "h_px")
+TELEMETRY_COLUMNS = (
+    "t_s", "pos_n_m", "pos_e_m", "alt_m", "vel_n_mps", "vel_e_mps", "vel_d_mps", "roll_rad", "pitch_rad", "yaw_rad",
+    "on_ground", "nav_pos_n_m", "nav_pos_e_m", "nav_alt_m", "nav_vel_n_mps", "nav_vel_e_mps", "nav_yaw_rad",
+    "visible_fraction", "in_frame_fraction", "detected", "det_score", "det_age_s", "det_ran", "frames_dropped",
+    "detection_lost", "camera_fault", "est_valid", "est_accepted", "est_age_s", "sp_vel_n_mps", "sp_vel_e_mps",
+    "sp_vel_d_mps", "sp_yaw_rate_rps", "sp_land", "frame_ms",
+) + tuple(p + n for p in ("truth_", "det_", "est_") for n in _STATE_NAMES)
+_FLAG_COLUMNS = ("on_ground", "detected", "det_ran", "detection_lost", "est_valid", "est_accepted", "sp_land")
+_COUNT_COLUMNS = ("frames_dropped",)
+_TEXT_COLUMNS = ("camera_fault",)
+_FLOAT_COLUMNS = tuple(c for c in TELEMETRY_COLUMNS if c not in _FLAG_COLUMNS + _COUNT_COLUMNS + _TEXT_COLUMNS)
+_NAN5 = (math.nan,) * 5
+
+
+def _as_float(v) -> float:
+    """A logged value as a float; NaN for None or anything not a number (a
+    plug-in's odd score), as a DataFrame column of floats shows a gap."""
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _corner_states(corners_px) -> tuple:
+    """The image states of corners, or five NaN where they have none (off
+    the image, degenerate, a plug-in's malformed corners)."""
+    try:
+        s = states_from_corners(corners_px)
+    except (ValueError, TypeError):
+        return _NAN5
+    return (s.xc_px, s.yc_px, s.theta_rad, s.w_px, s.h_px)
+
+
+class _Telemetry:
+    """The episode's telemetry, one control step per row, written into
+    preallocated numpy arrays (floats, flags, counts) and a list for the
+    camera-fault text; ``frame()`` builds the DataFrame once. Why: a dict
+    per step turned into a DataFrame at the end cost a tenth of an oracle
+    episode. ``capacity_steps`` is the steps the episode can take; the arrays
+    double if it takes more."""
+
+    def __init__(self, capacity_steps: int):
+        n = max(16, int(capacity_steps))
+        self._f = np.empty((n, len(_FLOAT_COLUMNS)))
+        self._b = np.empty((n, len(_FLAG_COLUMNS)), dtype=bool)
+        self._i = np.empty((n, len(_COUNT_COLUMNS)), dtype=np.int64)
+        self._faults: list[str] = []
+        self.n = 0
+
+    def _grow(self) -> None:
+        self._f = np.concatenate([self._f, np.empty_like(self._f)])
+        self._b = np.concatenate([self._b, np.empty_like(self._b)])
+        self._i = np.concatenate([self._i, np.empty_like(self._i)])
+
+    def append(self, state, nav, truth, det, est, sp, res) -> None:
+        """One control step: truth and what the stack knew side by side
+        (the columns of TELEMETRY_COLUMNS)."""
+        i = self.n
+        if i == len(self._f):
+            self._grow()
+        pos, vel, eul = state.pos_ned_m, state.vel_ned_mps, state.euler_rad
+        npos, nvel, spv = nav.pos_ned_m, nav.vel_ned_mps, sp.vel_ned_mps
+        released = res.released is not None
+        wall_ms = res.wall_ms
+        if est.valid:
+            es = est.states
+            est_states = (es.xc_px, es.yc_px, es.theta_rad, es.w_px, es.h_px)
+        else:
+            est_states = _NAN5
+        # the order of _FLOAT_COLUMNS
+        self._f[i] = (
+            state.t_s, pos[0], pos[1], state.alt_m, vel[0], vel[1], vel[2], eul[0], eul[1], eul[2],
+            npos[0], npos[1], nav.alt_m, nvel[0], nvel[1], nav.euler_rad[2],
+            truth.visible_fraction, truth.in_frame_fraction,
+            _as_float(det.score) if det is not None else math.nan,
+            res.age_s if released else math.nan,
+            _as_float(est.age_s), spv[0], spv[1], spv[2], sp.yaw_rate_rps,
+            wall_ms if wall_ms is not None else math.nan,
+        ) + _corner_states(truth.corners_px) + (
+            _corner_states(det.corners_px) if det is not None else _NAN5) + est_states
+        self._b[i] = (bool(state.on_ground), det is not None, res.ran, res.lost, est.valid, bool(est.accepted),
+                      bool(sp.land))
+        self._i[i, 0] = res.dropped
+        self._faults.append(",".join(res.faults))
+        self.n = i + 1
+
+    def frame(self) -> pd.DataFrame:
+        """The DataFrame: TELEMETRY_COLUMNS in order, float64, bool, int64 and
+        str columns (an episode that took no step: an empty DataFrame)."""
+        n = self.n
+        if n == 0:
+            return pd.DataFrame()
+        cols = {c: self._f[:n, k] for k, c in enumerate(_FLOAT_COLUMNS)}
+        cols.update({c: self._b[:n, k] for k, c in enumerate(_FLAG_COLUMNS)})
+        cols.update({c: self._i[:n, k] for k, c in enumerate(_COUNT_COLUMNS)})
+        cols["camera_fault"] = np.array(self._faults, dtype=object)
+        return pd.DataFrame({c: cols[c] for c in TELEMETRY_COLUMNS})
 
 
 def episode_scene(spec: EpisodeSpec, streams: Streams | None = None):
@@ -171,13 +308,17 @@ class _Perception:
                                           [f for f in spec.faults if f.kind in CAMERA_FAULTS])
         self.stats = DetectionStats()
         self.cpu_s = self.det_wall_s = 0.0
+        self.render_s = self.truth_s = self.detect_s = 0.0  # host wall time per stage (StageTimes)
         self.last: _Capture | None = None  # the latest capture
 
     def capture(self, state: VehicleState, nav: NavState) -> _Capture:
+        w0 = time.perf_counter()
         if self.renderer is not None:
             rendered = self.renderer.render(self.scene, state)
+            self.render_s += time.perf_counter() - w0
         else:
             rendered = RenderedFrame(state.t_s, None, state, self.camera, self.scene.truth(self.camera, state))
+            self.truth_s += time.perf_counter() - w0
         self.last = _Capture(state.t_s, rendered, nav)
         return self.last
 
@@ -187,17 +328,21 @@ class _Perception:
         last = self.last
         if last is not None and last.rendered.state is state:
             return last.rendered.truth
-        return self.scene.truth(self.camera, state)
+        w0 = time.perf_counter()
+        truth = self.scene.truth(self.camera, state)
+        self.truth_s += time.perf_counter() - w0
+        return truth
 
     def _detect(self, cap: _Capture):
         frame = Frame(cap.t_s, cap.rendered.image, self.camera)
-        c0 = time.process_time()
+        w0, c0 = time.perf_counter(), time.process_time()
         if self.reference:
             view = plugins.ReferenceView(cap.rendered.truth, cap.nav, cap.rendered.state, self.scene.pad_corners_ned_m)
             det = _stack_call("detector", self.detector.detect, frame, view)
         else:
             det = _stack_call("detector", self.detector.detect, frame)
         self.cpu_s += time.process_time() - c0
+        self.detect_s += time.perf_counter() - w0
         return _check_detection(det)
 
     def step(self, t_s: float, nav: NavState, capture):
@@ -244,7 +389,11 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
         navigation=Navigation(spec.nav, streams.rng("sensor"), faults=spec.faults),
     )
     perception = _Perception(spec, detector, scene, camera, renderer, streams, dt)
-    rows, frames = [], []
+    telemetry_log = _Telemetry(math.ceil((spec.timeout_s + SETTLE_S) * spec.control_hz) + 2)
+    frames = []
+    stages = StageTimes()
+    clock = time.perf_counter
+    estimate_s = control_s = telemetry_s = physics_s = 0.0
     outcome, reason, stack_tb = None, "", None
     try:
         ctx = plugins.EpisodeContext(
@@ -258,6 +407,8 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
             _stack_call("detector", detector.reset, ctx)
             _stack_call("estimator", estimator.reset, ctx)
             _stack_call("controller", controller.reset, ctx)
+            loop0 = clock()
+            stages.setup_s = loop0 - wall0
             while True:
                 t = state.t_s
                 nav = flight.nav_state
@@ -266,12 +417,20 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
                 det = res.detection
                 if det is not None:  # the estimator learns when its frame was taken
                     det = dataclasses.replace(det, capture_t_s=res.capture_t_s)
+                c0 = clock()
                 est = _check_estimate(_stack_call("estimator", estimator.update, t, det, nav))
+                c1 = clock()
                 sp = _check_setpoint(_stack_call("controller", controller.step, t, est, nav))
+                c2 = clock()
                 if est.accepted:
                     last_seen_t = t
                 truth = perception.truth_now(state)
-                rows.append(_telemetry_row(state, nav, truth, det, est, sp, res))
+                c3 = clock()
+                telemetry_log.append(state, nav, truth, det, est, sp, res)
+                c4 = clock()
+                estimate_s += c1 - c0
+                control_s += c2 - c1
+                telemetry_s += c4 - c3
                 if shown is not None and shown.rendered.image is not None:
                     frames.append((shown.rendered.image, det, truth, est))
 
@@ -288,7 +447,9 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
                 elif t - last_seen_t > LOST_TIMEOUT_S and not sp.land:  # a committed landing needs no target
                     outcome, reason = Outcome.TARGET_LOST, f"no accepted detection for {LOST_TIMEOUT_S:.0f} s"
                     break
+                c0 = clock()
                 state = flight.step(sp)
+                physics_s += clock() - c0
         except StackFault as fault:
             outcome, reason, stack_tb = Outcome.STACK_ERROR, str(fault), fault.traceback or None
         final = flight.state
@@ -296,7 +457,11 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
     finally:
         flight.close()
 
-    telemetry = pd.DataFrame(rows)
+    finish0 = clock()
+    steps = telemetry_log.n
+    if steps:
+        stages.loop_s = finish0 - loop0
+    telemetry = telemetry_log.frame()
     stats, pipe = perception.stats, perception.pipeline
     row = spec_columns(spec, illumination)
     row.update(_score(spec, scene, outcome, reason, final, touchdown))
@@ -310,7 +475,15 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
         sim_time_s=float(final.t_s), wall_time_s=time.perf_counter() - wall0,
     )
     row.update(provenance_columns(spec, stack_tb))
-    return EpisodeOutput(row, telemetry, frames)
+    known = {"render": perception.render_s, "truth": perception.truth_s, "detect": perception.detect_s,
+             "estimate": estimate_s, "control": control_s, "telemetry": telemetry_s, "physics": physics_s}
+    known["other"] = max(0.0, stages.loop_s - sum(known.values()))
+    stages.stage_s.update(known)
+    stages.steps = steps
+    # at most 11 clock reads a step: the loop's 7, two around the capture (or truth_now) and two around detect()
+    stages.clock_reads = 11 * steps
+    stages.finish_s = clock() - finish0
+    return EpisodeOutput(row, telemetry, frames, stages)
 
 
 def _estimate_quality(tel: pd.DataFrame) -> dict:
@@ -364,38 +537,3 @@ def _score(spec: EpisodeSpec, scene, outcome: Outcome | None, reason: str, final
         outcome = landed_outcome(m["pad_margin_m"]) if m["pad_margin_m"] is not None else Outcome.LANDED_OFF_PAD
     success, why = judge(outcome, spec.success, m["landing_error_m"], m["touchdown_speed_mps"], m["heading_error_rad"])
     return {"outcome": outcome.value, "reason": reason, "success": success, "verdict_reason": why, **m}
-
-
-def _telemetry_row(state, nav, truth, det, est, sp, res) -> dict:
-    """One control step: truth and what the stack knew side by side."""
-    try:
-        tr = states_from_corners(truth.corners_px).as_array().tolist()
-    except ValueError:
-        tr = _nan_states()
-    try:
-        dt_ = states_from_corners(det.corners_px).as_array().tolist() if det is not None else _nan_states()
-    except (ValueError, TypeError):  # a plug-in's degenerate corners: no states to log
-        dt_ = _nan_states()
-    es = est.states.as_array().tolist() if est.valid else _nan_states()
-    names = ("xc_px", "yc_px", "theta_rad", "w_px", "h_px")
-    r = {
-        "t_s": state.t_s,
-        "pos_n_m": state.pos_ned_m[0], "pos_e_m": state.pos_ned_m[1], "alt_m": state.alt_m,
-        "vel_n_mps": state.vel_ned_mps[0], "vel_e_mps": state.vel_ned_mps[1], "vel_d_mps": state.vel_ned_mps[2],
-        "roll_rad": state.euler_rad[0], "pitch_rad": state.euler_rad[1], "yaw_rad": state.euler_rad[2],
-        "on_ground": bool(state.on_ground),
-        "nav_pos_n_m": nav.pos_ned_m[0], "nav_pos_e_m": nav.pos_ned_m[1], "nav_alt_m": nav.alt_m,
-        "nav_vel_n_mps": nav.vel_ned_mps[0], "nav_vel_e_mps": nav.vel_ned_mps[1], "nav_yaw_rad": nav.euler_rad[2],
-        "visible_fraction": truth.visible_fraction, "in_frame_fraction": truth.in_frame_fraction,
-        "detected": det is not None, "det_score": det.score if det is not None else math.nan,
-        "det_age_s": res.age_s if res.released is not None else math.nan,
-        "det_ran": res.ran, "frames_dropped": res.dropped, "detection_lost": res.lost,
-        "camera_fault": ",".join(res.faults),
-        "est_valid": est.valid, "est_accepted": est.accepted, "est_age_s": est.age_s,
-        "sp_vel_n_mps": sp.vel_ned_mps[0], "sp_vel_e_mps": sp.vel_ned_mps[1], "sp_vel_d_mps": sp.vel_ned_mps[2],
-        "sp_yaw_rate_rps": sp.yaw_rate_rps, "sp_land": sp.land,
-        "frame_ms": res.wall_ms if res.wall_ms is not None else math.nan,
-    }
-    for prefix, vals in (("truth_", tr), ("det_", dt_), ("est_", es)):
-        r.update({prefix + n: v for n, v in zip(names, vals)})
-    return r
