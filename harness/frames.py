@@ -148,8 +148,13 @@ def project(points_c: np.ndarray, K: np.ndarray) -> np.ndarray:
     Points at or behind the camera plane give inf."""
     p = np.asarray(points_c, float)
     z = p[:, 2]
-    out = np.full((p.shape[0], 2), np.inf)
     ok = z > 1e-9
+    if ok.all():  # the usual case, without boolean indexing (the same arithmetic, element by element)
+        out = np.empty((p.shape[0], 2))
+        out[:, 0] = K[0, 0] * p[:, 0] / z + K[0, 2]
+        out[:, 1] = K[1, 1] * p[:, 1] / z + K[1, 2]
+        return out
+    out = np.full((p.shape[0], 2), np.inf)
     out[ok, 0] = K[0, 0] * p[ok, 0] / z[ok] + K[0, 2]
     out[ok, 1] = K[1, 1] * p[ok, 1] / z[ok] + K[1, 2]
     return out

@@ -110,6 +110,8 @@ class _CameraCache:
         normals = [n if n[2] > 0 else -n for n in normals]  # the optical axis is inside
         self.normals_c = np.array(normals + [np.array([0.0, 0.0, 1.0])])  # last: in front of the camera
         self.offsets = np.array([0.0, 0.0, 0.0, 0.0, -_NEAR_M])
+        self.lo_px = np.array([-0.5, -0.5])  # the image's pixel borders, for clipping boxes
+        self.hi_px = np.array([W - 0.5, H - 0.5])
 
 
 _CAM_CACHE: dict[int, tuple[CameraModel, _CameraCache]] = {}
@@ -124,6 +126,34 @@ def _camera_cache(camera: CameraModel) -> _CameraCache:
         _CAM_CACHE.clear()
     _CAM_CACHE[id(camera)] = (camera, cc)
     return cc
+
+
+class _PadCache:
+    """Per-pad constants (the pad does not move within an episode): its
+    plane, its outline on that plane as (north, east) tuples, and its area."""
+
+    def __init__(self, pad_corners_w: np.ndarray):
+        self.plane_z = float(pad_corners_w[0, 2])
+        self.pad2 = [tuple(p) for p in pad_corners_w[:, :2].tolist()]
+        self.area = polygon_area(self.pad2)
+        # the corners all lie on the plane: then a pad wholly in frame is its own clipped polygon
+        self.flat = bool(np.all(pad_corners_w[:, 2] == pad_corners_w[0, 2]))
+
+
+_PAD_CACHE: dict[int, tuple[np.ndarray, bytes, _PadCache]] = {}
+
+
+def _pad_cache(pad_corners_w: np.ndarray) -> _PadCache:
+    """The pad's constants, computed once per corner array and checked
+    against its bytes, so an array changed in place is never served stale."""
+    hit = _PAD_CACHE.get(id(pad_corners_w))
+    if hit is not None and hit[0] is pad_corners_w and hit[1] == pad_corners_w.tobytes():
+        return hit[2]
+    pc = _PadCache(pad_corners_w)
+    if len(_PAD_CACHE) > 16:
+        _PAD_CACHE.clear()
+    _PAD_CACHE[id(pad_corners_w)] = (pad_corners_w, pad_corners_w.tobytes(), pc)
+    return pc
 
 
 def frustum_halfplanes(camera: CameraModel, R_WC: np.ndarray, t_WC: np.ndarray, plane_z_m: float) -> np.ndarray:
@@ -170,9 +200,8 @@ def compute_truth(
     else:
         bbox = np.full(4, np.nan)
 
-    plane_z = float(pad_corners_w[0, 2])
-    pad2 = [tuple(p) for p in pad_corners_w[:, :2].tolist()]
-    pad_area = polygon_area(pad2)
+    pc = _pad_cache(pad_corners_w)
+    plane_z, pad2, pad_area = pc.plane_z, pc.pad2, pc.area
     poly = pad2
     if float(t_WC[2]) >= plane_z:  # camera at or below the pad's plane sees none of its top
         poly = []
@@ -208,9 +237,12 @@ def compute_truth(
 
     clipped = None
     if in_frac > 0:
-        pts = np.array([(x, y, plane_z) for x, y in poly])
-        ppx = frames.project_world(pts, K, R_WC, t_WC)
-        hi = np.array([camera.width_px - 0.5, camera.height_px - 0.5])
-        lo = np.array([-0.5, -0.5])
+        if poly is pad2 and pc.flat:  # nothing clipped: the in-frame part is the pad, already projected
+            ppx = corners_px
+        else:
+            pts = np.array([(x, y, plane_z) for x, y in poly])
+            ppx = frames.project_world(pts, K, R_WC, t_WC)
+        cc = _camera_cache(camera)
+        lo, hi = cc.lo_px, cc.hi_px
         clipped = np.concatenate([np.clip(ppx.min(axis=0), lo, hi), np.clip(ppx.max(axis=0), lo, hi)])
     return FrameTruth(corners_px, bbox, clipped, float(in_frac), float(vis_frac))

@@ -38,10 +38,12 @@ def clipped_box(corners_px: np.ndarray, width_px: int, height_px: int) -> np.nda
     """Axis-aligned box of ``corners_px`` clipped to the image, or None when
     it does not overlap the image. Edges at -0.5 and W-0.5 (pixel borders)."""
     c = np.asarray(corners_px, float)
-    if not np.all(np.isfinite(c)):
+    if c.ndim != 2 or c.shape[1] != 2 or len(c) == 0:  # as numpy's min(axis=0) would refuse
+        raise ValueError(f"corners must be an (N, 2) array, got shape {c.shape}")
+    xs, ys = c[:, 0].tolist(), c[:, 1].tolist()  # plain floats: min/max are exact, and this runs at 20 Hz
+    if not all(math.isfinite(v) for v in xs + ys):
         return None
-    x0, y0 = c.min(axis=0)
-    x1, y1 = c.max(axis=0)
+    x0, y0, x1, y1 = min(xs), min(ys), max(xs), max(ys)
     x0, x1 = max(x0, -0.5), min(x1, width_px - 0.5)
     y0, y1 = max(y0, -0.5), min(y1, height_px - 0.5)
     if x1 <= x0 or y1 <= y0:
@@ -61,8 +63,8 @@ def as_seen(corners_px: np.ndarray, camera: CameraModel) -> Detection | None:
     if box is None:
         return None
     c = np.asarray(corners_px, float)
-    inside = (c[:, 0] >= -0.5) & (c[:, 0] <= camera.width_px - 0.5) & (c[:, 1] >= -0.5) & (c[:, 1] <= camera.height_px - 0.5)
-    if inside.all():
+    w, h = camera.width_px - 0.5, camera.height_px - 0.5
+    if all(-0.5 <= x <= w and -0.5 <= y <= h for x, y in c.tolist()):
         return Detection(c, box, 1.0)
     return Detection.from_box(box, 1.0)
 
