@@ -131,11 +131,27 @@ def intrinsics(width_px: int, height_px: int, hfov_rad: float) -> np.ndarray:
 def camera_pose_world(
     pos_ned_m: np.ndarray, euler_rad: np.ndarray, R_BC: np.ndarray = R_BC_DOWN, t_BC_m=(0.0, 0.0, 0.0)
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Camera pose in the world: (R_WC, t_WC_m), OpenCV camera axes."""
+    """Camera pose in the world: (R_WC, t_WC_m), OpenCV camera axes.
+
+    The last pose is remembered (by the values of its inputs) and returned
+    again, read-only, for the same inputs: within one control step the truth,
+    the renderer and the estimator ask for the camera pose of the same state
+    (with ideal navigation, the same numbers) up to four times."""
+    # the inputs' bytes: exact equality, signed zeros told apart
+    key = (np.asarray(pos_ned_m, float).tobytes(), np.asarray(euler_rad, float).tobytes(),
+           np.asarray(R_BC, float).tobytes(), np.asarray(t_BC_m, float).tobytes())
+    if _POSE_MEMO and _POSE_MEMO[0] == key:
+        return _POSE_MEMO[1]
     R_WB = R_WB_from_euler(*euler_rad)
     R_WC = R_WB @ R_BC
     t_WC = np.asarray(pos_ned_m, float) + R_WB @ np.asarray(t_BC_m, float)
+    R_WC.setflags(write=False)
+    t_WC.setflags(write=False)
+    _POSE_MEMO[:] = [key, (R_WC, t_WC)]
     return R_WC, t_WC
+
+
+_POSE_MEMO: list = []  # [key, (R_WC, t_WC)] of the last camera_pose_world call
 
 
 def world_to_camera(points_w: np.ndarray, R_WC: np.ndarray, t_WC: np.ndarray) -> np.ndarray:
@@ -147,14 +163,16 @@ def project(points_c: np.ndarray, K: np.ndarray) -> np.ndarray:
     """Pinhole projection of (N,3) camera-frame points to (N,2) pixels.
     Points at or behind the camera plane give inf."""
     p = np.asarray(points_c, float)
+    if p.ndim == 2 and p.shape[0] <= 8 and p.shape[1] == 3:
+        # a few points (a pad's corners, at 20 Hz): plain floats, the same operations in the same
+        # order as the arrays below (fx * x / z + cx), so the same numbers at a fraction of the cost
+        (fx, _, cx), (_, fy, cy), _ = np.asarray(K, float).tolist()
+        pts = p.tolist()
+        if all(z > 1e-9 for _, _, z in pts):
+            return np.array([[fx * x / z + cx, fy * y / z + cy] for x, y, z in pts]).reshape(len(pts), 2)
     z = p[:, 2]
-    ok = z > 1e-9
-    if ok.all():  # the usual case, without boolean indexing (the same arithmetic, element by element)
-        out = np.empty((p.shape[0], 2))
-        out[:, 0] = K[0, 0] * p[:, 0] / z + K[0, 2]
-        out[:, 1] = K[1, 1] * p[:, 1] / z + K[1, 2]
-        return out
     out = np.full((p.shape[0], 2), np.inf)
+    ok = z > 1e-9
     out[ok, 0] = K[0, 0] * p[ok, 0] / z[ok] + K[0, 2]
     out[ok, 1] = K[1, 1] * p[ok, 1] / z[ok] + K[1, 2]
     return out

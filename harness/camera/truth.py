@@ -21,6 +21,7 @@ so fractions are shares of the pad's physical area, not of its pixel area:
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 
@@ -165,6 +166,27 @@ def frustum_halfplanes(camera: CameraModel, R_WC: np.ndarray, t_WC: np.ndarray, 
     return np.column_stack([m[:, 0], m[:, 1], c])
 
 
+#: How far inside the image (px) and in front of the near plane (m) every
+#: corner must be for ``compute_truth`` to skip clipping the pad to the view.
+#: Chosen here: some nine orders of magnitude above the rounding of either
+#: test, so a pad this far inside is one the exact clipping keeps whole, and
+#: negligible beside a pixel, so the shortcut serves nearly every frame.
+_INSIDE_MARGIN_PX = 1e-3
+_INSIDE_MARGIN_M = 1e-6
+
+
+def _well_inside(corners_c: np.ndarray, corners_px: np.ndarray, camera: CameraModel) -> bool:
+    """Every corner at least the margins inside the image and in front of the
+    camera's near plane: then the pad lies wholly inside the viewing pyramid
+    (each side of the pyramid is an image edge), which clipping would find
+    at several times the cost."""
+    m = _INSIDE_MARGIN_PX
+    lo, hi_x, hi_y = -0.5 + m, camera.width_px - 0.5 - m, camera.height_px - 0.5 - m
+    if not all(z > _NEAR_M + _INSIDE_MARGIN_M for z in corners_c[:, 2].tolist()):
+        return False
+    return all(lo <= x <= hi_x and lo <= y <= hi_y for x, y in corners_px.tolist())
+
+
 def footprint_on_plane(points_w: np.ndarray, t_WC: np.ndarray, plane_z_m: float) -> list | None:
     """Project world points (N, 3) from the camera centre onto z = plane_z_m,
     giving a list of (north, east); None if any point is not between camera and plane."""
@@ -190,9 +212,14 @@ def compute_truth(
     """Ground truth of one frame (see the module docstring)."""
     R_WC, t_WC = frames.camera_pose_world(state.pos_ned_m, state.euler_rad, camera.R_BC, camera.t_BC_m)
     K = camera.K
-    corners_px = frames.project_world(pad_corners_w, K, R_WC, t_WC)
-    finite = np.isfinite(corners_px).all(axis=1)
-    if finite.all():
+    corners_c = frames.world_to_camera(pad_corners_w, R_WC, t_WC)
+    corners_px = frames.project(corners_c, K)  # = frames.project_world(pad_corners_w, K, R_WC, t_WC)
+    xy = corners_px.tolist()
+    finite = np.isfinite(corners_px).all(axis=1) if not all(map(math.isfinite, itertools.chain(*xy))) else None
+    if finite is None:  # every corner finite (the usual case): the box in plain floats, the same min and max
+        xs, ys = [x for x, _ in xy], [y for _, y in xy]
+        bbox = np.array([min(xs), min(ys), max(xs), max(ys)])
+    elif finite.all():
         bbox = np.concatenate([corners_px.min(axis=0), corners_px.max(axis=0)])
     elif finite.any():
         c = corners_px[finite]
@@ -203,15 +230,18 @@ def compute_truth(
     pc = _pad_cache(pad_corners_w)
     plane_z, pad2, pad_area = pc.plane_z, pc.pad2, pc.area
     poly = pad2
+    inside = pc.flat and finite is None and _well_inside(corners_c, corners_px, camera)
     if float(t_WC[2]) >= plane_z:  # camera at or below the pad's plane sees none of its top
         poly = []
+    elif inside:
+        pass  # every corner inside the frustum: clipping would return the pad as it is
     else:
         for a, b, c in frustum_halfplanes(camera, R_WC, t_WC, plane_z).tolist():
             poly = clip_halfplane(poly, a, b, c)
             if len(poly) < 3:
                 poly = []
                 break
-    in_area = polygon_area(poly)
+    in_area = pad_area if poly is pad2 else polygon_area(poly)
     in_frac = min(1.0, in_area / pad_area) if pad_area > 0 else 0.0
 
     hidden = 0.0
@@ -242,7 +272,10 @@ def compute_truth(
         else:
             pts = np.array([(x, y, plane_z) for x, y in poly])
             ppx = frames.project_world(pts, K, R_WC, t_WC)
-        cc = _camera_cache(camera)
-        lo, hi = cc.lo_px, cc.hi_px
-        clipped = np.concatenate([np.clip(ppx.min(axis=0), lo, hi), np.clip(ppx.max(axis=0), lo, hi)])
+        if ppx is corners_px and inside:
+            clipped = bbox.copy()  # inside the image: clipping the box to it changes nothing
+        else:
+            cc = _camera_cache(camera)
+            lo, hi = cc.lo_px, cc.hi_px
+            clipped = np.concatenate([np.clip(ppx.min(axis=0), lo, hi), np.clip(ppx.max(axis=0), lo, hi)])
     return FrameTruth(corners_px, bbox, clipped, float(in_frac), float(vis_frac))

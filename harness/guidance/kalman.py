@@ -173,6 +173,9 @@ class KalmanEstimator:
     def _scale_noise(self) -> None:
         size = 0.5 * (abs(self.kf.x[3]) + abs(self.kf.x[4]))
         k = max(1.0, size / self.opt.ref_size_px)
+        if k == getattr(self, "_k_scaled", None) and self.kf is getattr(self, "_kf_scaled", None):
+            return  # R and Q as last step's (k stays 1 while the pad is small): skip recomputing them
+        self._k_scaled, self._kf_scaled = k, self.kf
         d = np.array([k, k, 1.0, k, k])
         self.kf.R = self.R0 * np.outer(d, d)
         # the size's acceleration grows as size^2 (W ~ 1/h, so dW/dt ~ W^2 dh/dt)
@@ -203,7 +206,7 @@ class KalmanEstimator:
             self.last_accept_t_s = t_s
             return self._estimate(True)
         self._scale_noise()
-        self.kf.predict()
+        _predict(self.kf)
         if R_WC is not None and R_prev is not None:
             self._rotate_prediction(R_prev, R_WC)
         self.kf.x[2] = fold_quarter(self.kf.x[2])
@@ -223,7 +226,7 @@ class KalmanEstimator:
                 return self._estimate(True)
             return self._estimate(False)
         # feed the folded innovation through filterpy's update
-        self.kf.update(self.kf.H @ self.kf.x + y)
+        _update(self.kf, self.kf.H @ self.kf.x + y)
         self.kf.x[2] = fold_quarter(self.kf.x[2])
         self.last_accept_t_s = t_s
         return self._estimate(True)
@@ -244,3 +247,36 @@ class PassthroughEstimator:
             self.last, self.last_t_s = states_from_corners(detection.corners_px), t_s
             return Estimate(self.last, np.zeros(N_STATES), 0.0, True)
         return Estimate(self.last, np.zeros(N_STATES), t_s - self.last_t_s, False)
+
+
+def _predict(kf: KalmanFilter) -> None:
+    """filterpy's ``KalmanFilter.predict()`` without control input and fading
+    memory (alpha 1, as this filter has them), in the same numpy operations
+    in the same order, so the state is bit for bit filterpy's; it leaves out
+    the prior copies (x_prior, P_prior) this filter never reads. Why: at
+    20 Hz per episode filterpy's bookkeeping was a tenth of the estimator."""
+    if kf.B is not None or kf._alpha_sq != 1.0:  # not this filter's: filterpy's own
+        kf.predict()
+        return
+    F = kf.F
+    kf.x = np.dot(F, kf.x)
+    kf.P = np.dot(np.dot(F, kf.P), F.T) + kf.Q  # filterpy: 1.0 * (F P F') + Q; times 1.0 is exact
+
+
+def _update(kf: KalmanFilter, z: np.ndarray) -> None:
+    """filterpy's ``KalmanFilter.update(z)`` for a 1-D state and measurement,
+    the same numpy operations in the same order (Joseph form), without its
+    copies of z, x_post and P_post, which this filter never reads."""
+    if kf.x.ndim != 1 or kf.inv is not np.linalg.inv:
+        kf.update(z)
+        return
+    kf._log_likelihood = kf._likelihood = kf._mahalanobis = None
+    R, H, dot = kf.R, kf.H, np.dot
+    kf.y = z - dot(H, kf.x)
+    PHT = dot(kf.P, H.T)
+    kf.S = dot(H, PHT) + R
+    kf.SI = np.linalg.inv(kf.S)
+    kf.K = dot(PHT, kf.SI)
+    kf.x = kf.x + dot(kf.K, kf.y)
+    I_KH = kf._I - dot(kf.K, H)
+    kf.P = dot(dot(I_KH, kf.P), I_KH.T) + dot(dot(kf.K, R), kf.K.T)

@@ -137,3 +137,53 @@ def test_timed_wrapper_counts_and_puts_the_function_back():
     with _Timed("harness.perception.frcnn", "no_such_function") as t:
         pass
     assert not t.available and t.calls == 0
+
+
+def test_kalman_predict_and_update_are_filterpys_bit_for_bit():
+    from filterpy.kalman import KalmanFilter
+
+    from harness.guidance.kalman import _predict, _update
+
+    rng = np.random.default_rng(3)
+    a, b = KalmanFilter(dim_x=10, dim_z=5), KalmanFilter(dim_x=10, dim_z=5)
+    F = np.eye(10)
+    F[:5, 5:] = 0.05 * np.eye(5)
+    H = np.hstack([np.eye(5), np.zeros((5, 5))])
+    Q = np.diag(rng.uniform(0.1, 2.0, 10))
+    R = np.diag(rng.uniform(0.5, 3.0, 5))
+    x0 = rng.normal(size=10) * 50
+    for kf in (a, b):
+        kf.F, kf.H, kf.Q, kf.R, kf.x, kf.P = F.copy(), H.copy(), Q.copy(), R.copy(), x0.copy(), np.diag(rng.uniform(1, 5, 10))
+    b.P = a.P.copy()
+    for _ in range(30):
+        z = rng.normal(size=5) * 50
+        a.predict()
+        a.update(z)
+        _predict(b)
+        _update(b, z)
+        assert np.array_equal(a.x, b.x) and np.array_equal(a.P, b.P) and np.array_equal(a.K, b.K)
+
+
+def test_camera_pose_memo_tells_inputs_apart_and_is_read_only():
+    R_a, t_a = frames.camera_pose_world(np.array([1.0, 2.0, -5.0]), np.array([0.1, 0.0, 0.2]))
+    R_b, t_b = frames.camera_pose_world(np.array([1.0, 2.0, -5.0]), np.array([0.1, 0.0, 0.2000001]))
+    R_c, _ = frames.camera_pose_world([1.0, 2.0, -5.0], (0.1, 0.0, 0.2))
+    assert not np.array_equal(R_a, R_b) and np.array_equal(R_a, R_c)
+    assert np.array_equal(R_a, frames.R_WB_from_euler(0.1, 0.0, 0.2) @ frames.R_BC_DOWN)
+    with pytest.raises(ValueError):
+        R_c[0, 0] = 2.0
+
+
+def test_truth_of_a_pad_at_the_image_edge_is_clipped_exactly():
+    """A corner within the shortcut's margin of the border takes the exact clipping."""
+    cam = default_camera()
+    st = VehicleState(0.0, np.array([0.0, 0.0, -6.0]), np.zeros(3), np.zeros(3), np.zeros(3))
+    pad = np.array([[0.5, -0.5, -0.02], [0.5, 0.5, -0.02], [-0.5, 0.5, -0.02], [-0.5, -0.5, -0.02]])
+    t0 = compute_truth(cam, st, pad, [])
+    # slide the pad east until its right edge sits on the image's right border (x = W - 0.5)
+    east_m = (cam.width_px - 0.5 - t0.corners_px[:, 0].max()) * (6.0 - 0.02) / cam.K[0, 0]
+    t1 = compute_truth(cam, st, pad + np.array([0.0, east_m, 0.0]), [])
+    t2 = compute_truth(cam, st, pad + np.array([0.0, east_m + 0.05, 0.0]), [])
+    assert t1.in_frame_fraction == pytest.approx(1.0, abs=1e-9)
+    assert t1.bbox_clipped_xyxy[2] <= cam.width_px - 0.5
+    assert 0.9 < t2.in_frame_fraction < 0.99 and t2.bbox_clipped_xyxy[2] == cam.width_px - 0.5
