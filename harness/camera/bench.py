@@ -5,13 +5,21 @@ platform), pinned to one core with llvmpipe's own threads off
 (LP_NUM_THREADS=0), renders ``--warmup`` frames and then times
 ``renderer.render(scene, state)`` (image + truth, the visible fraction from
 the rendered mask) over ``--frames`` varied poses; the figure is the median.
-Configurations: the Lambert shader on every available backend, and
-pyrender's stock PBR shader on OSMesa as the baseline.
+Configurations: the Lambert shader on every available backend; the same
+on OSMesa through the previous path (numpy read-back, pyrender's uniform
+look-ups: ``previous``), so the gain is measured in the same run; and
+pyrender's stock PBR shader on OSMesa as the baseline. Every configuration
+renders the same poses; each frame's image and pad mask is hashed, and the
+first ``COMPARE_FRAMES`` are returned whole, so the figures say whether a
+configuration shows exactly what the default shows (``identical_frames``,
+``max_abs_diff``; the PBR shader differs by design, EGL's pyrender path
+renders with 4x multisampling).
 """
 
 from __future__ import annotations
 
 import concurrent.futures
+import hashlib
 import json
 import multiprocessing
 import os
@@ -21,9 +29,13 @@ import click
 
 from harness.errors import HarnessError
 
+#: Frames per configuration sent back whole for a pixel-wise comparison
+#: (chosen here: a few poses across the altitude range, a few MB to pickle).
+COMPARE_FRAMES = 5
+
 
 def _bench_worker(backend: str, shader: str, site: str, frames: int, warmup: int, width_px: int,
-                  height_px: int, hfov_deg: float) -> dict:
+                  height_px: int, hfov_deg: float, previous: bool = False) -> dict:
     os.environ["LP_NUM_THREADS"] = "0"
     os.environ["PYOPENGL_PLATFORM"] = backend
     try:
@@ -41,6 +53,9 @@ def _bench_worker(backend: str, shader: str, site: str, frames: int, warmup: int
         r = get_renderer(backend, width_px, height_px, hfov_deg, shader=shader)
     except HarnessError as e:
         return {"backend": backend, "shader": shader, "error": str(e)}
+    if previous:  # before the first frame compiles a program
+        r.fast_readback = False
+        r.program_cache.uniform_cache = False
     scene = build_scene(load_site(site), rng=np.random.default_rng(0))
     rng = np.random.default_rng(1)
     states = [
@@ -51,11 +66,15 @@ def _bench_worker(backend: str, shader: str, site: str, frames: int, warmup: int
     ]
     for st in states[:warmup]:
         r.render(scene, st)
-    times = []
+    times, cpu, hashes, kept = [], [], [], []
     for st in states[warmup:]:
-        t0 = time.perf_counter()
-        r.render(scene, st)
+        t0, c0 = time.perf_counter(), time.process_time()
+        fr = r.render(scene, st)
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)  # less moved by other processes on a shared core than wall time
+        hashes.append(hashlib.sha1(fr.image.tobytes() + r.last_mask.tobytes()).hexdigest())
+        if len(kept) < COMPARE_FRAMES:
+            kept.append(fr.image.copy())
     t_truth = []
     for st in states[warmup:]:
         t0 = time.perf_counter()
@@ -75,10 +94,23 @@ def _bench_worker(backend: str, shader: str, site: str, frames: int, warmup: int
     ms = np.array(times) * 1e3
     return {
         "build_scene_ms": float(np.median(build_ms)), "scene_switch_ms": float(np.median(switch_ms)),
-        "backend": backend, "shader": shader, "frames": frames,
+        "backend": backend, "shader": shader, "previous": previous, "frames": frames,
         "ms_per_frame": float(np.median(ms)), "p90_ms": float(np.percentile(ms, 90)),
+        "cpu_ms_per_frame": float(np.median(cpu) * 1e3),
         "truth_only_ms": float(np.median(t_truth) * 1e3), "programs_compiled": r.program_cache.compiled,
+        "_hashes": hashes, "_images": kept,
     }
+
+
+def _compare(ref: dict, other: dict) -> dict:
+    """How ``other``'s frames differ from ``ref``'s (the same poses)."""
+    import numpy as np
+
+    same = sum(a == b for a, b in zip(ref["_hashes"], other["_hashes"]))
+    diffs = [np.abs(a.astype(np.int16) - b.astype(np.int16)) for a, b in zip(ref["_images"], other["_images"])]
+    return {"identical_frames": int(same), "compared_frames": len(ref["_hashes"]),
+            "max_abs_diff": int(max(int(d.max()) for d in diffs)) if diffs else None,
+            "differing_pixels_share": float(np.mean([(d.max(axis=2) > 0).mean() for d in diffs])) if diffs else None}
 
 
 def run_bench(site: str = "L4", frames: int = 200, warmup: int = 20, width_px: int = 640, height_px: int = 480,
@@ -86,29 +118,42 @@ def run_bench(site: str = "L4", frames: int = 200, warmup: int = 20, width_px: i
     """All configurations, one fresh process each; returns the --json object."""
     if frames < 1:
         raise HarnessError(f"--frames must be >= 1, got {frames}")
-    configs = [(b, "lambert") for b in backends]
+    configs = [(b, "lambert", False) for b in backends]
     if baseline:
-        configs.append(("osmesa", "pbr"))
+        configs += [("osmesa", "lambert", True), ("osmesa", "pbr", False)]
     ctx = multiprocessing.get_context("spawn")
     results = []
-    for backend, shader in configs:
+    for backend, shader, previous in configs:
         with concurrent.futures.ProcessPoolExecutor(1, mp_context=ctx) as ex:
-            fut = ex.submit(_bench_worker, backend, shader, site, frames, warmup, width_px, height_px, hfov_deg)
+            fut = ex.submit(_bench_worker, backend, shader, site, frames, warmup, width_px, height_px, hfov_deg,
+                            previous)
             try:
                 results.append(fut.result())
             except Exception as e:  # a backend whose GL library is missing crashes its process
                 results.append({"backend": backend, "shader": shader, "error": f"{type(e).__name__}: {e}"})
     ok = [r for r in results if "error" not in r]
-    default = next((r for r in ok if r["backend"] == "osmesa" and r["shader"] == "lambert"), None)
+    default = next((r for r in ok if r["backend"] == "osmesa" and r["shader"] == "lambert"
+                    and not r["previous"]), None)
     if default is None:
         raise HarnessError(f"the default backend (osmesa, lambert) did not render: {results}")
+    for r in ok:
+        if r is not default:
+            r["vs_default"] = _compare(default, r)
+    for r in ok:
+        r.pop("_hashes"), r.pop("_images")
     pbr = next((r for r in ok if r["shader"] == "pbr"), None)
+    prev = next((r for r in ok if r.get("previous")), None)
     out = {
         "ms_per_frame": default["ms_per_frame"],
         "backend": "osmesa", "shader": "lambert", "site": site, "width_px": width_px, "height_px": height_px,
         "frames": frames, "cores": 1, "truth_only_ms": default["truth_only_ms"],
         "build_scene_ms": default["build_scene_ms"], "scene_switch_ms": default["scene_switch_ms"],
         "speedup_vs_pbr": (pbr["ms_per_frame"] / default["ms_per_frame"]) if pbr else None,
+        "cpu_ms_per_frame": default["cpu_ms_per_frame"],
+        "previous_path_ms_per_frame": prev["ms_per_frame"] if prev else None,
+        "previous_path_cpu_ms_per_frame": prev["cpu_ms_per_frame"] if prev else None,
+        "speedup_vs_previous_path": (prev["ms_per_frame"] / default["ms_per_frame"]) if prev else None,
+        "identical_to_previous_path": (prev["vs_default"]["identical_frames"] == frames) if prev else None,
         "configs": results,
     }
     return out
@@ -129,11 +174,16 @@ def bench_render_cmd(as_json: bool, site: str, frames: int, warmup: int, no_base
     click.echo(f"render {out['width_px']}x{out['height_px']} RGB + truth, site {site}, one core, "
                f"median of {frames} frames after {warmup} warm-up")
     for r in out["configs"]:
+        name = r["shader"] + (" (previous path)" if r.get("previous") else "")
         if "error" in r:
-            click.echo(f"  {r['backend']:7s} {r['shader']:8s} unavailable: {r['error']}")
+            click.echo(f"  {r['backend']:7s} {name:8s} unavailable: {r['error']}")
         else:
-            click.echo(f"  {r['backend']:7s} {r['shader']:8s} {r['ms_per_frame']:6.1f} ms/frame "
-                       f"(p90 {r['p90_ms']:.1f}), {r['programs_compiled']} shader programs compiled")
+            vs = r.get("vs_default")
+            same = (f"; vs default: {vs['identical_frames']}/{vs['compared_frames']} frames identical, "
+                    f"max diff {vs['max_abs_diff']}") if vs else ""
+            click.echo(f"  {r['backend']:7s} {name:8s} {r['ms_per_frame']:6.1f} ms/frame "
+                       f"(p90 {r['p90_ms']:.1f}, CPU {r['cpu_ms_per_frame']:.1f}), "
+                       f"{r['programs_compiled']} shader programs compiled{same}")
     click.echo(f"  truth alone (no rendering): {out['truth_only_ms'] * 1e3:.0f} us")
     d = next(r for r in out["configs"] if r.get("shader") == "lambert" and "error" not in r)
     click.echo(f"  new scene: build_scene {d['build_scene_ms']:.0f} ms (numpy), upload {d['scene_switch_ms']:.0f} ms (once)")

@@ -120,6 +120,7 @@ def make_program_cache_class():
             super().__init__()
             self.lambert = lambert
             self.compiled = 0
+            self.uniform_cache = True  # cache_uniform_locations on every program (False: pyrender's own)
 
         def get_program(self, vertex_shader, fragment_shader, geometry_shader=None, defines=None):
             defines = dict(defines or {})
@@ -135,11 +136,59 @@ def make_program_cache_class():
                 gs = os.path.join(self.shader_dir, geometry_shader) if geometry_shader else None
                 prog = ShaderProgram(vertex_shader=str(vs), fragment_shader=str(fs), geometry_shader=gs,
                                      defines=defines)
+                if self.uniform_cache:
+                    cache_uniform_locations(prog)
                 self._program_cache[key] = prog
                 self.compiled += 1
             return prog
 
     return ProgramCache
+
+
+def cache_uniform_locations(program) -> None:
+    """Give a pyrender ShaderProgram a ``set_uniform`` that asks GL for each
+    uniform's location once per linked program instead of on every call.
+
+    Why: pyrender sets some 130 uniforms a frame, each with a
+    glGetUniformLocation, and for the names our Lambert shader lacks
+    (``cam_pos``, the PBR terms) it raises and swallows a ValueError every
+    time; that was a few ms of Python a frame. The values are converted and
+    set exactly as pyrender's own ``set_uniform`` does (the same GL calls
+    with the same arguments), so the frame is the same."""
+    import numpy as np_
+    from OpenGL.GL import GL_TRUE, glGetUniformLocation, glUniform1f, glUniform1i, glUniform1ui
+
+    locations: dict = {}
+    func_map = program._FUNC_MAP
+
+    def set_uniform(name, value, unsigned=False):
+        pid = program._program_id
+        key = (pid, name)
+        loc = locations.get(key)
+        if loc is None:
+            loc = locations[key] = int(glGetUniformLocation(pid, name))
+        if loc == -1:
+            return  # not in this shader: pyrender raises and ignores it
+        try:
+            if isinstance(value, np_.ndarray):
+                if value.ndim == 1:
+                    if np_.issubdtype(value.dtype, np_.unsignedinteger) or unsigned:
+                        dtype, value = "u", value.astype(np_.uint32)
+                    elif np_.issubdtype(value.dtype, np_.integer):
+                        dtype, value = "i", value.astype(np_.int32)
+                    else:
+                        dtype, value = "f", value.astype(np_.float32)
+                    func_map[(value.shape[0], dtype)](loc, 1, value)
+                else:
+                    func_map[(value.shape[0], value.shape[1])](loc, 1, GL_TRUE, value)
+            elif isinstance(value, float):
+                glUniform1f(loc, value)
+            elif isinstance(value, int):
+                (glUniform1ui if unsigned else glUniform1i)(loc, value)
+        except Exception:  # as pyrender: a value GL refuses is skipped
+            pass
+
+    program.set_uniform = set_uniform
 
 
 class ShadowFocus:

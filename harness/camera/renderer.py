@@ -27,6 +27,7 @@ import math
 import os
 import weakref
 
+import cv2
 import numpy as np
 
 from harness import frames
@@ -76,7 +77,12 @@ class Renderer:
 
     backend: osmesa | egl. shader: lambert (default, fast) | pbr (pyrender's).
     shadows: None follows each site's ``shadows``; True/False forces it.
+    fast_readback: flip and split the read-back frame with OpenCV (the same
+    bytes as numpy's flipped view and channel copy, ~1 ms a frame less);
+    ``harness bench render`` turns it off to time the previous path.
     """
+
+    fast_readback = True
 
     def __init__(self, backend: str | None = None, width_px: int = 640, height_px: int = 480,
                  hfov_deg: float = 60.0, shader: str = "lambert", shadows: bool | None = None):
@@ -177,7 +183,8 @@ class Renderer:
         GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, 0)
         GL.glReadBuffer(GL.GL_FRONT)
         buf = GL.glReadPixels(0, 0, W, H, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE)
-        return np.frombuffer(buf, np.uint8).reshape(H, W, 4)[::-1]
+        rgba = np.frombuffer(buf, np.uint8).reshape(H, W, 4)
+        return cv2.flip(rgba, 0) if self.fast_readback else rgba[::-1]  # the same bytes, copied faster
 
     def render_rgba(self, scene: Scene, state: VehicleState) -> tuple[np.ndarray, np.ndarray]:
         """(image (H,W,3) uint8 RGB, pad mask (H,W) bool) for ``state``."""
@@ -194,7 +201,10 @@ class Renderer:
         self._shadow_focus.half_extent_m = 2.0 + alt * 1.3 * math.tan(math.radians(self.hfov_deg) / 2.0) * 1.2
         flags = self._flags(scene)
         rgba = self._draw(flags)
-        image = np.ascontiguousarray(rgba[..., :3])
+        if self.fast_readback and rgba.flags.c_contiguous:
+            image = cv2.cvtColor(rgba, cv2.COLOR_RGBA2RGB)  # the same bytes as rgba[..., :3], in one SIMD pass
+        else:
+            image = np.ascontiguousarray(rgba[..., :3])
         if self.shader == "lambert":
             mask = rgba[..., 3] >= 128
         else:

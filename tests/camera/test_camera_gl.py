@@ -112,6 +112,32 @@ def test_bench_render_json_has_ms_per_frame():
     assert out["ms_per_frame"] > 0 and json.loads(json.dumps(out))["configs"][0]["programs_compiled"] >= 1
 
 
+def test_bench_render_fast_path_shows_exactly_what_the_previous_path_shows():
+    """The cached uniform locations and OpenCV read-back change no pixel (hashes of image and mask)."""
+    from harness.camera.bench import run_bench
+
+    out = run_bench(frames=4, warmup=1, backends=("osmesa",), baseline=True)
+    prev = next(c for c in out["configs"] if c.get("previous"))
+    assert out["identical_to_previous_path"] is True
+    assert prev["vs_default"]["identical_frames"] == 4 and prev["vs_default"]["max_abs_diff"] == 0
+    pbr = next(c for c in out["configs"] if c["shader"] == "pbr")
+    assert pbr["vs_default"]["identical_frames"] == 0  # the comparison can fail: PBR shades differently
+
+
+def test_uniform_cache_skips_names_the_shader_lacks(renderer):
+    """Every program from the cache takes a set_uniform with cached locations, and
+    a name the Lambert shader does not have is ignored, as pyrender ignores it."""
+    renderer.render(build_scene(load_site("L3"), rng=np.random.default_rng(0)), state_at(alt_m=4.0))
+    progs = list(renderer.program_cache._program_cache.values())
+    assert progs and all(p.set_uniform.__name__ == "set_uniform" and "locations" in
+                         p.set_uniform.__code__.co_freevars for p in progs)
+    p = progs[0]
+    p._bind()
+    p.set_uniform("no_such_uniform", 1.0)
+    p.set_uniform("cam_pos", np.zeros(3))
+    p._unbind()
+
+
 def test_torch_imports_after_an_osmesa_render():
     """Without gl_compat.block_triton, importing torchvision after a render segfaults."""
     import subprocess
