@@ -183,7 +183,26 @@ def render_bench(doc: dict) -> str:
         "|---|---|---|",
     ]
     lines += [f"| {a} | {b} | {c} |" for a, b, c in bench_rows(doc["benches"])]
+    lines += stage_table(doc["benches"]["episode"])
     return "\n".join(lines) + "\n"
+
+
+def stage_table(ep: dict) -> list[str]:
+    """Lines of the per-stage table of ``bench episode`` (wall ms per control step of each stage of the
+    loop, oracle and full perception side by side), or none for a bench.json measured before the
+    bench reported its stages."""
+    oracle, full = ep.get("oracle_stage_ms_per_step"), ep.get("full_stage_ms_per_step")
+    if not oracle or not full:
+        return []
+    lines = ["", "`bench episode`, wall time per control step of each stage of the loop (ms):", "",
+             "| stage | oracle | full perception |", "|---|---|---|"]
+    for name in full:
+        lines.append(f"| {name} | {_num(oracle.get(name), '.3f')} | {_num(full.get(name), '.3f')} |")
+    if ep.get("full_real_time_factor_at_detect_10ms") is not None:
+        lines += ["", f"Full perception without the detector: {ep['full_real_time_factor_without_detector']:.2f}x "
+                  f"real time; with a {ep.get('projected_detect_ms', 10.0):g} ms detector: "
+                  f"{ep['full_real_time_factor_at_detect_10ms']:.2f}x (projected)."]
+    return lines
 
 
 # -- the paper block -----------------------------------------------------------------------------------------

@@ -238,6 +238,7 @@ def episode_bench(site: str = "L3", seed: int = 0, repeat: int = 1) -> dict:
             res["full_detector_runs"] = runs
             res["full_real_time_factor_without_detector"] = row["sim_time_s"] / (row["wall_time_s"] - detect_s)
             res["full_real_time_factor_at_detect_10ms"] = row["sim_time_s"] / wall_at
+            res["projected_detect_ms"] = PROJECTED_DETECT_MS
     res["clock_read_us"] = read_s * 1e6
     res["repeat"] = repeat
     # the baseline of this bench is the image-free loop: what perception costs

@@ -308,3 +308,14 @@ def test_every_builtin_constant_says_where_it_comes_from():
         origin = row.split("|")[3].lower()
         assert "chosen here" in origin or "the paper" in origin or "ours" in origin, row
         assert "no reason recorded" not in origin, row
+
+
+def test_stage_table_appears_only_with_the_stage_figures():
+    assert docs.stage_table({"oracle_real_time_factor": 100.0}) == []
+    stages = {"render": 0.0, "truth": 0.05, "preprocess": None, "detect": 0.02}
+    full = {"render": 15.0, "truth": 0.0, "preprocess": 1.2, "detect": 20.0}
+    lines = docs.stage_table({"oracle_stage_ms_per_step": stages, "full_stage_ms_per_step": full,
+                              "full_real_time_factor_without_detector": 2.5,
+                              "full_real_time_factor_at_detect_10ms": 1.9, "projected_detect_ms": 10.0})
+    assert "| preprocess | - | 1.200 |" in lines and "| render | 0.000 | 15.000 |" in lines
+    assert any("with a 10 ms detector: 1.90x" in line for line in lines)
