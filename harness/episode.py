@@ -251,7 +251,8 @@ def _finite(a, shape: tuple[int, ...]) -> bool:
         x = np.asarray(a, dtype=float)
     except (TypeError, ValueError):
         return False
-    return x.shape == shape and bool(np.isfinite(x).all())
+    # a few values (corners, a box, a velocity) at 20 Hz: plain floats are several times faster than a ufunc
+    return x.shape == shape and all(map(math.isfinite, x.ravel().tolist()))
 
 
 def _check_detection(det):
@@ -416,7 +417,10 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
                 res = perception.step(t, nav, lambda: shown or perception.capture(state, nav))
                 det = res.detection
                 if det is not None:  # the estimator learns when its frame was taken
-                    det = dataclasses.replace(det, capture_t_s=res.capture_t_s)
+                    if type(det) is Detection:  # what dataclasses.replace gives, without its introspection
+                        det = Detection(det.corners_px, det.bbox_xyxy, det.score, res.capture_t_s)
+                    else:
+                        det = dataclasses.replace(det, capture_t_s=res.capture_t_s)
                 c0 = clock()
                 est = _check_estimate(_stack_call("estimator", estimator.update, t, det, nav))
                 c1 = clock()
