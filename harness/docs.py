@@ -372,8 +372,10 @@ def load_heldout(models_dir: Path, sites=PAPER_SITES) -> list[dict]:
         ev = meta.get("heldout", {}).get("oriented", {})
         if ev.get("accuracy") is None:
             raise HarnessError(f"{path}: no held-out evaluation in its metadata (retrain with eval frames)")
+        unseen = meta.get("unseen", {}).get("overall", {})
         out.append({"site": site, "accuracy": ev["accuracy"], "frames": ev.get("frames"),
-                    "date": str(meta.get("created_utc", "?"))[:10], "command": meta.get("command", "")})
+                    "date": str(meta.get("created_utc", "?"))[:10], "command": meta.get("command", ""),
+                    "unseen_accuracy": unseen.get("accuracy"), "unseen_frames": unseen.get("frames")})
     return out
 
 
@@ -394,7 +396,20 @@ def render_detector(heldout: list[dict]) -> str:
         f"{len(heldout)} sites (the paper: {_span(paper)} %), on {_span([h['frames'] for h in heldout])} held-out "
         f"renders per site, measured at training time on {_span(sorted({h['date'] for h in heldout}), 's')} by "
         + ", ".join(f"`{c}`" for c in commands)
-        + ". Per-site figures are in the run's report and in `models/MODEL_CARD.md`.\n")
+        + "." + _unseen_sentence(heldout)
+        + " Per-site figures are in the run's report and in `models/MODEL_CARD.md`.\n")
+
+
+def _unseen_sentence(heldout: list[dict]) -> str:
+    """The same detectors on conditions their fine-tune never saw
+    (harness.perception.unseen), where the checkpoints carry it."""
+    have = [h for h in heldout if h.get("unseen_accuracy") is not None]
+    if not have:
+        return ""
+    acc = [round(100 * h["unseen_accuracy"], 1) for h in have]
+    return (f" On {_span([h['unseen_frames'] for h in have])} renders per site in conditions the fine-tune never "
+            f"saw (illumination 1-10, an occluder hiding up to half the pad, a seed never used in development) it "
+            f"is {_span(acc)} %: " + ", ".join(f"{h['site']} {a:g}" for h, a in zip(have, acc)) + ".")
 
 
 # -- README blocks -------------------------------------------------------------------------------------------

@@ -39,7 +39,8 @@ import pandas as pd
 from harness import plugins
 from harness.guidance.states import fold_quarter, states_from_corners
 from harness.result import provenance_columns, spec_columns
-from harness.scenario import EpisodeSpec
+from harness.camera.sensor import Sensor
+from harness.scenario import EpisodeSpec, camera_spec
 from harness.seeding import Streams, episode_seed
 from harness.faults import CAMERA_FAULTS
 from harness.types import (Detection, Estimate, Frame, FrameTruth, ImageStates, NavState, Outcome, RenderedFrame,
@@ -104,7 +105,7 @@ class StageTimes:
 #: control step; the DataFrame is built once, at the end of the episode.
 _STATE_NAMES = ("xc_px", "yc_px", "theta_rad", "w_px", "h_px")
 TELEMETRY_COLUMNS = (
-    "t_s", "pos_n_m", "pos_e_m", "alt_m", "vel_n_mps", "vel_e_mps", "vel_d_mps", "roll_rad", "pitch_rad", "yaw_rad",
+    "t_s", "pos_n_m", "pos_e_m", "alt_m", "ground_m", "vel_n_mps", "vel_e_mps", "vel_d_mps", "roll_rad", "pitch_rad", "yaw_rad",
     "on_ground", "nav_pos_n_m", "nav_pos_e_m", "nav_alt_m", "nav_vel_n_mps", "nav_vel_e_mps", "nav_yaw_rad",
     "visible_fraction", "in_frame_fraction", "detected", "det_score", "det_age_s", "det_ran", "frames_dropped",
     "detection_lost", "camera_fault", "est_valid", "est_accepted", "est_age_s", "sp_vel_n_mps", "sp_vel_e_mps",
@@ -157,9 +158,10 @@ class _Telemetry:
         self._b = np.concatenate([self._b, np.empty_like(self._b)])
         self._i = np.concatenate([self._i, np.empty_like(self._i)])
 
-    def append(self, state, nav, truth, det, est, sp, res) -> None:
+    def append(self, state, nav, truth, det, est, sp, res, ground_m: float = 0.0) -> None:
         """One control step: truth and what the stack knew side by side
-        (the columns of TELEMETRY_COLUMNS)."""
+        (the columns of TELEMETRY_COLUMNS); ``ground_m``: the height of what
+        lies below the CG (a solid pad's top), m."""
         i = self.n
         if i == len(self._f):
             self._grow()
@@ -174,7 +176,7 @@ class _Telemetry:
             est_states = _NAN5
         # the order of _FLOAT_COLUMNS
         self._f[i] = (
-            state.t_s, pos[0], pos[1], state.alt_m, vel[0], vel[1], vel[2], eul[0], eul[1], eul[2],
+            state.t_s, pos[0], pos[1], state.alt_m, ground_m, vel[0], vel[1], vel[2], eul[0], eul[1], eul[2],
             npos[0], npos[1], nav.alt_m, nvel[0], nvel[1], nav.euler_rad[2],
             truth.visible_fraction, truth.in_frame_fraction,
             _as_float(det.score) if det is not None else math.nan,
@@ -232,6 +234,16 @@ def _stack_call(role: str, fn, *args, **kwargs):
         return fn(*args, **kwargs)
     except Exception as e:
         raise StackFault(role, f"{type(e).__name__}: {e}", traceback.format_exc()) from e
+
+
+def pad_surfaces(scene) -> tuple:
+    """The solid surfaces of a scene for the flight: the pad's top (a mat's
+    2 cm or a box's height). Chosen here: other objects (drums, distractor
+    boxes) are not solid yet; a vehicle over one descends through it."""
+    from harness.dynamics.flight import Surface
+
+    top = scene.pad_corners_ned_m
+    return (Surface(np.asarray(top[:, :2], float), float(-top[0, 2])),)
 
 
 def site_priors(site, scene) -> plugins.Priors:
@@ -299,11 +311,13 @@ class _Perception:
     timing), the reference view for the harness's own reference detectors,
     the detection metrics and the detector's CPU time."""
 
-    def __init__(self, spec: EpisodeSpec, detector, scene, camera, renderer, streams: Streams, dt_s: float):
+    def __init__(self, spec: EpisodeSpec, detector, scene, camera, renderer, streams: Streams, dt_s: float,
+                 sensor=None):
         from harness.perception.metrics import DetectionStats
         from harness.perception.timing import DetectionPipeline, frame_policy
 
         self.detector, self.scene, self.camera, self.renderer = detector, scene, camera, renderer
+        self.sensor = sensor  # the camera's sensor: exposure state across the episode's frames
         self.reference = bool(getattr(detector, "reference", False))
         self.pipeline = DetectionPipeline(spec.latency, streams.rng("latency"), dt_s, frame_policy(detector),
                                           [f for f in spec.faults if f.kind in CAMERA_FAULTS])
@@ -315,7 +329,7 @@ class _Perception:
     def capture(self, state: VehicleState, nav: NavState) -> _Capture:
         w0 = time.perf_counter()
         if self.renderer is not None:
-            rendered = self.renderer.render(self.scene, state)
+            rendered = self.renderer.render(self.scene, state, self.sensor)
             self.render_s += time.perf_counter() - w0
         else:
             rendered = RenderedFrame(state.t_s, None, state, self.camera, self.scene.truth(self.camera, state))
@@ -378,7 +392,10 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
     for obj in (detector, estimator, controller):
         plugins.preflight(obj, site.name or spec.site)  # a missing checkpoint is bad input, not a landing failure
     renderer = get_renderer(backend=spec.gl) if (detector.needs_image or record_frames) else None
-    camera = renderer.camera if renderer is not None else default_camera()
+    cam_spec = camera_spec(spec, site)
+    camera = renderer.camera_for(cam_spec) if renderer is not None else default_camera()
+    if renderer is None and cam_spec.distorted:  # the image-free path's truth follows the same lens
+        camera = dataclasses.replace(camera, dist_k=(cam_spec.distortion_k1, cam_spec.distortion_k2))
     dt = 1.0 / spec.control_hz
 
     st = spec.start
@@ -388,8 +405,10 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
         init_yaw_rad=math.radians(st.yaw_deg), init_vel_ned_mps=np.zeros(3),
         wind=spec.wind, streams=streams,
         navigation=Navigation(spec.nav, streams.rng("sensor"), faults=spec.faults),
+        surfaces=pad_surfaces(scene),
     )
-    perception = _Perception(spec, detector, scene, camera, renderer, streams, dt)
+    perception = _Perception(spec, detector, scene, camera, renderer, streams, dt,
+                             Sensor(cam_spec, streams.rng("camera")))
     telemetry_log = _Telemetry(math.ceil((spec.timeout_s + SETTLE_S) * spec.control_hz) + 2)
     frames = []
     stages = StageTimes()
@@ -430,7 +449,7 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
                     last_seen_t = t
                 truth = perception.truth_now(state)
                 c3 = clock()
-                telemetry_log.append(state, nav, truth, det, est, sp, res)
+                telemetry_log.append(state, nav, truth, det, est, sp, res, flight.ground_below_m)
                 c4 = clock()
                 estimate_s += c1 - c0
                 control_s += c2 - c1
@@ -467,7 +486,7 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
         stages.loop_s = finish0 - loop0
     telemetry = telemetry_log.frame()
     stats, pipe = perception.stats, perception.pipeline
-    row = spec_columns(spec, illumination)
+    row = spec_columns(spec, illumination, cam_spec)
     row.update(_score(spec, scene, outcome, reason, final, touchdown))
     row.update(
         detection_accuracy=stats.accuracy, detection_accuracy_paper=stats.paper_accuracy,
@@ -523,7 +542,7 @@ def _score(spec: EpisodeSpec, scene, outcome: Outcome | None, reason: str, final
     m = dict(
         landing_error_m=None, landing_error_north_m=None, landing_error_east_m=None, on_pad=None,
         pad_margin_m=None, heading_error_rad=None, touchdown_speed_mps=None, mean_descent_speed_mps=None,
-        landing_time_s=None,
+        landing_time_s=None, rest_height_m=None,
     )
     if touchdown is not None and outcome in (None, Outcome.CRASHED):
         n = float(final.pos_ned_m[0] - scene.pad_center_ned_m[0])
@@ -536,6 +555,7 @@ def _score(spec: EpisodeSpec, scene, outcome: Outcome | None, reason: str, final
             touchdown_speed_mps=float(touchdown.vel_ned_mps[2]),
             landing_time_s=float(touchdown.t_s),
             mean_descent_speed_mps=(spec.start.alt_m - float(-touchdown.pos_ned_m[2])) / max(touchdown.t_s, 1e-9),
+            rest_height_m=float(-final.pos_ned_m[2]),
         )
     if outcome is None:
         outcome = landed_outcome(m["pad_margin_m"]) if m["pad_margin_m"] is not None else Outcome.LANDED_OFF_PAD

@@ -38,6 +38,10 @@ def m_to_ft(x):
     return x / FT_M
 
 
+def in_to_m(x):
+    return x * 0.0254
+
+
 def lbf_to_n(x):
     return x * LBF_N
 

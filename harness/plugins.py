@@ -98,7 +98,7 @@ class Priors:
 
 #: The harness's own random streams (the episode's conditions, the navigation
 #: errors, the latency): a stack's streams are derived beside them, never these.
-HARNESS_STREAMS = ("scenario", "turbulence", "sensor", "latency", "texture", "occluder")
+HARNESS_STREAMS = ("scenario", "turbulence", "sensor", "latency", "texture", "occluder", "camera")
 
 
 class RoleStreams:

@@ -7,6 +7,7 @@ replayed exactly (``harness run --from RUN_DIR --episode ID``).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import platform
 
@@ -19,14 +20,14 @@ from harness.types import Outcome
 SPEC_COLUMNS = (
     "episode_id", "index", "root_seed", "site", "detector", "estimator", "controller",
     "illumination", "occlusion", "pad_scale",
-    "wind_speed_mps", "wind_from_deg", "turbulence", "gust_mps", "gust_start_s",
+    "wind_speed_mps", "wind_from_deg", "turbulence", "gust_mps", "gust_start_s", "wind_profile",
     "start_alt_m", "start_north_m", "start_east_m", "start_yaw_deg",
-    "nav", "latency_ms", "fault", "fault_start_s", "fault_start_below_m", "fault_duration_s", "fault_magnitude",
+    "nav", "latency_ms", "exposure", "noise", "blur", "distortion_k1", "fault", "fault_start_s", "fault_start_below_m", "fault_duration_s", "fault_magnitude",
 )
 METRIC_COLUMNS = (
     "outcome", "reason", "success", "verdict_reason",
     "landing_error_m", "landing_error_north_m", "landing_error_east_m", "on_pad", "pad_margin_m",
-    "heading_error_rad", "touchdown_speed_mps", "mean_descent_speed_mps", "landing_time_s",
+    "heading_error_rad", "touchdown_speed_mps", "mean_descent_speed_mps", "landing_time_s", "rest_height_m",
     "detection_accuracy", "detection_accuracy_paper", "false_detections", "frames", "frames_visible",
     "frames_dropped", "detections_lost", "est_age_p95_s", "est_age_max_s", "est_error_p95_px",
     "mean_frame_ms", "cpu_percent", "sim_time_s", "wall_time_s",
@@ -43,10 +44,18 @@ def episode_id(spec: EpisodeSpec) -> str:
     return f"{spec.root_seed}-{spec.index:05d}"
 
 
-def spec_columns(spec: EpisodeSpec, illumination: float | None = None) -> dict:
-    """The spec part of a row. ``illumination`` is the value in effect (the
-    site's own when the spec leaves it None)."""
+def spec_columns(spec: EpisodeSpec, illumination: float | None = None, camera=None) -> dict:
+    """The spec part of a row. ``illumination`` and ``camera`` (a CameraSpec)
+    are the values in effect (the site's own where the spec leaves them);
+    without ``camera`` the row shows the episode's overrides on the defaults."""
+    from harness.camera.sensor import CameraSpec
+
     w, s = spec.wind, spec.start
+    if camera is None:
+        try:
+            camera = dataclasses.replace(CameraSpec(), **spec.camera)
+        except (TypeError, ValueError):
+            camera = CameraSpec()
     return {
         "episode_id": episode_id(spec),
         "index": spec.index,
@@ -63,12 +72,17 @@ def spec_columns(spec: EpisodeSpec, illumination: float | None = None) -> dict:
         "turbulence": w.turbulence,
         "gust_mps": w.gust_mps,
         "gust_start_s": w.gust_start_s,
+        "wind_profile": w.profile,
         "start_alt_m": s.alt_m,
         "start_north_m": s.north_m,
         "start_east_m": s.east_m,
         "start_yaw_deg": s.yaw_deg,
         "nav": spec.nav.level,
         "latency_ms": spec.latency.effective_latency_ms,
+        "exposure": camera.exposure,
+        "noise": float(camera.noise),
+        "blur": bool(camera.blur),
+        "distortion_k1": float(camera.distortion_k1),
         **_fault_columns(spec.faults),
     }
 

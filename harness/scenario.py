@@ -52,6 +52,8 @@ class EpisodeSpec:
     latency: the detector's processing latency (harness.perception.timing).
     faults: faults in flight (harness.faults): camera blackout or frozen
     frames, detector dropouts, navigation glitches, a GNSS jump.
+    camera: overrides of the site's camera sensor (field -> value of
+    harness.camera.sensor.CameraSpec); see ``camera_spec``.
     """
 
     site: str = "L3"
@@ -71,6 +73,7 @@ class EpisodeSpec:
     nav: NavSpec = field(default_factory=NavSpec)
     latency: LatencySpec = field(default_factory=LatencySpec)
     faults: tuple[FaultSpec, ...] = ()
+    camera: dict = field(default_factory=dict)
     root_seed: int = spec_field(0, lo=0)
     index: int = spec_field(0, lo=0)
     physics_hz: int = spec_field(240, lo=1, hi=10000)
@@ -93,3 +96,12 @@ class EpisodeSpec:
 
     def replace(self, **changes) -> "EpisodeSpec":
         return dataclasses.replace(self, **changes)
+
+
+def camera_spec(spec: EpisodeSpec, site) -> "CameraSpec":
+    """The camera sensor in effect: the site's [camera] with the episode's
+    overrides; a bad override is a ConfigError naming it."""
+    from harness.camera.sensor import CameraSpec
+
+    values = {**to_dict(site.camera), **dict(spec.camera)}
+    return from_dict(CameraSpec, values, source=site.name or spec.site, path="camera")

@@ -13,7 +13,7 @@ import zlib
 
 import numpy as np
 
-STREAMS = ("scenario", "turbulence", "sensor", "latency", "detector", "estimator", "controller", "texture", "gps", "occluder")
+STREAMS = ("scenario", "turbulence", "sensor", "latency", "detector", "estimator", "controller", "texture", "gps", "occluder", "camera")
 
 
 def _name_key(name: str) -> int:

@@ -141,6 +141,8 @@ class CameraModel:
     K: 3x3 intrinsics (docs/architecture.md convention: cx = (W-1)/2, cy = (H-1)/2).
     R_BC: 3x3 rotation, columns are the camera axes in body axes.
     t_BC_m: camera origin in the body frame (FRD), metres.
+    dist_k: radial distortion (k1, k2), OpenCV's model on normalised
+    coordinates (harness.camera.distortion); (0, 0) is a perfect pinhole.
     """
 
     width_px: int
@@ -149,6 +151,7 @@ class CameraModel:
     R_BC: np.ndarray
     t_BC_m: np.ndarray
     rate_hz: float = 20.0
+    dist_k: tuple[float, float] = (0.0, 0.0)
 
 
 @dataclass(frozen=True, slots=True)
@@ -185,6 +188,7 @@ class RenderedFrame:
     state: VehicleState
     camera: CameraModel
     truth: FrameTruth
+    exposure: object = None  # harness.camera.sensor.Exposure of the frame, if rendered
 
     @property
     def frame(self) -> Frame:

@@ -3,8 +3,8 @@
 Each configuration runs in its own ``spawn`` process (a process binds one GL
 platform), pinned to one core with llvmpipe's own threads off
 (LP_NUM_THREADS=0), renders ``--warmup`` frames and then times
-``renderer.render(scene, state)`` (image + truth, the visible fraction from
-the rendered mask) over ``--frames`` varied poses; the figure is the median.
+``renderer.render(scene, state, sensor)`` (image through the camera model +
+truth, the visible fraction from the rendered mask) over ``--frames`` varied poses; the figure is the median.
 Configurations: the Lambert shader on every available backend; the same
 on OSMesa through the previous path (numpy read-back, pyrender's uniform
 look-ups: ``previous``), so the gain is measured in the same run; and
@@ -64,12 +64,16 @@ def _bench_worker(backend: str, shader: str, site: str, frames: int, warmup: int
                      np.zeros(3))
         for i in range(frames + warmup)
     ]
+    # one camera sensor for the run, as in an episode (settled once, its noise seeded)
+    from harness.camera.sensor import CameraSpec, Sensor
+
+    sensor = Sensor(CameraSpec(), np.random.default_rng(2))
     for st in states[:warmup]:
-        r.render(scene, st)
+        r.render(scene, st, sensor)
     times, cpu, hashes, kept = [], [], [], []
     for st in states[warmup:]:
         t0, c0 = time.perf_counter(), time.process_time()
-        fr = r.render(scene, st)
+        fr = r.render(scene, st, sensor)
         times.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)  # less moved by other processes on a shared core than wall time
         hashes.append(hashlib.sha1(fr.image.tobytes() + r.last_mask.tobytes()).hexdigest())
@@ -85,9 +89,9 @@ def _bench_worker(backend: str, shader: str, site: str, frames: int, warmup: int
         t0 = time.perf_counter()
         other = build_scene(load_site(name), rng=np.random.default_rng(i))
         t1 = time.perf_counter()
-        r.render(other, states[0])
+        r.render(other, states[0], sensor)
         t2 = time.perf_counter()
-        r.render(other, states[1])
+        r.render(other, states[1], sensor)
         t3 = time.perf_counter()
         build_ms.append((t1 - t0) * 1e3)
         switch_ms.append(((t2 - t1) - (t3 - t2)) * 1e3)  # first frame of a new scene minus a normal frame

@@ -23,6 +23,7 @@ variable HARNESS_GL, else "osmesa".
 from __future__ import annotations
 
 import atexit
+import dataclasses
 import math
 import os
 import weakref
@@ -35,6 +36,8 @@ from harness.errors import HarnessError
 from harness.types import CameraModel, FrameTruth, RenderedFrame, VehicleState
 from harness.camera import gl_compat
 from harness.camera.scene import Scene
+from harness.camera import distortion
+from harness.camera.sensor import Sensor, image_flow_px_s
 
 SHADERS = ("lambert", "pbr")
 ZNEAR_M, ZFAR_M = 0.05, 600.0
@@ -117,6 +120,7 @@ class Renderer:
         self._cam_node = None
         self._pad_nodes: list = []
         self.last_mask: np.ndarray | None = None
+        self._distorted_cameras: dict = {}
         self.scenes_built = 0
         _LIVE.add(self)
 
@@ -145,6 +149,7 @@ class Renderer:
                 self._pad_nodes.append(node)
         sun = pr.DirectionalLight(color=np.ones(3), intensity=float(scene.light.sun_intensity))
         ps.add(sun, pose=_light_pose(scene.light.sun_dir_ned))
+        self._sun, self._exposure_scale = sun, 1.0
         self._cam_node = ps.add(self._pcam, pose=np.eye(4))
         self._pscene = ps
         self._scene_ref = weakref.ref(scene)
@@ -186,9 +191,19 @@ class Renderer:
         rgba = np.frombuffer(buf, np.uint8).reshape(H, W, 4)
         return cv2.flip(rgba, 0) if self.fast_readback else rgba[::-1]  # the same bytes, copied faster
 
-    def render_rgba(self, scene: Scene, state: VehicleState) -> tuple[np.ndarray, np.ndarray]:
-        """(image (H,W,3) uint8 RGB, pad mask (H,W) bool) for ``state``."""
+    def _set_exposure(self, scene: Scene, scale: float) -> None:
+        """Scale the scene's relative light by the camera's exposure (the
+        shader then draws the sensor's linear signal, clipped at full well)."""
+        if scale != self._exposure_scale:
+            self._pscene.ambient_light = np.asarray(scene.light.ambient_rgb, float) * scale
+            self._sun.intensity = float(scene.light.sun_intensity) * scale
+            self._exposure_scale = scale
+
+    def render_rgba(self, scene: Scene, state: VehicleState, exposure_scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+        """(linear image (H,W,3) uint8 RGB, pad mask (H,W) bool) for ``state``,
+        the relative light times ``exposure_scale`` (harness.camera.sensor)."""
         self.use(scene)
+        self._set_exposure(scene, float(exposure_scale))
         R_WC, t_WC = frames.camera_pose_world(state.pos_ned_m, state.euler_rad, self.camera.R_BC,
                                               self.camera.t_BC_m)
         pose = np.eye(4)
@@ -213,22 +228,68 @@ class Renderer:
             mask = seg[..., 0] >= 128
         return image, mask
 
-    def render(self, scene: Scene, state: VehicleState) -> RenderedFrame:
-        """A RenderedFrame: the RGB image and its truth (scene.truth, with the visible
-        fraction measured on the rendered pad mask)."""
-        image, mask = self.render_rgba(scene, state)
-        self.last_mask = mask
-        truth = scene.truth(self.camera, state)
+    def camera_for(self, spec) -> CameraModel:
+        """The camera model of frames taken through a sensor of ``spec``
+        (harness.camera.sensor.CameraSpec): this renderer's pinhole with the
+        spec's distortion coefficients (the same object for the same ones)."""
+        k = (float(spec.distortion_k1), float(spec.distortion_k2))
+        if k == (0.0, 0.0):
+            return self.camera
+        cam = self._distorted_cameras.get(k)
+        if cam is None:
+            cam = self._distorted_cameras[k] = dataclasses.replace(self.camera, dist_k=k)
+        return cam
+
+    def _set_focal_scale(self, s: float) -> None:
+        K = self.camera.K
+        self._pcam.fx, self._pcam.fy = float(K[0, 0] * s), float(K[1, 1] * s)
+
+    def render(self, scene: Scene, state: VehicleState, sensor: Sensor | None = None) -> RenderedFrame:
+        """A RenderedFrame: the camera's RGB image and its truth (scene.truth,
+        with the visible fraction measured on the rendered pad mask).
+
+        ``sensor``: the episode's camera sensor (exposure state, noise
+        stream, lens distortion); None takes a still with a noise-free
+        default sensor whose exposure is settled on this view. With
+        distortion the frame is rendered as a slightly wider pinhole and
+        remapped (harness.camera.distortion).
+        """
+        if sensor is None:
+            sensor = Sensor()
+        cam = self.camera_for(sensor.spec)
+        scale = distortion.remap_maps(cam)[0] if cam is not self.camera else 1.0
+        lux = float(scene.light.illuminance_lux)
+        if scale != 1.0:
+            self._set_focal_scale(scale)
+        try:
+            if not sensor.settled:
+                sensor.settle(lambda sc: self.render_rgba(scene, state, sc)[0], lux)
+            exposure = sensor.exposure(lux)
+            linear, mask = self.render_rgba(scene, state, exposure.scale)
+        finally:
+            if scale != 1.0:
+                self._set_focal_scale(1.0)
+        pinhole = self.camera
+        if scale != 1.0:
+            K = self.camera.K.copy()
+            K[0, 0] *= scale
+            K[1, 1] *= scale
+            pinhole = dataclasses.replace(self.camera, K=K)
+        truth = scene.truth(cam, state)
         vis = truth.visible_fraction
         if truth.in_frame_fraction > 0.0:
             R_WC, t_WC = frames.camera_pose_world(state.pos_ned_m, state.euler_rad, self.camera.R_BC,
                                                   self.camera.t_BC_m)
             L, W = scene.pad_size_m
-            vis = min(1.0, mask_area_fraction(mask, self.camera, R_WC, t_WC,
-                                              float(scene.pad_corners_ned_m[0, 2]), L * W))
+            vis = mask_area_fraction(mask, pinhole, R_WC, t_WC, float(scene.pad_corners_ned_m[0, 2]), L * W)
+            vis = min(1.0, vis, truth.in_frame_fraction) if cam is not self.camera else min(1.0, vis)
+        if cam is not self.camera:
+            linear, mask = distortion.apply(linear, mask, cam)
+        image = sensor.develop(linear, exposure, image_flow_px_s(state, self.camera))
+        self.last_mask = mask
         truth = FrameTruth(truth.corners_px, truth.bbox_xyxy, truth.bbox_clipped_xyxy,
                            truth.in_frame_fraction, float(vis))
-        return RenderedFrame(float(state.t_s), image, state, self.camera, truth)
+        return RenderedFrame(float(state.t_s), image, state, cam, truth, exposure)
 
     def close(self) -> None:
         global _RENDERER

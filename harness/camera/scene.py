@@ -16,14 +16,18 @@ are (+L/2, -W/2), (+L/2, +W/2), (-L/2, +W/2), (-L/2, -W/2) -- front-left,
 front-right, back-right, back-left -- rotated by the pad yaw (clockwise from
 north seen from above) and placed at the pad's top face.
 
-Illumination 1 (very dark) .. 10 (near saturation) maps to the light on a
-flat ground, E(L) = 0.12 * (1.9 / 0.12) ** ((L - 1) / 9) (0.12 at 1, 0.30 at
-4, 0.76 at 7, 1.9 at 10: a constant ratio per step, like exposure stops),
-split 40 % ambient and 60 % sun (the sun's intensity is divided by
-sin(elevation) so the split holds on flat ground). A pixel is albedo * light,
-clipped at 1 (a linear camera without gamma): a white pad (albedo 0.93) is
-28/255 at level 1 and saturates from level 8 on, while grass (0.2..0.4) and
-asphalt (0.27) stay below 210/255 at 10, so the pad stays distinguishable.
+Illumination 1 (very dark) .. 10 (full sun) is the light on the site as an
+illuminance, lux(L) = 400 * 250 ** ((L - 1) / 9): 400 lx at 1 (a dark
+overcast day), 1.85x per step, 100 klx at 10 (full sun) -- chosen here to span
+the eight stops a landing camera meets outdoors. The scene's Light is
+relative (1.0 on flat ground) and split between sky (ambient) and sun: the
+sun's share grows from 30 % at level 1 (overcast, soft light) to 80 % at 10
+(clear sky, hard shading and shadows where the site casts them) -- chosen
+here. The renderer draws albedo * relative light * the exposure scale that
+the camera's auto-exposure chose (harness.camera.sensor), clipped at 1 (a
+saturated pixel); the sensor adds blur, noise and gamma. So dim light gives
+noisy, low-contrast frames and bright light a well-exposed one, not a white
+image.
 """
 
 from __future__ import annotations
@@ -40,6 +44,7 @@ from harness.errors import HarnessError
 from harness.plugins import PRIOR_NAMES
 from harness.types import CameraModel, FrameTruth, VehicleState
 from harness.camera import textures
+from harness.camera.sensor import CameraSpec
 from harness.camera.textures import GROUND_KINDS, OCCLUDER_KINDS, PAD_KINDS
 from harness.camera.truth import compute_truth
 
@@ -125,7 +130,7 @@ class OccluderSpec:
 class SiteSpec:
     """A landing site: the pad, its ground, the light and what else is in view.
 
-    illumination: 1 (very dark) .. 10 (near saturation), see the module docstring.
+    illumination: 1 (very dark, 400 lx) .. 10 (full sun, 100 klx), see the module docstring.
     ground: grass, road (asphalt with a lane marking), dirt or plain (concrete).
     sun_elevation_deg / sun_azimuth_deg: where the sun is (azimuth clockwise
     from north). shadows: cast shadows from the sun (slower).
@@ -134,6 +139,8 @@ class SiteSpec:
     priors: what a landing stack may know about this site in advance
     (harness.plugins.PRIOR_NAMES); by default the pad's size, kind and height,
     which whoever laid the pad knows. Never its position.
+    camera: the site's camera sensor ([camera] table, harness.camera.sensor.
+    CameraSpec); a campaign's camera parameters override it.
     """
 
     name: str = ""
@@ -149,6 +156,7 @@ class SiteSpec:
     sun_azimuth_deg: float = spec_field(135.0, lo=-360.0, hi=360.0)
     shadows: bool = False
     priors: tuple[str, ...] = spec_field(PRIOR_NAMES, choices=PRIOR_NAMES)
+    camera: CameraSpec = field(default_factory=CameraSpec)
 
 
 def list_sites() -> list[str]:
@@ -325,26 +333,40 @@ def _drum_meshes(name, center_ne, diameter, height, tex, segments: int = 16) -> 
                      np.array(faces, np.uint32), tex)]
 
 
+# chosen here (module docstring): the illuminance of each level and the sun's share of the light
+LUX_LEVEL_1, LUX_LEVEL_10 = 400.0, 100_000.0
+SUN_SHARE_LEVEL_1, SUN_SHARE_LEVEL_10 = 0.3, 0.8
+
+
+def illuminance_lux(illumination: float) -> float:
+    """The site's illuminance at an illumination level 1..10, lux."""
+    return LUX_LEVEL_1 * (LUX_LEVEL_10 / LUX_LEVEL_1) ** ((float(illumination) - 1.0) / 9.0)
+
+
 @dataclass
 class Light:
-    """Scene light: ambient_rgb (irradiance factor per channel), the sun's
-    direction of travel in NED (unit, pointing down-ish) and intensity."""
+    """Scene light, relative: ambient_rgb (sky irradiance per channel) plus the
+    sun (direction of travel in NED, unit, pointing down-ish; intensity) sum
+    to 1.0 on flat ground. illuminance_lux is the absolute level the camera's
+    exposure works against."""
 
     illumination: float
     ambient_rgb: np.ndarray
     sun_dir_ned: np.ndarray
     sun_intensity: float
     shadows: bool = False
+    illuminance_lux: float = 0.0
 
 
 def light_for(illumination: float, sun_elevation_deg: float, sun_azimuth_deg: float, shadows: bool = False) -> Light:
     """The illumination-level mapping of the module docstring."""
     if not 1.0 <= illumination <= 10.0:
         raise ConfigError("<scene>", "illumination", f"out of range: {illumination!r} (must be in 1..10)")
-    e = 0.12 * (1.9 / 0.12) ** ((illumination - 1.0) / 9.0)
+    sun = SUN_SHARE_LEVEL_1 + (SUN_SHARE_LEVEL_10 - SUN_SHARE_LEVEL_1) * (illumination - 1.0) / 9.0
     el, az = math.radians(sun_elevation_deg), math.radians(sun_azimuth_deg)
     to_sun = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), -math.sin(el)])
-    return Light(float(illumination), np.full(3, 0.4 * e), -to_sun, 0.6 * e / math.sin(el), shadows)
+    return Light(float(illumination), np.full(3, 1.0 - sun), -to_sun, sun / math.sin(el), shadows,
+                 illuminance_lux(illumination))
 
 
 @dataclass

@@ -278,4 +278,9 @@ def compute_truth(
             cc = _camera_cache(camera)
             lo, hi = cc.lo_px, cc.hi_px
             clipped = np.concatenate([np.clip(ppx.min(axis=0), lo, hi), np.clip(ppx.max(axis=0), lo, hi)])
-    return FrameTruth(corners_px, bbox, clipped, float(in_frac), float(vis_frac))
+    truth = FrameTruth(corners_px, bbox, clipped, float(in_frac), float(vis_frac))
+    if camera.dist_k[0] or camera.dist_k[1]:  # a distorted camera (harness.camera.distortion)
+        from harness.camera.distortion import distorted_truth
+
+        return distorted_truth(truth, camera, pad_corners_w, R_WC, t_WC)
+    return truth

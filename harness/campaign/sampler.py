@@ -52,7 +52,7 @@ def build_episode(spec: CampaignSpec, cell: dict, values: dict, index: int) -> E
     its parameter values (every campaign parameter, grid ones included) and
     its index (which seeds it): one builder for the sampler and the failure
     search (harness.search), so a searched episode is an ordinary one."""
-    parts: dict[str, dict] = {"": {}, "wind": {}, "start": {}, "nav": {}, "latency": {}, "fault": {}}
+    parts: dict[str, dict] = {"": {}, "wind": {}, "start": {}, "nav": {}, "latency": {}, "fault": {}, "camera": {}}
     for name, value in values.items():
         _, fname, where = PARAMS[name]
         parts[where][fname] = value
@@ -73,6 +73,7 @@ def build_episode(spec: CampaignSpec, cell: dict, values: dict, index: int) -> E
         nav=dataclasses.replace(base.nav, **parts["nav"]),
         latency=dataclasses.replace(base.latency, **parts["latency"]),
         faults=(FaultSpec(**fault),) if fault else (),
+        camera=dict(parts["camera"]),
         timeout_s=spec.timeout_s,
         success=spec.success,
         gl=spec.gl,

@@ -57,6 +57,7 @@ from pathlib import Path
 from typing import Any
 
 from harness.config import ConfigError, check_value, config_hash, from_dict, read_toml, spec_field
+from harness.camera.sensor import CameraSpec
 from harness.dynamics.navigation import NavSpec
 from harness.dynamics.wind import WindSpec
 from harness.faults import FaultSpec
@@ -75,6 +76,10 @@ PARAMS: dict[str, tuple[type, str, str]] = {
     "turbulence": (WindSpec, "turbulence", "wind"),             # none | light | moderate | severe
     "gust_mps": (WindSpec, "gust_mps", "wind"),
     "gust_start_s": (WindSpec, "gust_start_s", "wind"),
+    "wind_profile": (WindSpec, "profile", "wind"),              # log | power | uniform
+    "wind_ref_height_m": (WindSpec, "ref_height_m", "wind"),    # height of wind_speed_mps
+    "wind_roughness_m": (WindSpec, "roughness_m", "wind"),      # log-law roughness length
+    "wind_power_exponent": (WindSpec, "power_exponent", "wind"),
     "start_alt_m": (StartSpec, "alt_m", "start"),
     "start_north_m": (StartSpec, "north_m", "start"),
     "start_east_m": (StartSpec, "east_m", "start"),
@@ -89,6 +94,15 @@ PARAMS: dict[str, tuple[type, str, str]] = {
     "fault_duration_s": (FaultSpec, "duration_s", "fault"),
     "fault_magnitude": (FaultSpec, "magnitude", "fault"),
 }
+# the camera's sensor (harness.camera.sensor): the four of the camera issue by
+# their short names, and every field as camera_<field>
+PARAMS.update({
+    "exposure": (CameraSpec, "exposure", "camera"),                # auto | fixed
+    "noise": (CameraSpec, "noise", "camera"),                      # scale of shot and read noise
+    "blur": (CameraSpec, "blur", "camera"),                        # motion blur on/off
+    "distortion": (CameraSpec, "distortion_k1", "camera"),         # radial k1
+})
+PARAMS.update({f"camera_{f.name}": (CameraSpec, f.name, "camera") for f in dataclasses.fields(CameraSpec)})
 # every figure of the navigation level is a parameter too: nav_<figure> (harness.dynamics.navigation.NavSpec)
 PARAMS.update({f"nav_{f.name}": (NavSpec, f.name, "nav") for f in dataclasses.fields(NavSpec) if f.name != "level"})
 DISTRIBUTIONS = ("choice", "uniform", "normal", "grid")

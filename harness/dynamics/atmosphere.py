@@ -4,7 +4,9 @@ Frames and units: NED, m/s. ``WindSpec.from_deg`` is where the wind blows
 FROM (meteorological, deg clockwise from north), so the air moves towards
 ``from_deg + 180``.
 
-- Steady wind: ``atmosphere/wind-north-fps`` / ``wind-east-fps``.
+- Mean wind: ``atmosphere/wind-north-fps`` / ``wind-east-fps``, set every
+  control step to the wind at the vehicle's height on the WindSpec's profile
+  (log law by default), so the wind falls as the vehicle descends.
 - Gust: JSBSim's cosine gust with equal ramp-up and ramp-down halves and no
   steady part, i.e. ``v(t) = gust_mps * (1 - cos(2 pi (t - t0) / T)) / 2`` for
   ``t0 <= t <= t0 + T``, along the mean wind direction (along ``from_deg`` when
@@ -25,7 +27,7 @@ from __future__ import annotations
 import math
 
 from harness import frames
-from harness.dynamics.wind import WindSpec
+from harness.dynamics.wind import WindSpec, profile_factor
 from harness.errors import HarnessError
 
 #: JSBSim atmosphere/turb-type: 3 = Milspec (Dryden spectrum, MIL-F-8785C), 4 = Tustin.
@@ -35,12 +37,25 @@ TURBULENCE_W20_FACTOR = {"light": 0.5, "moderate": 1.0, "severe": 2.0}
 #: Milspec probability-of-exceedance index (used by JSBSim above 2000 ft only).
 TURBULENCE_SEVERITY = {"light": 3, "moderate": 4, "severe": 6}
 _GUST_FRAME_LOCAL_NED = 3
+#: the height of the Milspec model's reference wind, 20 ft
+W20_HEIGHT_M = 6.096
 
 
-def wind_to_ned(wind: WindSpec) -> tuple[float, float]:
-    """Mean wind velocity (north, east), m/s: the direction the air moves to."""
+def wind_to_ned(wind: WindSpec, height_m: float | None = None) -> tuple[float, float]:
+    """Mean wind velocity (north, east), m/s: the direction the air moves to;
+    at ``height_m`` above the ground on the wind's profile, else at its
+    reference height."""
     a = math.radians(wind.from_deg)
-    return -wind.speed_mps * math.cos(a), -wind.speed_mps * math.sin(a)
+    u = wind.speed_mps * (1.0 if height_m is None else profile_factor(wind, height_m))
+    return -u * math.cos(a), -u * math.sin(a)
+
+
+def set_mean_wind(fdm, wind: WindSpec, height_m: float) -> None:
+    """The mean wind at the vehicle's height (called every control step: the
+    profile makes the wind fall as the vehicle descends)."""
+    vn, ve = wind_to_ned(wind, height_m)
+    fdm["atmosphere/wind-north-fps"] = frames.m_to_ft(vn)
+    fdm["atmosphere/wind-east-fps"] = frames.m_to_ft(ve)
 
 
 def configure_wind(fdm, wind: WindSpec, turbulence_seed: int) -> None:
@@ -59,7 +74,7 @@ def configure_wind(fdm, wind: WindSpec, turbulence_seed: int) -> None:
         fdm["atmosphere/turb-type"] = 0
     else:
         fdm["atmosphere/turb-type"] = TURBULENCE_MODEL
-        w20 = TURBULENCE_W20_FACTOR[wind.turbulence] * wind.speed_mps
+        w20 = TURBULENCE_W20_FACTOR[wind.turbulence] * wind.speed_mps * profile_factor(wind, W20_HEIGHT_M)
         fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = frames.m_to_ft(w20)
         fdm["atmosphere/turbulence/milspec/severity"] = TURBULENCE_SEVERITY[wind.turbulence]
     if wind.gust_mps > 0.0:

@@ -32,17 +32,28 @@ detector fires lifts off again. Crash: tilt over CRASH_TILT_RAD, any crash conta
 pods, top of the body) touching, or a first skid contact faster than
 CRASH_TOUCHDOWN_SPEED_MPS; the motors are cut. Once landed or crashed the
 status is final; further steps keep simulating the vehicle where it lies.
+
+Solid pads (``surfaces``): a box pad is a Surface; before each step the
+terrain JSBSim's skids stand on is set to the top of the surface below the
+CG (0 elsewhere), so the vehicle lands on the box's top and its touchdown is
+measured there; a vehicle at rest astride an edge tips (``_tipped``, a
+crash). The navigation's rangefinder and the truth height ``alt_m`` of an
+ideal navigation see the height above that surface. Mean wind
+(harness.dynamics.wind): set each step to the wind at the CG's height on the
+wind's profile.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from harness.dynamics.atmosphere import configure_wind, start_gust
+from harness import frames
+from harness.dynamics.atmosphere import configure_wind, set_mean_wind, start_gust
 from harness.dynamics.navigation import Navigation
 from harness.dynamics.vehicle import N_SKIDS, JSBSimVehicle
 from harness.dynamics.wind import WindSpec
@@ -61,6 +72,46 @@ CRASH_TILT_RAD = math.radians(60.0)
 CRASH_TOUCHDOWN_SPEED_MPS = 1.0
 #: Horizontal distance from the pad, or height, beyond which a flight has flown away, m.
 FLY_AWAY_DISTANCE_M = 60.0
+
+
+@dataclass(frozen=True)
+class Surface:
+    """A solid top the skids can stand on (a box pad): its outline in the
+    world's north-east plane, (N, 2) m, convex, and its height above the
+    ground, m (up)."""
+
+    outline_ne_m: np.ndarray
+    top_m: float
+
+    def contains(self, north_m: float, east_m: float) -> bool:
+        return _inside_convex(self.outline_ne_m, np.array([north_m, east_m]))
+
+
+def _inside_convex(poly: np.ndarray, p: np.ndarray) -> bool:
+    """Whether ``p`` lies inside (or on) the convex polygon ``poly`` (N, 2),
+    in either winding."""
+    d = poly - p
+    cross = d[:, 0] * np.roll(d[:, 1], -1) - d[:, 1] * np.roll(d[:, 0], -1)
+    return bool(np.all(cross >= -1e-12) or np.all(cross <= 1e-12))
+
+
+def _convex_hull(points: np.ndarray) -> np.ndarray:
+    """Andrew's monotone chain; (M, 2) counter-clockwise."""
+    pts = sorted(map(tuple, np.asarray(points, float)))
+    if len(pts) < 3:
+        return np.array(pts)
+
+    def half(seq):
+        out: list = []
+        for q in seq:
+            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (q[1] - out[-2][1])
+                                     - (out[-1][1] - out[-2][1]) * (q[0] - out[-2][0])) <= 0:
+                out.pop()
+            out.append(q)
+        return out
+
+    lower, upper = half(pts), half(reversed(pts))
+    return np.array(lower[:-1] + upper[:-1])
 
 
 @dataclass(frozen=True)
@@ -111,6 +162,7 @@ class Flight:
         wind: WindSpec | None = None,
         streams: Streams | None = None,
         navigation: Navigation | None = None,
+        surfaces: tuple[Surface, ...] = (),
     ):
         self.steps_per_control = _check_rates(physics_hz, control_hz)
         self.physics_hz = float(physics_hz)
@@ -122,6 +174,9 @@ class Flight:
         self.vehicle = JSBSimVehicle(aircraft, physics_hz, init_pos_ned_m, init_yaw_rad, init_vel_ned_mps)
         self.cg_height_on_ground_m = self.vehicle.cg_height_on_ground_m()
         configure_wind(self.vehicle.fdm, self.wind, streams.int_seed("turbulence"))
+        self._profiled = self.wind.speed_mps > 0.0 and self.wind.profile != "uniform"
+        if self._profiled:
+            set_mean_wind(self.vehicle.fdm, self.wind, -float(init_pos_ned_m[2]))
         self._gust_step = (
             max(1, round(self.wind.gust_start_s * self.physics_hz)) if self.wind.gust_mps > 0.0 else -1
         )
@@ -133,8 +188,15 @@ class Flight:
         self._ground_mode = False
         self._land_dwell_s = 0.0
         self._disarmed = False
+        self.surfaces = tuple(surfaces)
+        self._skids_frd_m = self.vehicle.skid_offsets_frd_m() if self.surfaces else None
+        self._ground_m = 0.0
+        if self.surfaces:
+            n0, e0, _ = self.vehicle.pos_ned_m()
+            self._set_ground(self.ground_height_m(n0, e0))
         self.navigation = navigation
-        self._nav_state = navigation.estimate(self.vehicle.state()) if navigation is not None else None
+        self._nav_state = (navigation.estimate(self.vehicle.state(), self._ground_m)
+                           if navigation is not None else None)
 
     # --- public -----------------------------------------------------------
     @property
@@ -150,8 +212,28 @@ class Flight:
         """What the vehicle's navigation believes now (the latest estimate,
         made after the last step); without a navigation, the truth exactly."""
         if self.navigation is None:
-            return NavState.from_truth(self.vehicle.state())
+            truth = NavState.from_truth(self.vehicle.state())
+            return truth if self._ground_m == 0.0 else dataclasses.replace(truth, alt_m=truth.alt_m - self._ground_m)
         return self._nav_state
+
+    def ground_height_m(self, north_m: float, east_m: float) -> float:
+        """Height of what lies below a point of the north-east plane above the
+        ground, m: the highest surface containing it, else 0."""
+        h = 0.0
+        for s in self.surfaces:
+            if s.top_m > h and s.contains(north_m, east_m):
+                h = s.top_m
+        return h
+
+    @property
+    def ground_below_m(self) -> float:
+        """Height above the ground of what the skids stand on now, m."""
+        return self._ground_m
+
+    def _set_ground(self, h: float) -> None:
+        if h != self._ground_m:
+            self.vehicle.set_ground_height_m(h)
+            self._ground_m = h
 
     @property
     def status(self) -> FlightStatus:
@@ -182,6 +264,12 @@ class Flight:
                 v.set_ground_mode(False)
                 v.set_spool_target(1.0)
 
+        if self._profiled or self.surfaces:
+            pn, pe, pd = v.pos_ned_m()
+            if self._profiled:  # the mean wind at this step's height (harness.dynamics.wind)
+                set_mean_wind(v.fdm, self.wind, -pd)
+            if self.surfaces:  # the skids stand on what is below the CG (the module docstring)
+                self._set_ground(self.ground_height_m(pn, pe))
         run = v._run
         contact = v._contact.get_double_value
         gust_step = self._gust_step
@@ -206,7 +294,7 @@ class Flight:
             self._disarmed = True
         state = v.state()
         if nav is not None:
-            self._nav_state = nav.estimate(state)
+            self._nav_state = nav.estimate(state, self._ground_m)
         return state
 
     def close(self) -> None:
@@ -231,6 +319,34 @@ class Flight:
         self.vehicle.set_armed(False)
         self._disarmed = True
 
+    def _tipped(self) -> str:
+        """Why the vehicle at rest would tip over a solid surface's edge, or ''.
+
+        JSBSim stands every skid on one terrain height (the surface under the
+        CG), so a vehicle straddling a box's edge is judged here: at rest on
+        a top, it stays if its CG lies over the hull of the skid feet that are
+        on the top; at rest beside a box with a foot over the top, it would
+        stand on the edge and slide off. Either way it tips.
+        """
+        if not self.surfaces:
+            return ""
+        v = self.vehicle
+        R = frames.R_WB_from_euler(*v.euler_rad())
+        cg = np.array(v.pos_ned_m()[:2])
+        feet = cg + (self._skids_frd_m @ R.T)[:, :2]
+        heights = np.array([self.ground_height_m(*f) for f in feet])
+        on_top = heights == self._ground_m
+        if on_top.all():
+            return ""
+        if self._ground_m > 0.0:
+            held = on_top.sum() >= 3 and _inside_convex(_convex_hull(feet[on_top]), cg)
+            if held:
+                return ""
+            return (f"tipped over the edge of the {self._ground_m:.2f} m box: {int((~on_top).sum())} of "
+                    f"{N_SKIDS} skid feet off its top")
+        return (f"came down on the edge of a {heights.max():.2f} m box: {int((~on_top).sum())} of "
+                f"{N_SKIDS} skid feet over its top, the CG beside it")
+
     def _update_phase(self, descending: bool) -> None:
         v = self.vehicle
         roll, pitch, _ = v.euler_rad()
@@ -251,6 +367,10 @@ class Flight:
             else:
                 self._land_dwell_s = 0.0
             if self._land_dwell_s >= LAND_DWELL_S - 1e-9:
+                tipped = self._tipped()
+                if tipped:
+                    self._crash(tipped)
+                    return
                 self._phase = "landed"
                 self._reason = (
                     f"at rest on {skids} of {N_SKIDS} skids for {LAND_DWELL_S:.1f} s; spooling down and disarming"

@@ -165,6 +165,10 @@ class JSBSimVehicle:
         self._lat = n("position/lat-geod-rad")
         self._lon = n("position/long-gc-rad")
         self._h_agl_ft = n("position/h-agl-ft")
+        # the world z is the height above the origin's ground: h-agl plus the
+        # terrain below (a solid pad raises it; harness.dynamics.flight), which
+        # is exactly h-agl on flat ground
+        self._terrain_ft = n("position/terrain-elevation-asl-ft")
         self._vn = n("velocities/v-north-fps")
         self._ve = n("velocities/v-east-fps")
         self._vd = n("velocities/v-down-fps")
@@ -241,8 +245,24 @@ class JSBSimVehicle:
         return (
             (self._lat.get_double_value() - ORIGIN_LAT_RAD) * _M_PER_RAD_NORTH,
             (self._lon.get_double_value() - ORIGIN_LON_RAD) * _M_PER_RAD_EAST,
-            -frames.ft_to_m(self._h_agl_ft.get_double_value()),
+            -frames.ft_to_m(self._h_agl_ft.get_double_value() + self._terrain_ft.get_double_value()),
         )
+
+    def set_ground_height_m(self, height_m: float) -> None:
+        """The height of the surface below the vehicle above the origin's
+        ground, m (up): JSBSim's terrain elevation, which its skid contacts
+        stand on (one value for every contact point)."""
+        self._terrain_ft.set_double_value(frames.m_to_ft(float(height_m)))
+
+    def skid_offsets_frd_m(self) -> np.ndarray:
+        """(N_SKIDS, 3) skid feet relative to the CG in body axes (FRD), m.
+        JSBSim's structural frame is x aft, y right, z up, in inches."""
+        cg = [float(self.fdm[f"inertia/cg-{a}-in"]) for a in "xyz"]
+        out = np.empty((N_SKIDS, 3))
+        for i in range(N_SKIDS):
+            x, y, z = (float(self.fdm[f"gear/unit[{i}]/{a}-position"]) for a in "xyz")
+            out[i] = frames.in_to_m(np.array([cg[0] - x, y - cg[1], cg[2] - z]))
+        return out
 
     def vel_ned_mps(self) -> tuple[float, float, float]:
         return (
@@ -270,8 +290,8 @@ class JSBSimVehicle:
     def cg_height_on_ground_m(self) -> float:
         """CG height above the ground when resting on the skids: the lowest
         skid foot below the CG less the static sag (m g shared by the skids)."""
-        z_ft = min(float(self.fdm[f"gear/unit[{i}]/z-position"]) for i in range(N_SKIDS))
-        return -frames.ft_to_m(z_ft / 12.0) - self.mass_kg * frames.G_MPS2 / (N_SKIDS * SKID_SPRING_N_PER_M)
+        z_in = min(float(self.fdm[f"gear/unit[{i}]/z-position"]) for i in range(N_SKIDS))
+        return -frames.in_to_m(z_in) - self.mass_kg * frames.G_MPS2 / (N_SKIDS * SKID_SPRING_N_PER_M)
 
     def close(self) -> None:
         self.fdm = None

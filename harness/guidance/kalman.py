@@ -188,6 +188,16 @@ class KalmanEstimator:
         states = ImageStates(float(x[0]), float(x[1]), fold_quarter(float(x[2])), float(x[3]), float(x[4]))
         return Estimate(states, x[N_STATES:].copy(), self.t_s - self.last_accept_t_s, accepted)
 
+    def _pinhole(self, corners_px: np.ndarray) -> np.ndarray:
+        """The detection's corners in pinhole pixels: a calibrated camera's
+        distortion removed (harness.camera.distortion), so the states and the
+        rotation homography hold."""
+        if self.camera is None or not (self.camera.dist_k[0] or self.camera.dist_k[1]):
+            return corners_px
+        from harness.camera.distortion import undistort_px
+
+        return undistort_px(corners_px, self.camera)
+
     def update(self, t_s: float, detection: Detection | None, nav: NavState | None = None) -> Estimate:
         """One step at ``t_s``; ``nav`` is the navigation estimate of the frame's
         time (its attitude is used for rotation compensation)."""
@@ -196,7 +206,7 @@ class KalmanEstimator:
         if nav is not None and self.opt.rotation_compensation and self.camera is not None:
             R_WC = frames.camera_pose_world(nav.pos_ned_m, nav.euler_rad, self.camera.R_BC, self.camera.t_BC_m)[0]
         R_prev, self.R_WC_prev = self.R_WC_prev, R_WC
-        z = None if detection is None else states_from_corners(detection.corners_px).as_array()
+        z = None if detection is None else states_from_corners(self._pinhole(detection.corners_px)).as_array()
         if R_WC is not None:
             self.history.append((t_s, R_WC))
         if self.kf is None:

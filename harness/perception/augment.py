@@ -1,5 +1,8 @@
-"""Stage-2 image augmentation, the paper's list: horizontal and vertical
-shift, rotation, zoom and brightness.
+"""Stage-2 image augmentation: the paper's list (horizontal and vertical
+shift, rotation, zoom and brightness) and, beyond it, what the light and the
+camera change on another day: contrast, gamma, sensor noise and motion blur
+(chosen here, issue: the detector must hold across illumination 1-10 from a
+fine-tune at one light).
 
 One random affine map (rotation about the image centre, zoom, shift) is applied
 to the image and to the pad's corners; the label box is the axis-aligned box of
@@ -30,6 +33,17 @@ class AugmentSpec:
     brightness_min: float = spec_field(0.5, lo=0.0, hi=1.0, doc="min gain on pixel values")
     brightness_max: float = spec_field(1.5, lo=1.0, hi=4.0, doc="max gain on pixel values")
     min_visible: float = spec_field(0.5, lo=0.0, hi=1.0, doc="redraw until this share of the pad's box stays in the image")
+    # chosen here: contrast and gamma as far as the sun's share and the
+    # exposure move them between illumination 1 and 10; noise up to that of
+    # the sensor at full gain in the dark (harness.camera.sensor: about 5
+    # grey levels rms at middle grey, 8 in the shadows); blur up to a 10 ms
+    # exposure at 0.5 rad/s
+    contrast_min: float = spec_field(0.6, lo=0.1, hi=1.0, doc="min contrast about the mean")
+    contrast_max: float = spec_field(1.4, lo=1.0, hi=4.0, doc="max contrast about the mean")
+    gamma_min: float = spec_field(0.7, lo=0.2, hi=1.0, doc="min gamma on [0, 1] values")
+    gamma_max: float = spec_field(1.4, lo=1.0, hi=5.0, doc="max gamma")
+    noise_max: float = spec_field(8.0, lo=0.0, hi=50.0, doc="max rms of added Gaussian noise, grey levels")
+    blur_max_px: float = spec_field(3.0, lo=0.0, hi=30.0, doc="max length of a random linear motion blur, px")
 
 
 def _box_area(b) -> float:
@@ -62,9 +76,30 @@ def augment(
             continue
         fill = tuple(float(v) for v in np.asarray(image).reshape(-1, image.shape[2] if image.ndim == 3 else 1).mean(0))
         out = cv2.warpAffine(image, M, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=fill)
-        out = np.clip(out.astype(np.float32) * gain, 0, 255).astype(np.uint8)
-        return out, moved, box
-    # nothing kept the pad in view: brightness only
+        return photometric(out, gain, rng, spec), moved, box
+    # nothing kept the pad in view: photometric only
     gain = rng.uniform(spec.brightness_min, spec.brightness_max)
-    out = np.clip(image.astype(np.float32) * gain, 0, 255).astype(np.uint8)
+    out = photometric(image, gain, rng, spec)
     return out, corners, clipped_box(corners, w, h) if clipped_box(corners, w, h) is not None else full
+
+
+def photometric(image: np.ndarray, gain: float, rng: np.random.Generator, spec: AugmentSpec = AugmentSpec()) -> np.ndarray:
+    """Gain (the paper's brightness), then motion blur, contrast about the
+    mean, gamma and Gaussian noise, each drawn from ``rng``; uint8 in and out."""
+    from harness.camera.sensor import blur_kernel
+
+    x = image.astype(np.float32) * np.float32(gain)
+    length = rng.uniform(0.0, spec.blur_max_px)
+    ang = rng.uniform(0.0, math.pi)
+    k = blur_kernel(np.array([length * math.cos(ang), length * math.sin(ang)]))
+    if k is not None:
+        x = cv2.filter2D(x, -1, k, borderType=cv2.BORDER_REFLECT)
+    c = rng.uniform(spec.contrast_min, spec.contrast_max)
+    m = float(x.mean())
+    x = np.clip((x - m) * np.float32(c) + np.float32(m), 0.0, 255.0) / np.float32(255.0)
+    g = math.exp(rng.uniform(math.log(spec.gamma_min), math.log(spec.gamma_max)))
+    x = np.power(x, np.float32(g)) * np.float32(255.0)
+    sigma = rng.uniform(0.0, spec.noise_max)
+    if sigma > 0.0:
+        x += rng.standard_normal(x.shape, dtype=np.float32) * np.float32(sigma)
+    return np.clip(x + 0.5, 0.0, 255.0).astype(np.uint8)

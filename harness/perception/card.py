@@ -113,7 +113,7 @@ def render_card(models_dir: Path) -> str:
         "## Stage 2 (one checkpoint per site, models/stage2/<site>.pt)",
         "",
         f"Fine-tuned from stage 1 on {_common(metas, lambda m: m.get('images'))} augmented images (shift, rotation, "
-        "zoom, brightness: the paper's list) made "
+        "zoom, brightness: the paper's list; and contrast, gamma, noise and motion blur) made "
         f"from {_common(metas, lambda m: m.get('base_views'))} renders of the site as it is (altitudes stratified over "
         f"1-12 m); evaluated on {_common(metas, lambda m: _heldout(m, 'frames'))} held-out renders of the same site "
         "(other poses, altitudes 1-12 m). Accuracy and false detections are those of the oriented path (its box is the same as the "
@@ -137,8 +137,9 @@ def render_card(models_dir: Path) -> str:
             f"{pl.get('theta_err_deg_mean', '-')} / {pl.get('theta_err_deg_p90', '-')} | {paper_s} |")
         cmds.append(f"- {m['site']}: `{m.get('command', '')}`, {_date(m)} (stop: {h['stop']}, "
                     f"target loss {h['target_loss']}, render + augment {m.get('render_augment_s', '-')} s)")
-    lines += ["", "Commands:", *cmds, "",
-              "## Limits",
+    lines += ["", "Commands:", *cmds, ""]
+    lines += _unseen_section(metas)
+    lines += ["## Limits",
               "- Trained and evaluated on the harness's own renders only (Lambert shading, procedural textures).",
               "- Stage-1 renders include every site in scenes/ (other textures, poses, lights), as the paper's "
               "stage-1 set includes pads like its targets; held-out stage-2 renders are never trained on.",
@@ -155,3 +156,37 @@ def render_card(models_dir: Path) -> str:
               "- ms/frame in the table was measured while other jobs shared the 2 cores; "
               "`harness bench detector` gives the clean figure.", ""]
     return "\n".join(lines)
+
+
+def _unseen_section(metas: list[dict]) -> list[str]:
+    """The table of accuracy on conditions the fine-tune never saw
+    (harness.perception.unseen), from each checkpoint's metadata."""
+    have = [m for m in metas if m.get("unseen")]
+    if not have:
+        return []
+    u0 = have[0]["unseen"]
+    ib, ob = list(u0["illumination"]), list(u0["occlusion"])
+    head = (["site", "all: accuracy % / paper % / false"] + [f"illum. {b}" for b in ib]
+            + [f"occlusion {b}" for b in ob])
+    lines = [
+        "## Accuracy on unseen conditions",
+        "",
+        f"Each site's detector on {_common(have, lambda m: m['unseen']['overall']['frames'])} renders of the site in "
+        "conditions its fine-tune never saw: illumination drawn over 1-10, an extra occluder hiding 5-50 % of the "
+        "pad in two frames of three, other poses, a tenth of the frames without the pad, all from seed "
+        f"{_common(have, lambda m: m['unseen']['seed'])} (used by nothing else and never looked at while "
+        "developing; harness.perception.unseen). The plain best box at score "
+        f"{_common(have, lambda m: m['unseen']['score_threshold'])}, as the landing stack takes it. Band cells: "
+        "accuracy % (IoU >= 0.5, frames with >= 30 % of the pad visible) / the paper's accuracy % (all frames).",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
+    for m in have:
+        u = m["unseen"]
+        o = u["overall"]
+        cells = [m["site"], f"{_pct(o['accuracy'])} / {_pct(o['accuracy_paper'])} / {o['false_detections']}"]
+        cells += [f"{_pct(u['illumination'][b]['accuracy'])} / {_pct(u['illumination'][b]['accuracy_paper'])}" for b in ib]
+        cells += [f"{_pct(u['occlusion'][b]['accuracy'])} / {_pct(u['occlusion'][b]['accuracy_paper'])}" for b in ob]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines + [""]

@@ -141,9 +141,20 @@ def _camera_libs():
     return rmod, smod, GROUND_KINDS, PAD_KINDS
 
 
+# chosen here: the motion of a vehicle on a landing approach (a few tenths of
+# a rad/s, under 1 m/s), for the motion blur of the training frames, and how
+# far from settled the auto-exposure may be (+-0.7 stops: a frame after a
+# change of brightness)
+VIEW_RATE_STD_RPS, VIEW_SPEED_STD_MPS, VIEW_EXPOSURE_STOPS = 0.25, 0.7, 0.7
+
+
 def render_view(renderer, scene, rng, camera, spec_like, negative=False, tries=30):
     """Render one view of ``scene`` with the pad visible (>= 0.3 of it) or,
-    for ``negative``, wholly out of view; returns the Frame."""
+    for ``negative``, wholly out of view, through the site's camera sensor
+    (noise from ``rng``, motion blur from a random motion, the exposure a
+    little off its settled value); returns the RenderedFrame."""
+    from harness.camera.sensor import Sensor
+
     for _ in range(tries):
         st = sample_pose(rng, camera, scene.pad_center_ned_m, spec_like.alt_min_m, spec_like.alt_max_m,
                          spec_like.tilt_std_deg, negative)
@@ -152,7 +163,13 @@ def render_view(renderer, scene, rng, camera, spec_like, negative=False, tries=3
             break
         if not negative and t.bbox_clipped_xyxy is not None and t.visible_fraction >= 0.3:
             break
-    return renderer.render(scene, st)
+    st = dataclasses.replace(st, vel_ned_mps=rng.normal(0.0, VIEW_SPEED_STD_MPS, 3),
+                             rates_frd_rps=rng.normal(0.0, VIEW_RATE_STD_RPS, 3))
+    sensor = Sensor(scene.site.camera, rng)
+    lux = float(scene.light.illuminance_lux)
+    sensor.settle(lambda scale: renderer.render_rgba(scene, st, scale)[0], lux)
+    sensor.product_ms *= 2.0 ** float(rng.uniform(-VIEW_EXPOSURE_STOPS, VIEW_EXPOSURE_STOPS))
+    return renderer.render(scene, st, sensor)
 
 
 def render_dataset(spec: DatasetSpec, out_dir: str | Path, progress: bool = True) -> dict:

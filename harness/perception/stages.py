@@ -97,6 +97,9 @@ def run_stage2(site: str, stage1: str | Path, out: str | Path, cfg: TrainConfig 
         frames, _ = site_frames(site, eval_frames, cfg.seed, "heldout")
         meta["heldout"] = evaluate_frames(model, frames)
         meta["heldout"]["views"] = to_dict(SiteViews())
+        from harness.perception.unseen import evaluate_unseen, unseen_frames
+
+        meta["unseen"] = evaluate_unseen(model, unseen_frames(site, eval_frames))
     save_checkpoint(out, model, model_cfg, meta)
     return meta
 

@@ -170,6 +170,9 @@ Replay: <code>{{ f.replay }}</code></p>
 {% else %}<p>No frames: {{ f.no_frames }}.</p>{% endif %}
 {% endfor %}{% if search.not_shrunk %}<p>Not shrunk (the shrink budget ran out first): {{ search.not_shrunk|join(", ") }}.</p>{% endif %}
 {% endif %}
+{% for h in site_heats %}<h2>Success and detection accuracy by site and {{ h.column }}</h2>
+<img alt="by site and {{ h.column }}" src="data:image/png;base64,{{ h.png }}">
+{% endfor %}
 <h2>Failed episodes</h2>
 {% if img_tracks %}<img alt="failed trajectories" src="data:image/png;base64,{{ img_tracks }}">{% endif %}
 {% for s in strips %}<p><b>{{ s.id }}</b> {{ s.outcome }} ({{ s.reason }}): camera frames re-rendered from its telemetry,
@@ -303,6 +306,8 @@ def write_report(run_dir: str | Path) -> Path:
         img_scatter=b64(plots.touchdown_scatter(df)),
         img_error=b64(plots.error_against(df)),
         img_heat=b64(plots.success_heatmap(summary, conditions)),
+        site_heats=[{"column": c, "png": b64(png)} for c in ("illumination", "occlusion")
+                    if (png := plots.site_condition_heatmaps(df, c)) is not None],
         img_tracks=b64(plots.failed_trajectories(tracks)) if tracks else "",
         strips=strips,
         failed=[{"id": r["episode_id"], "site": r["site"], "stack": f"{r['detector']} / {r['estimator']} / {r['controller']}",

@@ -141,6 +141,60 @@ def success_heatmap(summary: pd.DataFrame, conditions: tuple[str, ...] = ()) -> 
     return _png(fig)
 
 
+#: chosen here: occlusion is binned in steps of 0.1 for the site heatmaps
+OCCLUSION_BIN = 0.1
+
+
+def condition_bins(df: pd.DataFrame, column: str) -> pd.Series | None:
+    """The heatmap's column of each row: illumination rounded to its level,
+    occlusion in OCCLUSION_BIN steps; None when the runs do not vary it."""
+    x = pd.to_numeric(df.get(column), errors="coerce")
+    if x is None or x.nunique(dropna=True) < 2:
+        return None
+    if column == "occlusion":
+        lo = np.floor(x / OCCLUSION_BIN + 1e-9) * OCCLUSION_BIN
+        return lo.map(lambda v: f"{v:.1f}-{v + OCCLUSION_BIN:.1f}" if np.isfinite(v) else "nan")
+    return x.round().astype("Int64").astype(str)
+
+
+def site_condition_heatmaps(df: pd.DataFrame, column: str) -> bytes | None:
+    """Success rate and mean detection accuracy (IoU) per site (rows) and
+    binned ``column`` (illumination or occlusion; columns), all stacks of the
+    run together; each cell says n. None when ``column`` does not vary."""
+    bins = condition_bins(df, column)
+    if bins is None:
+        return None
+    d = df.assign(_bin=bins, _succ=df["success"].astype(float),
+                  _acc=pd.to_numeric(df["detection_accuracy"], errors="coerce"))
+    sites = sorted(d["site"].astype(str).unique())
+    cols = sorted(d["_bin"].unique(), key=lambda v: float(v.split("-")[0]) if v != "nan" else np.inf)
+    fig, axes = plt.subplots(1, 2, figsize=(2.0 + 1.3 * len(cols), 1.4 + 0.5 * len(sites)), squeeze=False)
+    for ax, (key, title) in zip(axes[0], (("_succ", "success rate"), ("_acc", "detection accuracy (IoU)"))):
+        grid = np.full((len(sites), len(cols)), np.nan)
+        counts = np.zeros_like(grid, dtype=int)
+        for (site, b), g in d.groupby([d["site"].astype(str), "_bin"]):
+            i, j = sites.index(site), cols.index(b)
+            v = g[key].dropna()
+            counts[i, j] = len(g)
+            if len(v):
+                grid[i, j] = v.mean()
+        ax.imshow(np.zeros_like(grid), cmap="Greys", vmin=0, vmax=5, aspect="auto")
+        im = ax.imshow(np.ma.masked_invalid(grid), vmin=0, vmax=1, cmap="RdYlGn", aspect="auto")
+        for i in range(len(sites)):
+            for j in range(len(cols)):
+                if counts[i, j]:
+                    txt = "-" if np.isnan(grid[i, j]) else f"{100 * grid[i, j]:.0f}%"
+                    ax.text(j, i, f"{txt}\nn={counts[i, j]}", ha="center", va="center", fontsize=7)
+        ax.set_xticks(range(len(cols)), cols, rotation=30 if column == "occlusion" else 0, fontsize=8)
+        ax.set_yticks(range(len(sites)), sites)
+        ax.set_xlabel(column)
+        ax.set_title(title)
+        fig.colorbar(im, ax=ax, fraction=0.04)
+    fig.suptitle(f"By site and {column}")
+    fig.tight_layout()
+    return _png(fig)
+
+
 def failed_trajectories(items: list[tuple[dict, pd.DataFrame]]) -> bytes:
     """Plan view (east, north) and altitude against time of failed episodes."""
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 4.5))

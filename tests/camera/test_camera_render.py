@@ -82,32 +82,38 @@ def test_projected_corners_agree_with_rendered_pad(renderer, tmp_path):
         assert frame.truth.visible_fraction == pytest.approx(sc.truth(renderer.camera, st).visible_fraction, abs=0.02)
 
 
-def test_brightness_increases_strictly_with_illumination(renderer):
+def test_fixed_exposure_brightness_increases_strictly_with_illumination(renderer):
+    # one exposure, settled at level 10 and kept: then more light is a brighter frame
+    from harness.camera.sensor import CameraSpec, Sensor
+
     site = load_site("L3")
-    means = []
+    sensor = Sensor(CameraSpec(exposure="fixed"))
     st = state_at(alt_m=5.0)
+    renderer.render(build_scene(site, illumination=10, rng=np.random.default_rng(0)), st, sensor)
+    means = []
     for level in range(1, 11):
         sc = build_scene(site, illumination=level, rng=np.random.default_rng(0))
-        means.append(renderer.render(sc, st).image.mean())
+        means.append(renderer.render(sc, st, sensor).image.mean())
     assert all(b > a for a, b in zip(means, means[1:])), means
 
 
 @pytest.mark.parametrize("site", ["L1", "L5"])
 def test_dark_and_bright_frames_stay_usable(renderer, site):
+    # auto-exposure brings both ends of the scale to a usable grey; the pad
+    # stands out from its ground in both, through the sensor's noise
+    from harness.camera.sensor import CameraSpec, Sensor
+
     st = state_at(alt_m=4.0)
-    for level, check in ((1, "dark"), (10, "bright")):
+    for level in (1, 10):
         sc = build_scene(load_site(site), illumination=level, rng=np.random.default_rng(0))
-        frame = renderer.render(sc, st)
+        frame = renderer.render(sc, st, Sensor(CameraSpec(), np.random.default_rng(level)))
         gray = cv2.cvtColor(frame.image, cv2.COLOR_RGB2GRAY)
         mask = renderer.last_mask
         ring = cv2.dilate(mask.astype(np.uint8), np.ones((25, 25), np.uint8)).astype(bool) & ~mask
-        if check == "dark":
-            assert 3 < gray.mean() < 60  # dark, not black
-            eq = cv2.createCLAHE(clipLimit=2.0, tileGridSize=(8, 8)).apply(gray)
-            assert np.percentile(eq[mask], 95) - np.median(eq[ring]) > 20  # the pad stands out after CLAHE
-        else:
-            assert gray.mean() > 100
-            assert np.percentile(gray[mask], 95) - np.median(gray[ring]) > 25  # not washed out
+        assert 50 < gray.mean() < 190, (level, gray.mean())
+        assert (gray == 255).mean() < 0.01  # not washed out
+        eq = cv2.createCLAHE(clipLimit=2.0, tileGridSize=(8, 8)).apply(gray)
+        assert np.percentile(eq[mask], 95) - np.median(eq[ring]) > 20, level  # its marking or its face
 
 
 def test_visible_fraction_hand_built_occlusion_rendered(renderer, tmp_path):

@@ -108,3 +108,47 @@ def test_touch_and_go_before_land_detector(make_flight):
         s = f.step(Setpoint(np.array([0.0, 0.0, -0.5])))
     assert f.status.phase == "flying"
     assert s.alt_m > 0.6 and not s.on_ground
+
+
+def _box(north_lo, north_hi, east_half=1.0, top_m=0.3):
+    from harness.dynamics.flight import Surface
+
+    return Surface(np.array([[north_hi, -east_half], [north_hi, east_half], [north_lo, east_half],
+                             [north_lo, -east_half]]), top_m)
+
+
+def _flight_over(surface, alt_m=1.2):
+    from harness.dynamics.flight import Flight
+    from harness.seeding import Streams
+
+    return Flight("f450", physics_hz=240, control_hz=20, init_pos_ned_m=np.array([0.0, 0.0, -alt_m]),
+                  streams=Streams.from_seed(1), surfaces=(surface,))
+
+
+def test_a_box_pad_is_solid_the_vehicle_rests_on_its_top():
+    f = _flight_over(_box(-0.5, 0.5))
+    try:
+        assert f.nav_state.alt_m == pytest.approx(1.2 - 0.3, abs=1e-6)  # the height above what is below
+        _land(f)
+        st = f.status
+        assert st.phase == "landed", st.reason
+        cg_height = -f.state.pos_ned_m[2]
+        assert cg_height == pytest.approx(0.3 + f.cg_height_on_ground_m, abs=0.01)  # on the top, not through it
+        assert -st.touchdown.pos_ned_m[2] == pytest.approx(0.3 + 0.17, abs=0.03)  # touched down on the top
+    finally:
+        f.close()
+
+
+@pytest.mark.parametrize("north_lo, north_hi, why", [
+    (-0.05, 0.5, "tipped over the edge"),     # CG on the box, the rear skid feet (0.10 m aft) off it
+    (0.05, 0.5, "came down on the edge"),     # CG beside the box, the front feet over its top
+])
+def test_a_vehicle_astride_a_box_edge_tips(north_lo, north_hi, why):
+    f = _flight_over(_box(north_lo, north_hi))
+    try:
+        _land(f)
+        st = f.status
+        assert st.phase == "crashed" and why in st.reason, st.reason
+        assert flight_end(f, 60.0)[0] is FlightEnd.CRASHED
+    finally:
+        f.close()

@@ -58,3 +58,31 @@ def test_turbulence_moves_the_vehicle_and_needs_mean_wind(make_flight):
     assert np.std(np.array(b)[late], axis=0).max() > 3 * np.std(np.array(a)[late], axis=0).max()
     with pytest.raises(ValueError, match="needs a mean wind"):
         WindSpec(speed_mps=0.0, turbulence="light")
+
+
+def test_wind_falls_towards_the_ground_on_its_profile():
+    from harness.dynamics.wind import profile_factor
+
+    log = WindSpec(speed_mps=5.0)
+    assert profile_factor(log, 10.0) == pytest.approx(1.0)
+    assert profile_factor(log, 1.0) < 0.7 * profile_factor(log, 10.0)
+    assert profile_factor(log, 0.2) < profile_factor(log, 1.0)
+    power = WindSpec(speed_mps=5.0, profile="power")
+    assert profile_factor(power, 1.0) == pytest.approx(0.1 ** (1.0 / 7.0))
+    assert profile_factor(WindSpec(speed_mps=5.0, profile="uniform"), 0.5) == 1.0
+
+
+def test_the_vehicle_feels_the_wind_of_its_height(make_flight):
+    # JSBSim's mean wind is set each step to the wind at the vehicle's height:
+    # at 1 m it is weaker than at 10 m, and descending lowers it
+    def felt_mps(flight):
+        flight.step(Setpoint.hold())
+        return math.hypot(frames.ft_to_m(flight.vehicle.fdm["atmosphere/wind-north-fps"]),
+                          frames.ft_to_m(flight.vehicle.fdm["atmosphere/wind-east-fps"]))
+
+    wind = WindSpec(speed_mps=4.0, from_deg=90.0)
+    high, low = felt_mps(make_flight(alt_m=10.0, wind=wind)), felt_mps(make_flight(alt_m=1.0, wind=wind))
+    assert high == pytest.approx(4.0, abs=0.1)
+    assert low < 0.7 * high
+    uniform = felt_mps(make_flight(alt_m=1.0, wind=WindSpec(speed_mps=4.0, from_deg=90.0, profile="uniform")))
+    assert uniform == pytest.approx(4.0, abs=0.01)

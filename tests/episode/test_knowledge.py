@@ -19,7 +19,9 @@ def _spec(**kw):
 def test_ideal_navigation_and_no_latency_give_the_truth():
     out = run_episode(_spec())
     t = out.telemetry
-    assert np.array_equal(t["nav_alt_m"], t["alt_m"]) and np.array_equal(t["nav_pos_n_m"], t["pos_n_m"])
+    # the truth exactly: the height above what lies below (the pad's top when over it)
+    assert np.array_equal(t["nav_alt_m"], t["alt_m"] - t["ground_m"]) and np.array_equal(t["nav_pos_n_m"], t["pos_n_m"])
+    assert t["ground_m"].max() > 0.0  # it did fly over the pad
     assert (t["det_age_s"].dropna() == 0).all() and out.row["frames_dropped"] == 0
     again = run_episode(_spec(nav=NavSpec(level="ideal"), latency=LatencySpec(latency_ms=0.0)))
     assert comparable(again.row) == comparable(out.row)

@@ -57,7 +57,9 @@ def test_augment_moves_corners_with_the_image():
     rgb = np.repeat(img[:, :, None], 3, axis=2)
     rng = np.random.default_rng(4)
     for _ in range(5):
-        out, corners, box = augment(rgb, pts, rng, AugmentSpec(brightness_min=1.0, brightness_max=1.0))
+        geometric_only = AugmentSpec(brightness_min=1.0, brightness_max=1.0, contrast_min=1.0, contrast_max=1.0,
+                                     gamma_min=1.0, gamma_max=1.0, noise_max=0.0, blur_max_px=0.0)
+        out, corners, box = augment(rgb, pts, rng, geometric_only)
         # the pad's pixels follow the moved corners
         centre = corners.mean(axis=0)
         x, y = int(round(centre[0])), int(round(centre[1]))
@@ -67,3 +69,18 @@ def test_augment_moves_corners_with_the_image():
     a = augment(rgb, pts, np.random.default_rng(9))
     b = augment(rgb, pts, np.random.default_rng(9))
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+
+
+def test_photometric_augmentation_spans_contrast_noise_and_blur():
+    from harness.perception.augment import photometric
+
+    img, _, _ = _rotated_pad(10.0)
+    rng = np.random.default_rng(5)
+    outs = [photometric(img, 1.0, rng) for _ in range(40)]
+    flat = img[:40, :40].astype(float)  # a featureless corner: what is there is noise
+    noise = [o[:40, :40].astype(float).std() for o in outs]
+    assert flat.std() == 0 and max(noise) > 4.0 and min(noise) < 1.5
+    contrast = [o.astype(float).std() for o in outs]
+    assert max(contrast) > 1.2 * img.std() and min(contrast) < 0.8 * img.std()
+    same = photometric(img, 1.0, np.random.default_rng(11)), photometric(img, 1.0, np.random.default_rng(11))
+    assert np.array_equal(*same)

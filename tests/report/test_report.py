@@ -105,7 +105,9 @@ def test_report_files_and_content(run_dir):
     assert len(pd.read_csv(run_dir / "episodes.csv")) == 48
     page = (run_dir / "report.html").read_text()
     assert "http://" not in page and "https://" not in page  # opens offline
-    assert page.count("data:image/png;base64,") >= 4
+    assert page.count("data:image/png;base64,") >= 5
+    # illumination varies in this run, occlusion does not: one site heatmap
+    assert "by site and illumination" in page and "by site and occlusion" not in page
     # the paper's figures sit beside ours
     for figure in ("92.1", "98.4", "74.1", "0.16", "41.7", "1-3", "Wubben et al.", "Araar et al."):
         assert figure in page, figure
@@ -275,3 +277,16 @@ def test_pad_outline_follows_site_yaw():
     e_local = -o[:, 1] * math.sin(yaw) + o[:, 0] * math.cos(yaw)
     assert np.allclose(np.abs(n_local), pad.length_m / 2) and np.allclose(np.abs(e_local), pad.width_m / 2)
     assert pad_outline_en_m("no_such_site") is None
+
+
+def test_site_condition_bins():
+    from harness.report.plots import condition_bins, site_condition_heatmaps
+
+    df = pd.DataFrame({"site": ["L1", "L1", "L2", "L2"], "illumination": [1.2, 9.6, 3.0, 3.4],
+                       "occlusion": [0.0, 0.05, 0.31, 0.5], "success": [True, False, True, True],
+                       "detection_accuracy": [1.0, 0.2, 0.9, None]})
+    assert list(condition_bins(df, "illumination")) == ["1", "10", "3", "3"]
+    assert list(condition_bins(df, "occlusion")) == ["0.0-0.1", "0.0-0.1", "0.3-0.4", "0.5-0.6"]
+    assert condition_bins(df.assign(occlusion=0.0), "occlusion") is None
+    png = site_condition_heatmaps(df, "illumination")
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
