@@ -70,6 +70,10 @@ LAND_MIN_SKIDS = 3
 GROUND_CONTACT_SPOOL = 0.4
 CRASH_TILT_RAD = math.radians(60.0)
 CRASH_TOUCHDOWN_SPEED_MPS = 1.0
+#: Chosen here: a step under the skids lower than this (a 2 cm mat) only tilts
+#: a resting vehicle (under 14 deg over its 0.2 m skid spacing), as uneven
+#: ground would; from this height on, a vehicle astride the edge tips, m.
+MIN_TIP_STEP_M = 0.05
 #: Horizontal distance from the pad, or height, beyond which a flight has flown away, m.
 FLY_AWAY_DISTANCE_M = 60.0
 
@@ -326,9 +330,10 @@ class Flight:
         CG), so a vehicle straddling a box's edge is judged here: at rest on
         a top, it stays if its CG lies over the hull of the skid feet that are
         on the top; at rest beside a box with a foot over the top, it would
-        stand on the edge and slide off. Either way it tips.
+        stand on the edge and slide off. Either way it tips -- over a step of
+        MIN_TIP_STEP_M or more.
         """
-        if not self.surfaces:
+        if not any(s.top_m >= MIN_TIP_STEP_M for s in self.surfaces):
             return ""
         v = self.vehicle
         R = frames.R_WB_from_euler(*v.euler_rad())
@@ -336,7 +341,7 @@ class Flight:
         feet = cg + (self._skids_frd_m @ R.T)[:, :2]
         heights = np.array([self.ground_height_m(*f) for f in feet])
         on_top = heights == self._ground_m
-        if on_top.all():
+        if on_top.all() or np.ptp(np.append(heights, self._ground_m)) < MIN_TIP_STEP_M:
             return ""
         if self._ground_m > 0.0:
             held = on_top.sum() >= 3 and _inside_convex(_convex_hull(feet[on_top]), cg)

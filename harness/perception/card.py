@@ -80,6 +80,7 @@ def render_card(models_dir: Path) -> str:
     h1 = m1["train"]
     info = m1["dataset"]["info"]
     metas = _stage2_metas(models_dir)
+    unseen_sites = [m["site"] for m in metas if m.get("site") not in set(info.get("sites", []))]
     l5_theta = next((_heldout(m, "theta_err_deg_mean") for m in metas if m.get("site") == "L5"), None) or "-"
     lines = [
         "# Landing-pad detector: model card",
@@ -141,8 +142,13 @@ def render_card(models_dir: Path) -> str:
     lines += _unseen_section(metas)
     lines += ["## Limits",
               "- Trained and evaluated on the harness's own renders only (Lambert shading, procedural textures).",
-              "- Stage-1 renders include every site in scenes/ (other textures, poses, lights), as the paper's "
-              "stage-1 set includes pads like its targets; held-out stage-2 renders are never trained on.",
+              f"- Stage-1 renders include the sites {', '.join(info.get('sites', []))} (other textures, poses, lights), "
+              "as the paper's stage-1 set includes pads like its targets; held-out stage-2 renders are never trained on."
+              + (f" {', '.join(unseen_sites)} are in no stage-1 render: their detectors saw only their own "
+                 "fine-tune images." if unseen_sites else ""),
+              "- Frames come through the camera model (harness/camera/sensor.py: auto-exposure, motion blur, "
+              "shot and read noise, gamma); training frames add a random motion and an exposure up to 0.7 stops "
+              "off its settled value.",
               "- The `distractor` site has an identical look-alike pad: a detector of pad appearance cannot tell "
               "the two apart, so its false detections there are expected.",
               "- L4 is the hard site: its 0.5 m cardboard box on grass is 25-50 px wide from 7-12 m. The stride-8 "

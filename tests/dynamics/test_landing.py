@@ -152,3 +152,12 @@ def test_a_vehicle_astride_a_box_edge_tips(north_lo, north_hi, why):
         assert flight_end(f, 60.0)[0] is FlightEnd.CRASHED
     finally:
         f.close()
+
+
+def test_a_mat_under_one_skid_only_tilts_the_vehicle():
+    f = _flight_over(_box(0.05, 0.5, top_m=0.02))  # the front feet on a 2 cm mat, the CG beside it
+    try:
+        _land(f)
+        assert f.status.phase == "landed", f.status.reason
+    finally:
+        f.close()
