@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import shutil
 from pathlib import Path
 
@@ -260,7 +261,10 @@ def test_check_names_a_block_with_one_number_edited_by_hand(sources, capsys):
 def test_check_names_a_stale_model_card(sources, capsys):
     _cli(sources, "--write")
     card = sources.models / "MODEL_CARD.md"
-    card.write_text(card.read_text().replace("| L4 | 95.0 |", "| L4 | 96.0 |"))
+    text = card.read_text()
+    stale = re.sub(r"\| L4 \| (\d+\.\d) \|", lambda m: f"| L4 | {float(m.group(1)) - 1.0:.1f} |", text, count=1)
+    assert stale != text
+    card.write_text(stale)
     capsys.readouterr()
     assert _cli(sources, "--check") == 1
     assert "MODEL_CARD.md" in capsys.readouterr().err

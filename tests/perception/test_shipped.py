@@ -34,13 +34,13 @@ def test_shipped_stage1_checkpoint_finds_the_pad():
     # stage 1 alone is a generic detector; the model card lists where it is
     # weak (L3's low-contrast pad, which stage 2 fixes); L1 is not such a site
     det = build("detector", "frcnn", {"checkpoint": str(MODELS_DIR / "stage1.pt")})
-    scene, r, frames = _frames("L1", 4, 7)
+    scene, r, frames = _frames("L1", 12, 7)
     det.reset(EpisodeContext(r.camera, 0.05, Streams.from_seed(0), site_priors(scene.site, scene), site_name=scene.site.name))
     ious = []
     for f in frames:
         d = det.detect(f.frame)
         ious.append(0.0 if d is None else iou_xyxy(d.bbox_xyxy, f.truth.bbox_clipped_xyxy))
-    assert sum(i >= 0.5 for i in ious) >= 3, ious
+    assert sum(i >= 0.5 for i in ious) >= 9, ious  # stage 1's test accuracy is 87 % (the model card)
 
 
 def test_site_checkpoint_is_the_default_and_theta_is_real():
