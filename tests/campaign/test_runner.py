@@ -127,7 +127,9 @@ def _resume_and_check(out: str, n: int = 20):
 
 def _start_run_and_wait(out: str, n_done: int):
     """Start the slow test campaign in a subprocess; return once n_done rows are stored."""
-    env = dict(os.environ, HARNESS_TEST_SLEEP_S="0.4")
+    # 0.8 s an episode: 20 episodes on 2 workers take 8 s, so the signal lands mid-run even when
+    # worker start-up on a loaded machine delays the first rows
+    env = dict(os.environ, HARNESS_TEST_SLEEP_S="0.8")
     proc = subprocess.Popen([sys.executable, "-c", KILL_SCRIPT.format(here=str(HERE), out=out, resume=False)],
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     store = RunStore(out)
