@@ -98,7 +98,10 @@ def test_serial_pool_dask_identical(tmp_path):
 
 
 KILL_SCRIPT = """
-import sys
+import signal, sys
+# Ctrl-C as in a terminal, whatever this test's parent ignores (a shell's
+# background job starts with SIGINT ignored, and children inherit that)
+signal.signal(signal.SIGINT, signal.default_int_handler)
 sys.path.insert(0, {here!r})
 from _tasks import seeded_task
 from test_runner import make_spec
