@@ -408,7 +408,7 @@ def _unseen_sentence(heldout: list[dict]) -> str:
         return ""
     acc = [round(100 * h["unseen_accuracy"], 1) for h in have]
     return (f" On {_span([h['unseen_frames'] for h in have])} renders per site in conditions the fine-tune never "
-            f"saw (illumination 1-10, an occluder hiding up to half the pad, a seed never used in development) it "
+            f"saw (illumination 1-10, an occluder hiding up to half the pad, a seed no training choice was made on) it "
             f"is {_span(acc)} %: " + ", ".join(f"{h['site']} {a:g}" for h, a in zip(have, acc)) + ".")
 
 

@@ -80,6 +80,8 @@ def render_card(models_dir: Path) -> str:
     h1 = m1["train"]
     info = m1["dataset"]["info"]
     metas = _stage2_metas(models_dir)
+    from harness.perception.dataset import VIEW_EXPOSURE_STOPS
+
     unseen_sites = [m["site"] for m in metas if m.get("site") not in set(info.get("sites", []))]
     l5_theta = next((_heldout(m, "theta_err_deg_mean") for m in metas if m.get("site") == "L5"), None) or "-"
     lines = [
@@ -147,8 +149,8 @@ def render_card(models_dir: Path) -> str:
               + (f" {', '.join(unseen_sites)} are in no stage-1 render: their detectors saw only their own "
                  "fine-tune images." if unseen_sites else ""),
               "- Frames come through the camera model (harness/camera/sensor.py: auto-exposure, motion blur, "
-              "shot and read noise, gamma); training frames add a random motion and an exposure up to 0.7 stops "
-              "off its settled value.",
+              "shot and read noise, gamma); training frames add a random motion and an exposure up to "
+              f"{VIEW_EXPOSURE_STOPS:g} stops off its settled value.",
               "- The `distractor` site has an identical look-alike pad: a detector of pad appearance cannot tell "
               "the two apart, so its false detections there are expected.",
               "- L4 is the hard site: its 0.5 m cardboard box on grass is 25-50 px wide from 7-12 m. The stride-8 "
@@ -167,6 +169,7 @@ def render_card(models_dir: Path) -> str:
 def _unseen_section(metas: list[dict]) -> list[str]:
     """The table of accuracy on conditions the fine-tune never saw
     (harness.perception.unseen), from each checkpoint's metadata."""
+    from harness.perception.unseen import NEGATIVE_SHARE, NO_OCCLUDER_SHARE, OCCLUDER_MAX, OCCLUDER_MIN
     have = [m for m in metas if m.get("unseen")]
     if not have:
         return []
@@ -178,10 +181,11 @@ def _unseen_section(metas: list[dict]) -> list[str]:
         "## Accuracy on unseen conditions",
         "",
         f"Each site's detector on {_common(have, lambda m: m['unseen']['overall']['frames'])} renders of the site in "
-        "conditions its fine-tune never saw: illumination drawn over 1-10, an extra occluder hiding 5-50 % of the "
-        "pad in two frames of three, other poses, a tenth of the frames without the pad, all from seed "
-        f"{_common(have, lambda m: m['unseen']['seed'])} (used by nothing else and never looked at while "
-        "developing; harness.perception.unseen). The plain best box at score "
+        "conditions its fine-tune never saw: illumination drawn over 1-10, an extra occluder hiding "
+        f"{100 * OCCLUDER_MIN:g}-{100 * OCCLUDER_MAX:g} % of the pad in {100 * (1 - NO_OCCLUDER_SHARE):.0f} % of "
+        f"the frames, other poses, {100 * NEGATIVE_SHARE:.0f} % of the frames without the pad, all from seed "
+        f"{_common(have, lambda m: m['unseen']['seed'])} (used by nothing else; no training choice was made on it; "
+        "harness.perception.unseen). The plain best box at score "
         f"{_common(have, lambda m: m['unseen']['score_threshold'])}, as the landing stack takes it. Band cells: "
         "accuracy % (IoU >= 0.5, frames with >= 30 % of the pad visible) / the paper's accuracy % (all frames).",
         "",

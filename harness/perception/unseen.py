@@ -4,7 +4,7 @@ Stage 2 fine-tunes on a few images of the site as it is at one time (its own
 illumination, no extra occluder). The question a user asks is whether it
 will find the pad tomorrow in other light, partly covered: so these frames
 are drawn across illumination 1-10 and occlusion 0-0.5, from poses of a
-stream no training or development run draws from (``UNSEEN_SEED``), with a
+stream no training run draws from (``UNSEEN_SEED``), with a
 share of frames showing no pad at all (a detection there is a false one).
 Accuracy is reported overall, per illumination band and per occlusion band,
 in both definitions (harness.perception.metrics: the IoU one over frames
@@ -19,8 +19,9 @@ import numpy as np
 
 from harness.seeding import Streams
 
-#: chosen here: the seed of the unseen frames. It is used by nothing else and
-#: was never looked at while the detector or its training were developed.
+#: chosen here: the seed of the unseen frames. It is used by nothing else, and
+#: no training choice was made on it (it was run once, on the checkpoint these
+#: replaced, to test this module; the augmentation was fixed before).
 UNSEEN_SEED = 7919
 #: chosen here: bands that split the illumination scale into dim, middle and
 #: bright thirds, and occlusion into none, light and heavy
@@ -28,6 +29,8 @@ ILLUMINATION_BANDS = ((1.0, 4.0), (4.0, 7.0), (7.0, 10.0))
 OCCLUSION_BANDS = ((0.0, 0.0), (0.0, 0.25), (0.25, 0.5))
 #: chosen here: a third of the frames without an occluder, a tenth with no pad in view
 NO_OCCLUDER_SHARE, NEGATIVE_SHARE = 1.0 / 3.0, 0.1
+#: chosen here: the share of the pad an added occluder hides (the issue's "up to 50 %")
+OCCLUDER_MIN, OCCLUDER_MAX = 0.05, 0.5
 
 
 @dataclasses.dataclass(frozen=True)
@@ -51,7 +54,7 @@ def unseen_frames(site_name: str, n: int, seed: int = UNSEEN_SEED, renderer=None
     out = []
     for _ in range(n):
         illum = float(rng.uniform(1.0, 10.0))
-        occ = 0.0 if rng.random() < NO_OCCLUDER_SHARE else float(rng.uniform(0.05, 0.5))
+        occ = 0.0 if rng.random() < NO_OCCLUDER_SHARE else float(rng.uniform(OCCLUDER_MIN, OCCLUDER_MAX))
         negative = bool(rng.random() < NEGATIVE_SHARE)
         scene = smod.build_scene(site, illumination=illum, occlusion=occ,
                                  episode_rng=np.random.default_rng(rng.integers(2**63)))
