@@ -209,7 +209,8 @@ def episode_scene(spec: EpisodeSpec, streams: Streams | None = None):
     clutter from the site's own fixed stream, as its detector saw it when
     fine-tuned) with the episode's conditions (illumination, pad scale, an
     occluder placed from the episode's "occluder" stream)."""
-    from harness.camera.scene import build_scene, load_site
+    from harness.camera.scene import build_scene
+    from harness.camera.site import load_site
 
     streams = streams or Streams(episode_seed(spec.root_seed, spec.index))
     site = load_site(spec.site)

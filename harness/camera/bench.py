@@ -46,7 +46,8 @@ def _bench_worker(backend: str, shader: str, site: str, frames: int, warmup: int
     import numpy as np
 
     from harness.camera.renderer import get_renderer
-    from harness.camera.scene import build_scene, load_site
+    from harness.camera.scene import build_scene
+    from harness.camera.site import load_site
     from harness.types import VehicleState
 
     try:

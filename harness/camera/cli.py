@@ -27,7 +27,7 @@ def scenes_cmd():
 @scenes_cmd.command("list")
 def list_cmd():
     """The sites in scenes/ with their pad, ground and light."""
-    from harness.camera.scene import list_sites, load_site
+    from harness.camera.site import list_sites, load_site
 
     for name in list_sites():
         s = load_site(name)
@@ -88,7 +88,8 @@ def sample_states(alt_m: float):
 def render_cmd(site, out_dir, alt_m, illumination, occlusion, seed, backend, hfov_deg):
     """Render sample frames of SITE with the ground truth drawn over them."""
     from harness.camera.renderer import get_renderer
-    from harness.camera.scene import build_scene, load_site
+    from harness.camera.scene import build_scene
+    from harness.camera.site import load_site
     from harness.seeding import Streams
 
     if not 0.5 <= alt_m <= 100.0:

@@ -14,7 +14,7 @@ Shading: by default a Lambert shader (shaders/lambert.*, about half the cost
 of pyrender's PBR shader on OSMesa) that writes the pad's segmentation code
 into the alpha channel, so one pass gives the image and the pad mask.
 ``shader="pbr"`` uses pyrender's own shader plus a segmentation pass.
-The illumination mapping is documented in harness.camera.scene.
+The illumination mapping is documented in harness.camera.light.
 
 The backend is chosen by the ``backend`` argument, else the environment
 variable HARNESS_GL, else "osmesa".

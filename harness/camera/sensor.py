@@ -1,7 +1,7 @@
 """The camera's sensor: auto-exposure, motion blur, noise, gamma and 8-bit output.
 
 The renderer draws the scene's *linear* signal: albedo times the relative
-light (harness.camera.scene.Light, 1.0 on flat ground) times the exposure
+light (harness.camera.light.Light, 1.0 on flat ground) times the exposure
 scale this module chooses, clipped at 1 -- the pixel's full well, so a
 saturated pixel is saturated as on a real sensor. This module then turns that
 linear 8-bit frame into what a small global-shutter camera delivers:

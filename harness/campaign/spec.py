@@ -370,7 +370,7 @@ def _preflight_stacks(spec: CampaignSpec, source: str) -> None:
     preflight for every site it will fly (harness.plugins): a
     missing or corrupt checkpoint, or a plug-in whose constructor raises, is
     one ConfigError now, before the first episode."""
-    from harness.camera.scene import load_site
+    from harness.camera.site import load_site
     from harness.plugins import build, preflight
 
     roles = {"detectors": "detector", "estimators": "estimator", "controllers": "controller"}
@@ -407,7 +407,7 @@ def _check_sites(sites: tuple[str, ...], source: str, path: str) -> None:
         raise ConfigError(source, path, "expected at least one site")
     if len(set(sites)) != len(sites):
         raise ConfigError(source, path, "a site is listed twice")
-    from harness.camera.scene import load_site
+    from harness.camera.site import load_site
     from harness.errors import HarnessError
 
     for i, site in enumerate(sites):

@@ -80,7 +80,7 @@ def stage1_cmd(data, out, seed, max_epochs, min_epochs, target_loss, max_time_s,
 def stage2_cmd(site, stage1_path, out, images, base_views, eval_frames, seed, max_epochs, target_loss, max_time_s,
                threads, quiet):
     """Fine-tune the stage-1 detector on augmented images of one site."""
-    from harness.camera.scene import load_site
+    from harness.camera.site import load_site
     from harness.perception.stages import run_stage2, stage2_config
 
     load_site(site)  # an unknown site is one clear error before any work

@@ -175,14 +175,16 @@ def render_view(renderer, scene, rng, camera, spec_like, negative=False, tries=3
 def render_dataset(spec: DatasetSpec, out_dir: str | Path, progress: bool = True) -> dict:
     """Render the stage-1 dataset into ``out_dir``; returns the info block."""
     rmod, smod, grounds, pad_kinds = _camera_libs()
+    from harness.camera.site import list_sites, load_site
+
     out = Path(out_dir)
     (out / "images").mkdir(parents=True, exist_ok=True)
     if spec.alt_max_m < spec.alt_min_m:
         raise HarnessError("dataset: alt_max_m < alt_min_m")
     if abs(sum(spec.split) - 1.0) > 1e-6:
         raise HarnessError(f"dataset: split {spec.split} does not sum to 1")
-    names = list(spec.sites) or smod.list_sites()
-    sites = [smod.load_site(n) for n in names]
+    names = list(spec.sites) or list_sites()
+    sites = [load_site(n) for n in names]
     renderer = rmod.get_renderer(width_px=spec.width_px, height_px=spec.height_px, hfov_deg=spec.hfov_deg)
     camera = renderer.camera
     streams = Streams.from_seed(spec.seed)
@@ -294,7 +296,9 @@ def site_frames(site_name: str, n: int, seed: int, purpose: str, views: SiteView
     i's altitude from the i-th of n equal altitude bins (a few photos of a
     site taken at a spread of heights)."""
     rmod, smod, _, _ = _camera_libs()
-    site = smod.load_site(site_name)
+    from harness.camera.site import load_site
+
+    site = load_site(site_name)
     scene = smod.build_scene(site)
     renderer = renderer or rmod.get_renderer()
     rng = Streams.from_seed(seed).rng(f"{purpose}:{site_name}")

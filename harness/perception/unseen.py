@@ -45,9 +45,10 @@ def unseen_frames(site_name: str, n: int, seed: int = UNSEEN_SEED, renderer=None
     drawn from ``seed``'s ``unseen:<site>`` stream."""
     from harness.camera import renderer as rmod
     from harness.camera import scene as smod
+    from harness.camera.site import load_site
     from harness.perception.dataset import SiteViews, render_view
 
-    site = smod.load_site(site_name)
+    site = load_site(site_name)
     renderer = renderer or rmod.get_renderer()
     rng = Streams.from_seed(seed).rng(f"unseen:{site_name}")
     views = SiteViews()

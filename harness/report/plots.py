@@ -38,7 +38,7 @@ def pad_outline_en_m(site: str, scale: float = 1.0) -> np.ndarray | None:
 
     The pad's length lies along its own north axis, turned by yaw_deg clockwise
     from north."""
-    from harness.camera.scene import load_site
+    from harness.camera.site import load_site
     from harness.errors import HarnessError
 
     try:

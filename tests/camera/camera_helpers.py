@@ -23,7 +23,8 @@ def render_digests(site: str, seed: int, poses: list) -> list:
     import hashlib
 
     from harness.camera.renderer import get_renderer
-    from harness.camera.scene import build_scene, load_site
+    from harness.camera.scene import build_scene
+    from harness.camera.site import load_site
 
     r = get_renderer("osmesa")
     sc = build_scene(load_site(site), rng=np.random.default_rng(seed))

@@ -6,7 +6,8 @@ import pytest
 
 from harness import frames
 from harness.camera.distortion import distort_px, undistort_px
-from harness.camera.scene import build_scene, load_site
+from harness.camera.scene import build_scene
+from harness.camera.site import load_site
 from harness.camera.sensor import CameraSpec, Sensor
 from camera_helpers import state_at
 

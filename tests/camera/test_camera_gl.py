@@ -11,7 +11,8 @@ import pytest
 from harness.cli import main
 from harness.errors import HarnessError
 from harness.camera import gl_compat
-from harness.camera.scene import build_scene, load_site
+from harness.camera.scene import build_scene
+from harness.camera.site import load_site
 from camera_helpers import render_digests, state_at
 
 
@@ -146,7 +147,8 @@ def test_torch_imports_after_an_osmesa_render():
     code = (
         "import numpy as np\n"
         "from harness.camera.renderer import get_renderer\n"
-        "from harness.camera.scene import build_scene, load_site\n"
+        "from harness.camera.scene import build_scene\n"
+        "from harness.camera.site import load_site\n"
         "from harness.types import VehicleState\n"
         "r = get_renderer(backend='osmesa')\n"
         "z = np.zeros(3)\n"

@@ -6,7 +6,8 @@ import cv2
 import numpy as np
 import pytest
 
-from harness.camera.scene import build_scene, load_site
+from harness.camera.scene import build_scene
+from harness.camera.site import load_site
 from camera_helpers import state_at, write_site
 
 

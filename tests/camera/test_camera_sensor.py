@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from harness.camera.scene import build_scene, load_site
+from harness.camera.scene import build_scene
+from harness.camera.site import load_site
 from harness.camera.sensor import CameraSpec, Exposure, Sensor, blur_kernel, image_flow_px_s
 from camera_helpers import state_at
 

@@ -7,7 +7,8 @@ import pytest
 
 from harness.config import ConfigError
 from harness.errors import HarnessError
-from harness.camera.scene import build_scene, list_sites, load_site
+from harness.camera.scene import build_scene
+from harness.camera.site import list_sites, load_site
 from harness.camera.renderer import default_camera
 from camera_helpers import state_at, write_site
 

@@ -6,7 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from harness.camera.scene import build_scene, load_site
+from harness.camera.scene import build_scene
+from harness.camera.site import load_site
 from harness.episode import run_episode
 from harness.scenario import EpisodeSpec, StartSpec
 

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from harness.camera.renderer import get_renderer
-from harness.camera.scene import build_scene, load_site
+from harness.camera.scene import build_scene
+from harness.camera.site import load_site
 from harness.cli import main
 from harness.perception.baselines import ArucoDetector, GpsDetector
 from harness.perception.dataset import DatasetSpec, load_dataset, render_dataset, sample_pose, site_frames, split_samples

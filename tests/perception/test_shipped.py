@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from harness.camera.renderer import get_renderer
-from harness.camera.scene import build_scene, load_site
+from harness.camera.scene import build_scene
+from harness.camera.site import load_site
 from harness.guidance.states import fold_quarter, states_from_corners
 from harness.perception.checkpoint import load_checkpoint, read_checkpoint
 from harness.perception.dataset import sample_pose, site_frames

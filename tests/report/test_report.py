@@ -266,7 +266,7 @@ def test_regress_bad_baseline(run_dir, tmp_path, capsys):
 
 
 def test_pad_outline_follows_site_yaw():
-    from harness.camera.scene import load_site
+    from harness.camera.site import load_site
     from harness.report.plots import pad_outline_en_m
 
     pad = load_site("L1").pad  # 1.8 m x 0.5 m, yaw 20 deg
