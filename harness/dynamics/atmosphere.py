@@ -37,8 +37,8 @@ TURBULENCE_W20_FACTOR = {"light": 0.5, "moderate": 1.0, "severe": 2.0}
 #: Milspec probability-of-exceedance index (used by JSBSim above 2000 ft only).
 TURBULENCE_SEVERITY = {"light": 3, "moderate": 4, "severe": 6}
 _GUST_FRAME_LOCAL_NED = 3
-#: the height of the Milspec model's reference wind, 20 ft
-W20_HEIGHT_M = 6.096
+#: the height of the Milspec model's reference wind (20 ft), m
+W20_HEIGHT_M = frames.ft_to_m(20.0)
 
 
 def wind_to_ned(wind: WindSpec, height_m: float | None = None) -> tuple[float, float]:

@@ -18,11 +18,15 @@ import time
 import click
 import numpy as np
 
+from harness import frames
 from harness.dynamics.flight import Flight
-from harness.dynamics.vehicle import _quiet_stdout
+from harness.dynamics.vehicle import quiet_stdout
 from harness.dynamics.wind import WindSpec
 from harness.seeding import Streams
 from harness.types import Setpoint
+
+#: Where the scripted flight and the baseline start, m above the ground.
+START_ALT_M = 10.0
 
 
 def scripted_setpoint(t_s: float, alt_m: float) -> Setpoint:
@@ -43,7 +47,7 @@ def scripted_setpoint(t_s: float, alt_m: float) -> Setpoint:
 def _fly_once(sim_s: float, physics_hz: int, control_hz: int, seed: int) -> dict:
     t0 = time.perf_counter()
     flight = Flight(
-        "f450", physics_hz, control_hz, init_pos_ned_m=np.array([0.0, 0.0, -10.0]),
+        "f450", physics_hz, control_hz, init_pos_ned_m=np.array([0.0, 0.0, -START_ALT_M]),
         wind=WindSpec(speed_mps=2.0, from_deg=300.0, turbulence="light"), streams=Streams.from_seed(seed),
     )
     setup_s = time.perf_counter() - t0
@@ -102,12 +106,12 @@ def run_dynamics_bench(
 def _baseline_rtf(sim_s: float, physics_hz: int) -> float:
     import jsbsim
 
-    with _quiet_stdout():
+    with quiet_stdout():
         fdm = jsbsim.FGFDMExec(None, None)
         fdm.set_debug_level(0)
         fdm.set_dt(1.0 / physics_hz)
         fdm.load_model("F450")
-        fdm["ic/h-agl-ft"] = 33.0
+        fdm["ic/h-agl-ft"] = frames.m_to_ft(START_ALT_M)
         fdm.run_ic()
     run = fdm.run
     n = int(round(sim_s * physics_hz))

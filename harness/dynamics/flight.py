@@ -55,7 +55,7 @@ import numpy as np
 from harness import frames
 from harness.dynamics.atmosphere import configure_wind, set_mean_wind, start_gust
 from harness.dynamics.navigation import Navigation
-from harness.dynamics.vehicle import N_SKIDS, JSBSimVehicle
+from harness.dynamics.vehicle import N_SKIDS, JSBSimVehicle, crash_contact, skid_contact, skids_touching
 from harness.dynamics.wind import WindSpec
 from harness.errors import HarnessError
 from harness.seeding import Streams
@@ -246,6 +246,33 @@ class Flight:
     def step(self, setpoint: Setpoint) -> VehicleState:
         """Advance one control period (physics_hz / control_hz physics steps)."""
         v = self.vehicle
+        descending = self._command(setpoint)
+        if self._profiled or self.surfaces:
+            pn, pe, pd = v.pos_ned_m()
+            if self._profiled:  # the mean wind at this step's height (harness.dynamics.wind)
+                set_mean_wind(v.fdm, self.wind, -pd)
+            if self.surfaces:  # the skids stand on what is below the CG (the module docstring)
+                self._set_ground(self.ground_height_m(pn, pe))
+        self._run_physics(descending)
+        if self._phase == "flying":
+            self._update_phase(descending)
+        elif self._phase == "landed" and not self._disarmed and v.spool <= 0.0:
+            v.set_armed(False)
+            self._disarmed = True
+        state = v.state()
+        if self.navigation is not None:
+            self._nav_state = self.navigation.estimate(state, self._ground_m)
+        return state
+
+    def close(self) -> None:
+        self.vehicle.close()
+
+    # --- internals ------------------------------------------------------------
+    def _command(self, setpoint: Setpoint) -> bool:
+        """Write the setpoint (a landing descends at its speed or the default)
+        and the navigation's velocity error; leave or enter ground mode.
+        Returns whether the vehicle is commanded down."""
+        v = self.vehicle
         vel = setpoint.vel_ned_mps
         vd = float(vel[2])
         descending = vd > 0.0
@@ -267,44 +294,28 @@ class Flight:
                 self._land_dwell_s = 0.0
                 v.set_ground_mode(False)
                 v.set_spool_target(1.0)
+        return descending
 
-        if self._profiled or self.surfaces:
-            pn, pe, pd = v.pos_ned_m()
-            if self._profiled:  # the mean wind at this step's height (harness.dynamics.wind)
-                set_mean_wind(v.fdm, self.wind, -pd)
-            if self.surfaces:  # the skids stand on what is below the CG (the module docstring)
-                self._set_ground(self.ground_height_m(pn, pe))
-        run = v._run
-        contact = v._contact.get_double_value
+    def _run_physics(self, descending: bool) -> None:
+        """The control period's physics steps: the gust starts on its step;
+        a crash point touching is remembered, a first skid contact recorded."""
+        v = self.vehicle
+        run_one = v.run_one
         gust_step = self._gust_step
         k = self._k
         for _ in range(self.steps_per_control):
             if k == gust_step:
                 start_gust(v.fdm)
-            run()
+            c = run_one()
             k += 1
-            c = contact()
             if c != 0.0:
-                if c >= 10.0:
+                if crash_contact(c):
                     self._crash_contact = True
-                if self._touchdown is None and c % 10.0 > 0.0:
+                if self._touchdown is None and skid_contact(c):
                     self._k = k
                     self._on_first_contact(descending)
         self._k = k
-        if self._phase == "flying":
-            self._update_phase(descending)
-        elif self._phase == "landed" and not self._disarmed and v.spool <= 0.0:
-            v.set_armed(False)
-            self._disarmed = True
-        state = v.state()
-        if nav is not None:
-            self._nav_state = nav.estimate(state, self._ground_m)
-        return state
 
-    def close(self) -> None:
-        self.vehicle.close()
-
-    # --- internals ------------------------------------------------------------
     def _on_first_contact(self, descending: bool) -> None:
         v = self.vehicle
         vel = np.array(v.vel_ned_mps())
@@ -366,7 +377,7 @@ class Flight:
                 f"touchdown at {td.vel_ned_mps[2]:.2f} m/s, over the {CRASH_TOUCHDOWN_SPEED_MPS:.2f} m/s limit"
             )
         elif self._ground_mode:
-            skids = int(v.contact_code() % 10.0 + 0.5)
+            skids = skids_touching(v.contact_code())
             if skids >= LAND_MIN_SKIDS and abs(v.vel_ned_mps()[2]) < LAND_MAX_VSPEED_MPS:
                 self._land_dwell_s += self.control_dt_s
             else:

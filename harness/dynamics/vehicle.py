@@ -58,12 +58,27 @@ _LIBC = ctypes.CDLL(None)
 SKID_SPRING_N_PER_M = 1000.0
 
 
+def skid_contact(contact_code: float) -> bool:
+    """Whether any skid foot touches, from a contact code (``JSBSimVehicle.run_one``)."""
+    return contact_code % 10.0 > 0.0
+
+
+def skids_touching(contact_code: float) -> int:
+    """How many skid feet touch, from a contact code."""
+    return int(contact_code % 10.0 + 0.5)
+
+
+def crash_contact(contact_code: float) -> bool:
+    """Whether any crash point (a motor pod, the top of the body) touches, from a contact code."""
+    return contact_code >= 10.0
+
+
 def known_aircraft() -> list[str]:
     return sorted(p.name for p in AIRCRAFT_ROOT.iterdir() if (p / f"{p.name}.xml").is_file())
 
 
 @contextmanager
-def _quiet_stdout():
+def quiet_stdout():
     """Silence JSBSim's console output (its banner and load notes ignore debug
     level 0). The jsbsim module writes through Python's sys.stdout when that is
     not the terminal (pytest, notebooks) and through file descriptor 1
@@ -82,6 +97,37 @@ def _quiet_stdout():
         os.close(devnull)
 
 
+def _checked_start(aircraft: str, physics_hz: float, init_pos_ned_m, init_yaw_rad: float,
+                   init_vel_ned_mps) -> tuple[np.ndarray, np.ndarray, float]:
+    """The start position (NED, m), velocity (NED, m/s) and yaw (rad) as
+    floats, after checking the aircraft and the physics rate; bad input is a
+    HarnessError."""
+    if aircraft not in known_aircraft():
+        raise HarnessError(f"unknown aircraft {aircraft!r}; known: {', '.join(known_aircraft())}")
+    if not (physics_hz > 0 and math.isfinite(physics_hz)):
+        raise HarnessError(f"physics rate must be positive, got physics_hz={physics_hz}")
+    pos = np.asarray(init_pos_ned_m, float).reshape(3)
+    vel = np.asarray(init_vel_ned_mps, float).reshape(3)
+    if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel)) and math.isfinite(init_yaw_rad)):
+        raise HarnessError("initial position, velocity and yaw must be finite")
+    return pos, vel, float(init_yaw_rad)
+
+
+def _load_fdm(aircraft: str, dt_s: float) -> jsbsim.FGFDMExec:
+    """A quiet FGFDMExec with ``aircraft`` loaded from AIRCRAFT_ROOT; the step
+    is set before the model loads, so the FCS's filters are built for it."""
+    with quiet_stdout():
+        fdm = jsbsim.FGFDMExec(str(AIRCRAFT_ROOT.parent), None)
+        fdm.set_debug_level(0)
+        fdm.set_aircraft_path("aircraft")
+        fdm.set_engine_path("aircraft")
+        fdm.set_systems_path("aircraft")
+        fdm.set_dt(dt_s)
+        if not fdm.load_model(aircraft):
+            raise HarnessError(f"JSBSim could not load aircraft {aircraft!r} from {AIRCRAFT_ROOT}")
+    return fdm
+
+
 class JSBSimVehicle:
     """The JSBSim model of one vehicle for one episode.
 
@@ -91,6 +137,10 @@ class JSBSimVehicle:
     init_vel_ned_mps: initial ground velocity (NED, m/s).
     The motors start armed at the hover command so a vehicle started in the
     air holds its height from the first step.
+
+    Start-up, in order: load the model (``_load_fdm``), write the initial
+    conditions, trim the motors to hover and initialise (``_trim``), bind the
+    property nodes the steps read and write.
     """
 
     def __init__(
@@ -101,67 +151,70 @@ class JSBSimVehicle:
         init_yaw_rad: float = 0.0,
         init_vel_ned_mps=(0.0, 0.0, 0.0),
     ):
-        if aircraft not in known_aircraft():
-            raise HarnessError(f"unknown aircraft {aircraft!r}; known: {', '.join(known_aircraft())}")
-        if not (physics_hz > 0 and math.isfinite(physics_hz)):
-            raise HarnessError(f"physics rate must be positive, got physics_hz={physics_hz}")
-        pos = np.asarray(init_pos_ned_m, float).reshape(3)
-        vel = np.asarray(init_vel_ned_mps, float).reshape(3)
-        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel)) and math.isfinite(init_yaw_rad)):
-            raise HarnessError("initial position, velocity and yaw must be finite")
+        pos, vel, yaw = _checked_start(aircraft, physics_hz, init_pos_ned_m, init_yaw_rad, init_vel_ned_mps)
         self.dt_s = 1.0 / physics_hz
-        with _quiet_stdout():
-            fdm = jsbsim.FGFDMExec(str(AIRCRAFT_ROOT.parent), None)
-            fdm.set_debug_level(0)
-            fdm.set_aircraft_path("aircraft")
-            fdm.set_engine_path("aircraft")
-            fdm.set_systems_path("aircraft")
-            fdm.set_dt(self.dt_s)
-            if not fdm.load_model(aircraft):
-                raise HarnessError(f"JSBSim could not load aircraft {aircraft!r} from {AIRCRAFT_ROOT}")
-        self.fdm = fdm
-        pm = fdm.get_property_manager()
+        self.fdm = _load_fdm(aircraft, self.dt_s)
+        pm = self.fdm.get_property_manager()
         self._node = lambda name: pm.get_node(name, True)
+        self._set_initial_conditions(pos, vel, yaw)
+        self._trim()
+        self._bind_properties()
 
-        def ic(name: str, value: float) -> None:
-            # fdm[name] = v silently creates a misspelt property; this fails instead
-            node = pm.get_node(name, False)
-            if node is None:
-                raise HarnessError(f"JSBSim has no property {name!r}")
-            node.set_double_value(float(value))
+    def _set_ic(self, name: str, value: float) -> None:
+        """Write an existing property (``fdm[name] = v`` silently creates a
+        misspelt one; this fails instead)."""
+        node = self.fdm.get_property_manager().get_node(name, False)
+        if node is None:
+            raise HarnessError(f"JSBSim has no property {name!r}")
+        node.set_double_value(float(value))
 
+    def _set_initial_conditions(self, pos_ned_m: np.ndarray, vel_ned_mps: np.ndarray, yaw_rad: float) -> None:
+        """The integrator and the start state: the CG at ``pos_ned_m`` over
+        flat ground at the origin's elevation, level at ``yaw_rad``, moving at
+        ``vel_ned_mps``, not rotating."""
+        ic = self._set_ic
         ic("simulation/integrator/rate/translational", _INTEGRATOR_RATE_TRANSLATIONAL)
         ic("ic/terrain-elevation-ft", 0.0)
-        ic("ic/lat-geod-rad", ORIGIN_LAT_RAD + pos[0] / _M_PER_RAD_NORTH)
-        ic("ic/long-gc-rad", ORIGIN_LON_RAD + pos[1] / _M_PER_RAD_EAST)
-        ic("ic/h-agl-ft", frames.m_to_ft(-pos[2]))
-        ic("ic/psi-true-rad", float(init_yaw_rad))
+        ic("ic/lat-geod-rad", ORIGIN_LAT_RAD + pos_ned_m[0] / _M_PER_RAD_NORTH)
+        ic("ic/long-gc-rad", ORIGIN_LON_RAD + pos_ned_m[1] / _M_PER_RAD_EAST)
+        ic("ic/h-agl-ft", frames.m_to_ft(-pos_ned_m[2]))
+        ic("ic/psi-true-rad", yaw_rad)
         ic("ic/phi-rad", 0.0)
         ic("ic/theta-rad", 0.0)
-        ic("ic/vn-fps", frames.m_to_ft(vel[0]))
-        ic("ic/ve-fps", frames.m_to_ft(vel[1]))
-        ic("ic/vd-fps", frames.m_to_ft(vel[2]))
+        ic("ic/vn-fps", frames.m_to_ft(vel_ned_mps[0]))
+        ic("ic/ve-fps", frames.m_to_ft(vel_ned_mps[1]))
+        ic("ic/vd-fps", frames.m_to_ft(vel_ned_mps[2]))
         ic("ic/p-rad_sec", 0.0)
         ic("ic/q-rad_sec", 0.0)
         ic("ic/r-rad_sec", 0.0)
+
+    def _trim(self) -> None:
+        """Motors spooled up at the hover command, then initialised.
+
+        JSBSim integrates each step with the accelerations of the step
+        before, so the forces of run_ic must already be those of hover: set
+        the motor states, initialise, correct for ground effect, initialise
+        again. Sets mass_kg, motor_max_thrust_n and hover_cmd (0..1).
+        """
+        fdm = self.fdm
         fdm["ap/spool"] = 1.0
         self.mass_kg = frames.slug_to_kg(fdm["inertia/mass-slugs"])
         self.motor_max_thrust_n = fdm["ap/param/motor-max-thrust-n"]
-        # JSBSim integrates each step with the accelerations of the step
-        # before, so the forces of run_ic must already be those of hover: set
-        # the motor states, initialise, correct for ground effect, initialise again.
         ground_effect = 1.0
         for _ in range(2):
             self.hover_cmd = self.mass_kg * frames.G_MPS2 / (4.0 * self.motor_max_thrust_n * ground_effect)
             for i in range(4):
                 fdm[f"fcs/motor[{i}]"] = self.hover_cmd
-            with _quiet_stdout():
+            with quiet_stdout():
                 if not fdm.run_ic():
                     raise HarnessError("JSBSim failed to initialise the vehicle")
             ground_effect = fdm["fcs/ground-effect"]
 
+    def _bind_properties(self) -> None:
+        """Cache the property nodes of the state, the commands and the motors
+        (names in JSBSim's units; converted where they are read)."""
         n = self._node
-        self._run = fdm.run
+        self._run = self.fdm.run
         self._lat = n("position/lat-geod-rad")
         self._lon = n("position/long-gc-rad")
         self._h_agl_ft = n("position/h-agl-ft")
@@ -169,9 +222,9 @@ class JSBSimVehicle:
         # terrain below (a solid pad raises it; harness.dynamics.flight), which
         # is exactly h-agl on flat ground
         self._terrain_ft = n("position/terrain-elevation-asl-ft")
-        self._vn = n("velocities/v-north-fps")
-        self._ve = n("velocities/v-east-fps")
-        self._vd = n("velocities/v-down-fps")
+        self._vn_fps = n("velocities/v-north-fps")
+        self._ve_fps = n("velocities/v-east-fps")
+        self._vd_fps = n("velocities/v-down-fps")
         self._phi = n("attitude/phi-rad")
         self._theta = n("attitude/theta-rad")
         self._psi = n("attitude/psi-rad")
@@ -218,8 +271,9 @@ class JSBSimVehicle:
 
     # --- stepping and state ---------------------------------------------------
     def run_one(self) -> float:
-        """One physics step; returns the contact code (skid feet touching +
-        10 x crash points touching)."""
+        """One physics step (dt_s); returns the contact code after it (skid
+        feet touching + 10 x crash points touching: ``skid_contact``,
+        ``skids_touching``, ``crash_contact``)."""
         self._run()
         return self._contact.get_double_value()
 
@@ -239,6 +293,7 @@ class JSBSimVehicle:
         return self._thrust_total.get_double_value()
 
     def contact_code(self) -> float:
+        """The contact code now (see ``run_one``)."""
         return self._contact.get_double_value()
 
     def pos_ned_m(self) -> tuple[float, float, float]:
@@ -266,9 +321,9 @@ class JSBSimVehicle:
 
     def vel_ned_mps(self) -> tuple[float, float, float]:
         return (
-            frames.ft_to_m(self._vn.get_double_value()),
-            frames.ft_to_m(self._ve.get_double_value()),
-            frames.ft_to_m(self._vd.get_double_value()),
+            frames.ft_to_m(self._vn_fps.get_double_value()),
+            frames.ft_to_m(self._ve_fps.get_double_value()),
+            frames.ft_to_m(self._vd_fps.get_double_value()),
         )
 
     def euler_rad(self) -> tuple[float, float, float]:
@@ -284,7 +339,7 @@ class JSBSimVehicle:
             vel_ned_mps=np.array(self.vel_ned_mps()),
             euler_rad=np.array((self._phi.get_double_value(), self._theta.get_double_value(), frames.wrap_pi(self._psi.get_double_value()))),
             rates_frd_rps=np.array((p(), q(), r())),
-            on_ground=(self._contact.get_double_value() % 10.0) > 0.0,
+            on_ground=skid_contact(self._contact.get_double_value()),
         )
 
     def cg_height_on_ground_m(self) -> float:
@@ -294,5 +349,6 @@ class JSBSimVehicle:
         return -frames.in_to_m(z_in) - self.mass_kg * frames.G_MPS2 / (N_SKIDS * SKID_SPRING_N_PER_M)
 
     def close(self) -> None:
+        """Drop the FGFDMExec (the vehicle cannot be stepped after this)."""
         self.fdm = None
         self._run = None
