@@ -34,45 +34,27 @@ from harness.errors import HarnessError
 COMPARE_FRAMES = 5
 
 
-def _bench_worker(backend: str, shader: str, site: str, frames: int, warmup: int, width_px: int,
-                  height_px: int, hfov_deg: float, previous: bool = False) -> dict:
-    os.environ["LP_NUM_THREADS"] = "0"
-    os.environ["PYOPENGL_PLATFORM"] = backend
-    try:
-        cpus = sorted(os.sched_getaffinity(0))
-        os.sched_setaffinity(0, {cpus[-1]})
-    except (AttributeError, OSError):
-        pass
+def _bench_poses(n: int) -> list:
+    """``n`` hovering poses 2-15 m over the pad, slightly tilted, any heading
+    (the same for every configuration)."""
     import numpy as np
 
-    from harness.camera.renderer import get_renderer
-    from harness.camera.scene import build_scene
-    from harness.camera.site import load_site
     from harness.types import VehicleState
 
-    try:
-        r = get_renderer(backend, width_px, height_px, hfov_deg, shader=shader)
-    except HarnessError as e:
-        return {"backend": backend, "shader": shader, "error": str(e)}
-    if previous:  # before the first frame compiles a program
-        r.fast_readback = False
-        r.program_cache.uniform_cache = False
-    scene = build_scene(load_site(site), rng=np.random.default_rng(0))
     rng = np.random.default_rng(1)
-    states = [
+    return [
         VehicleState(0.05 * i, np.array([rng.uniform(-2, 2), rng.uniform(-2, 2), -rng.uniform(2.0, 15.0)]),
                      np.zeros(3), np.array([rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-3, 3)]),
                      np.zeros(3))
-        for i in range(frames + warmup)
+        for i in range(n)
     ]
-    # one camera sensor for the run, as in an episode (settled once, its noise seeded)
-    from harness.camera.sensor import CameraSpec, Sensor
 
-    sensor = Sensor(CameraSpec(), np.random.default_rng(2))
-    for st in states[:warmup]:
-        r.render(scene, st, sensor)
+
+def _time_frames(r, scene, states: list, sensor) -> dict:
+    """Render and time each pose: wall and CPU s per frame, the image and
+    mask hashes and the first COMPARE_FRAMES images; then the truth alone."""
     times, cpu, hashes, kept = [], [], [], []
-    for st in states[warmup:]:
+    for st in states:
         t0, c0 = time.perf_counter(), time.process_time()
         fr = r.render(scene, st, sensor)
         times.append(time.perf_counter() - t0)
@@ -81,10 +63,21 @@ def _bench_worker(backend: str, shader: str, site: str, frames: int, warmup: int
         if len(kept) < COMPARE_FRAMES:
             kept.append(fr.image.copy())
     t_truth = []
-    for st in states[warmup:]:
+    for st in states:
         t0 = time.perf_counter()
         scene.truth(r.camera, st)
         t_truth.append(time.perf_counter() - t0)
+    return {"times": times, "cpu": cpu, "hashes": hashes, "kept": kept, "t_truth": t_truth}
+
+
+def _time_scene_switch(r, states: list, sensor) -> tuple[list, list]:
+    """(build ms, switch ms) for three other sites: building the scene, and
+    its first frame's extra time over a normal frame (the upload)."""
+    import numpy as np
+
+    from harness.camera.scene import build_scene
+    from harness.camera.site import load_site
+
     build_ms, switch_ms = [], []
     for i, name in enumerate(("L1", "L5", "distractor")):
         t0 = time.perf_counter()
@@ -96,14 +89,49 @@ def _bench_worker(backend: str, shader: str, site: str, frames: int, warmup: int
         t3 = time.perf_counter()
         build_ms.append((t1 - t0) * 1e3)
         switch_ms.append(((t2 - t1) - (t3 - t2)) * 1e3)  # first frame of a new scene minus a normal frame
-    ms = np.array(times) * 1e3
+    return build_ms, switch_ms
+
+
+def _bench_worker(backend: str, shader: str, site: str, frames: int, warmup: int, width_px: int,
+                  height_px: int, hfov_deg: float, previous: bool = False) -> dict:
+    """One configuration, in its own process: the figures of the module docstring."""
+    os.environ["LP_NUM_THREADS"] = "0"
+    os.environ["PYOPENGL_PLATFORM"] = backend
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+        os.sched_setaffinity(0, {cpus[-1]})
+    except (AttributeError, OSError):
+        pass
+    import numpy as np
+
+    from harness.camera.renderer import get_renderer
+    from harness.camera.scene import build_scene
+    from harness.camera.sensor import CameraSpec, Sensor
+    from harness.camera.site import load_site
+
+    try:
+        r = get_renderer(backend, width_px, height_px, hfov_deg, shader=shader)
+    except HarnessError as e:
+        return {"backend": backend, "shader": shader, "error": str(e)}
+    if previous:  # before the first frame compiles a program
+        r.fast_readback = False
+        r.program_cache.uniform_cache = False
+    scene = build_scene(load_site(site), rng=np.random.default_rng(0))
+    states = _bench_poses(frames + warmup)
+    # one camera sensor for the run, as in an episode (settled once, its noise seeded)
+    sensor = Sensor(CameraSpec(), np.random.default_rng(2))
+    for st in states[:warmup]:
+        r.render(scene, st, sensor)
+    t = _time_frames(r, scene, states[warmup:], sensor)
+    build_ms, switch_ms = _time_scene_switch(r, states, sensor)
+    ms = np.array(t["times"]) * 1e3
     return {
         "build_scene_ms": float(np.median(build_ms)), "scene_switch_ms": float(np.median(switch_ms)),
         "backend": backend, "shader": shader, "previous": previous, "frames": frames,
         "ms_per_frame": float(np.median(ms)), "p90_ms": float(np.percentile(ms, 90)),
-        "cpu_ms_per_frame": float(np.median(cpu) * 1e3),
-        "truth_only_ms": float(np.median(t_truth) * 1e3), "programs_compiled": r.program_cache.compiled,
-        "_hashes": hashes, "_images": kept,
+        "cpu_ms_per_frame": float(np.median(t["cpu"]) * 1e3),
+        "truth_only_ms": float(np.median(t["t_truth"]) * 1e3), "programs_compiled": r.program_cache.compiled,
+        "_hashes": t["hashes"], "_images": t["kept"],
     }
 
 

@@ -134,6 +134,44 @@ def apply(image: np.ndarray, mask: np.ndarray, camera: CameraModel) -> tuple[np.
     return img, m.astype(bool)
 
 
+def _seen_px(pc: np.ndarray, camera: CameraModel) -> tuple[np.ndarray, np.ndarray]:
+    """(px, inside): camera-frame points (N, 3) in the distorted image
+    (inf behind the camera) and whether each lands inside it."""
+    from harness import frames
+
+    W, H = camera.width_px, camera.height_px
+    front = pc[:, 2] > 1e-3
+    px = np.full((len(pc), 2), np.inf)
+    if front.any():
+        px[front] = distort_px(frames.project(pc[front], camera.K), camera)
+    inside = front & (px[:, 0] >= -0.5) & (px[:, 0] <= W - 0.5) & (px[:, 1] >= -0.5) & (px[:, 1] <= H - 0.5)
+    return px, inside
+
+
+def _outline_in_image_px(outline: np.ndarray, px_out: np.ndarray, in_out: np.ndarray, camera: CameraModel,
+                         R_WC: np.ndarray, t_WC: np.ndarray) -> np.ndarray:
+    """The outline's samples inside the image and where it crosses the
+    image's edge (bisected on the world segment between a sample inside and
+    one outside), distorted pixels (M, 2)."""
+    from harness import frames
+
+    pts = [px_out[in_out]]
+    nxt = np.roll(np.arange(len(outline)), -1)
+    for i in np.nonzero(in_out != in_out[nxt])[0]:
+        a, b = outline[i], outline[nxt[i]]
+        if not in_out[i]:
+            a, b = b, a
+        for _ in range(_BISECTIONS):
+            m = 0.5 * (a + b)
+            _, inm = _seen_px(frames.world_to_camera(m[None, :], R_WC, t_WC), camera)
+            if inm[0]:
+                a = m
+            else:
+                b = m
+        pts.append(_seen_px(frames.world_to_camera(a[None, :], R_WC, t_WC), camera)[0])
+    return np.concatenate(pts)
+
+
 def distorted_truth(truth, camera: CameraModel, corners_w: np.ndarray, R_WC: np.ndarray, t_WC: np.ndarray):
     """The FrameTruth of a distorted camera from its pinhole truth: corners
     distorted, boxes from the densely sampled outline, the in-frame fraction
@@ -149,20 +187,8 @@ def distorted_truth(truth, camera: CameraModel, corners_w: np.ndarray, R_WC: np.
     a, b = np.meshgrid(g, g)
     a, b = a.ravel()[:, None], b.ravel()[:, None]
     grid = c[0] + a * (c[1] - c[0]) + b * (c[3] - c[0])
-    pc_out = frames.world_to_camera(outline, R_WC, t_WC)
-    pc_grid = frames.world_to_camera(grid, R_WC, t_WC)
-    W, H = camera.width_px, camera.height_px
-
-    def seen(pc):
-        front = pc[:, 2] > 1e-3
-        px = np.full((len(pc), 2), np.inf)
-        if front.any():
-            px[front] = distort_px(frames.project(pc[front], camera.K), camera)
-        inside = front & (px[:, 0] >= -0.5) & (px[:, 0] <= W - 0.5) & (px[:, 1] >= -0.5) & (px[:, 1] <= H - 0.5)
-        return px, inside
-
-    px_out, in_out = seen(pc_out)
-    _, in_grid = seen(pc_grid)
+    px_out, in_out = _seen_px(frames.world_to_camera(outline, R_WC, t_WC), camera)
+    _, in_grid = _seen_px(frames.world_to_camera(grid, R_WC, t_WC), camera)
     corners = np.full((4, 2), np.inf)
     finite = np.all(np.isfinite(truth.corners_px), axis=1)
     corners[finite] = distort_px(truth.corners_px[finite], camera)
@@ -170,26 +196,10 @@ def distorted_truth(truth, camera: CameraModel, corners_w: np.ndarray, R_WC: np.
     bbox = (np.concatenate([px_out[front].min(0), px_out[front].max(0)]) if front.all()
             else np.asarray(truth.bbox_xyxy, float))
     in_frac = float(in_grid.mean())
-    lo, hi = np.array([-0.5, -0.5]), np.array([W - 0.5, H - 0.5])
+    lo, hi = np.array([-0.5, -0.5]), np.array([camera.width_px - 0.5, camera.height_px - 0.5])
     clipped = None
     if in_out.any():
-        # the outline inside the image and where it crosses the image's edge
-        # (bisected on the world segment between a sample inside and one outside)
-        pts = [px_out[in_out]]
-        nxt = np.roll(np.arange(len(outline)), -1)
-        for i in np.nonzero(in_out != in_out[nxt])[0]:
-            a, b = outline[i], outline[nxt[i]]
-            if not in_out[i]:
-                a, b = b, a
-            for _ in range(_BISECTIONS):
-                m = 0.5 * (a + b)
-                pxm, inm = seen(frames.world_to_camera(m[None, :], R_WC, t_WC))
-                if inm[0]:
-                    a = m
-                else:
-                    b = m
-            pts.append(seen(frames.world_to_camera(a[None, :], R_WC, t_WC))[0])
-        pts = np.concatenate(pts)
+        pts = _outline_in_image_px(outline, px_out, in_out, camera, R_WC, t_WC)
         clipped = np.concatenate([np.clip(pts.min(0), lo, hi), np.clip(pts.max(0), lo, hi)])
     elif in_frac > 0.0:  # the pad fills the view: its outline is all outside
         clipped = np.concatenate([lo, hi])

@@ -203,6 +203,78 @@ def footprint_on_plane(points_w: np.ndarray, t_WC: np.ndarray, plane_z_m: float)
     return out
 
 
+def _bbox_px(corners_px: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    """(bbox, finite): the box (x0, y0, x1, y1) of the finite projected
+    corners (NaN if none is), and which corners are finite -- None when all
+    are (the usual case, where the box is taken in plain floats)."""
+    xy = corners_px.tolist()
+    finite = np.isfinite(corners_px).all(axis=1) if not all(map(math.isfinite, itertools.chain(*xy))) else None
+    if finite is None:  # every corner finite (the usual case): the box in plain floats, the same min and max
+        xs, ys = [x for x, _ in xy], [y for _, y in xy]
+        return np.array([min(xs), min(ys), max(xs), max(ys)]), None
+    if finite.all():
+        return np.concatenate([corners_px.min(axis=0), corners_px.max(axis=0)]), finite
+    if finite.any():
+        c = corners_px[finite]
+        return np.concatenate([c.min(axis=0), c.max(axis=0)]), finite
+    return np.full(4, np.nan), finite
+
+
+def _in_frame_polygon(pc, camera: CameraModel, R_WC: np.ndarray, t_WC: np.ndarray, inside: bool):
+    """The part of the pad's top (north/east on its plane) inside the view
+    frustum: the cached pad polygon itself (the same object) when nothing is
+    clipped, [] when none is in view."""
+    if float(t_WC[2]) >= pc.plane_z:  # camera at or below the pad's plane sees none of its top
+        return []
+    if inside:  # every corner inside the frustum: clipping would return the pad as it is
+        return pc.pad2
+    poly = pc.pad2
+    for a, b, c in frustum_halfplanes(camera, R_WC, t_WC, pc.plane_z).tolist():
+        poly = clip_halfplane(poly, a, b, c)
+        if len(poly) < 3:
+            return []
+    return poly
+
+
+def _hidden_area(poly, occluders_w: list[np.ndarray], t_WC: np.ndarray, plane_z: float) -> float:
+    """Area of the in-frame pad ``poly`` that the occluders hide, seen from
+    the camera centre: their footprints on the pad's plane, by
+    inclusion-exclusion (all convex)."""
+    feet = []
+    for occ in occluders_w:
+        fp = footprint_on_plane(occ, t_WC, plane_z)
+        if fp is None:
+            continue
+        part = clip_convex(poly, fp)
+        if len(part) >= 3:
+            feet.append(part)
+    hidden = 0.0
+    for k in range(1, len(feet) + 1):
+        for combo in itertools.combinations(feet, k):
+            inter = combo[0]
+            for other in combo[1:]:
+                inter = clip_convex(inter, other)
+                if len(inter) < 3:
+                    break
+            hidden += (-1) ** (k + 1) * polygon_area(inter)
+    return hidden
+
+
+def _clipped_box_px(poly, pc, corners_px: np.ndarray, bbox: np.ndarray, inside: bool, camera: CameraModel,
+                    R_WC: np.ndarray, t_WC: np.ndarray) -> np.ndarray:
+    """The box of the in-frame pad ``poly`` in the image, clipped to it."""
+    if poly is pc.pad2 and pc.flat:  # nothing clipped: the in-frame part is the pad, already projected
+        ppx = corners_px
+    else:
+        pts = np.array([(x, y, pc.plane_z) for x, y in poly])
+        ppx = frames.project_world(pts, camera.K, R_WC, t_WC)
+    if ppx is corners_px and inside:
+        return bbox.copy()  # inside the image: clipping the box to it changes nothing
+    cc = _camera_cache(camera)
+    lo, hi = cc.lo_px, cc.hi_px
+    return np.concatenate([np.clip(ppx.min(axis=0), lo, hi), np.clip(ppx.max(axis=0), lo, hi)])
+
+
 def compute_truth(
     camera: CameraModel,
     state: VehicleState,
@@ -211,73 +283,19 @@ def compute_truth(
 ) -> FrameTruth:
     """Ground truth of one frame (see the module docstring)."""
     R_WC, t_WC = frames.camera_pose_world(state.pos_ned_m, state.euler_rad, camera.R_BC, camera.t_BC_m)
-    K = camera.K
     corners_c = frames.world_to_camera(pad_corners_w, R_WC, t_WC)
-    corners_px = frames.project(corners_c, K)  # = frames.project_world(pad_corners_w, K, R_WC, t_WC)
-    xy = corners_px.tolist()
-    finite = np.isfinite(corners_px).all(axis=1) if not all(map(math.isfinite, itertools.chain(*xy))) else None
-    if finite is None:  # every corner finite (the usual case): the box in plain floats, the same min and max
-        xs, ys = [x for x, _ in xy], [y for _, y in xy]
-        bbox = np.array([min(xs), min(ys), max(xs), max(ys)])
-    elif finite.all():
-        bbox = np.concatenate([corners_px.min(axis=0), corners_px.max(axis=0)])
-    elif finite.any():
-        c = corners_px[finite]
-        bbox = np.concatenate([c.min(axis=0), c.max(axis=0)])
-    else:
-        bbox = np.full(4, np.nan)
+    corners_px = frames.project(corners_c, camera.K)  # = frames.project_world(pad_corners_w, K, R_WC, t_WC)
+    bbox, finite = _bbox_px(corners_px)
 
     pc = _pad_cache(pad_corners_w)
-    plane_z, pad2, pad_area = pc.plane_z, pc.pad2, pc.area
-    poly = pad2
+    pad_area = pc.area
     inside = pc.flat and finite is None and _well_inside(corners_c, corners_px, camera)
-    if float(t_WC[2]) >= plane_z:  # camera at or below the pad's plane sees none of its top
-        poly = []
-    elif inside:
-        pass  # every corner inside the frustum: clipping would return the pad as it is
-    else:
-        for a, b, c in frustum_halfplanes(camera, R_WC, t_WC, plane_z).tolist():
-            poly = clip_halfplane(poly, a, b, c)
-            if len(poly) < 3:
-                poly = []
-                break
-    in_area = pad_area if poly is pad2 else polygon_area(poly)
+    poly = _in_frame_polygon(pc, camera, R_WC, t_WC, inside)
+    in_area = pad_area if poly is pc.pad2 else polygon_area(poly)
     in_frac = min(1.0, in_area / pad_area) if pad_area > 0 else 0.0
-
-    hidden = 0.0
-    if in_area > 0 and occluders_w:
-        feet = []
-        for occ in occluders_w:
-            fp = footprint_on_plane(occ, t_WC, plane_z)
-            if fp is None:
-                continue
-            part = clip_convex(poly, fp)
-            if len(part) >= 3:
-                feet.append(part)
-        # inclusion-exclusion over the occluder footprints (all convex)
-        for k in range(1, len(feet) + 1):
-            for combo in itertools.combinations(feet, k):
-                inter = combo[0]
-                for other in combo[1:]:
-                    inter = clip_convex(inter, other)
-                    if len(inter) < 3:
-                        break
-                hidden += (-1) ** (k + 1) * polygon_area(inter)
+    hidden = _hidden_area(poly, occluders_w, t_WC, pc.plane_z) if in_area > 0 and occluders_w else 0.0
     vis_frac = max(0.0, min(in_frac, (in_area - hidden) / pad_area)) if pad_area > 0 else 0.0
-
-    clipped = None
-    if in_frac > 0:
-        if poly is pad2 and pc.flat:  # nothing clipped: the in-frame part is the pad, already projected
-            ppx = corners_px
-        else:
-            pts = np.array([(x, y, plane_z) for x, y in poly])
-            ppx = frames.project_world(pts, K, R_WC, t_WC)
-        if ppx is corners_px and inside:
-            clipped = bbox.copy()  # inside the image: clipping the box to it changes nothing
-        else:
-            cc = _camera_cache(camera)
-            lo, hi = cc.lo_px, cc.hi_px
-            clipped = np.concatenate([np.clip(ppx.min(axis=0), lo, hi), np.clip(ppx.max(axis=0), lo, hi)])
+    clipped = _clipped_box_px(poly, pc, corners_px, bbox, inside, camera, R_WC, t_WC) if in_frac > 0 else None
     truth = FrameTruth(corners_px, bbox, clipped, float(in_frac), float(vis_frac))
     if camera.dist_k[0] or camera.dist_k[1]:  # a distorted camera (harness.camera.distortion)
         from harness.camera.distortion import distorted_truth
