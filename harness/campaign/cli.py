@@ -9,6 +9,7 @@ import click
 
 from harness.campaign.executors import EXECUTORS
 from harness.campaign.runner import run_campaign
+from harness.campaign.sampler import sample_episodes
 from harness.campaign.spec import load_campaign
 from harness.config import read_text
 from harness.errors import HarnessError
@@ -40,6 +41,7 @@ class HarnessFault(HarnessError):
 def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, retry_errors, no_report, until_bound, quiet):
     """Run campaign SPEC (a TOML file) and write its results and report."""
     cspec = load_campaign(spec)  # a malformed spec stops here, before anything is written
+    sample_episodes(cspec)  # so does a combination of values no episode can fly
     if scheduler:
         executor = "dask"
     run = run_campaign(cspec, out_dir, executor=executor, workers=workers, scheduler=scheduler,

@@ -7,6 +7,11 @@ indices share a cell. Every random draw of episode i comes from
 ``Streams(episode_seed(root_seed, i)).rng("scenario")``, in the sorted order of
 parameter names, so an episode's parameters never depend on the others or on
 the order in which episodes run.
+
+``sample_episodes`` is also the check that every episode can be flown: a
+combination of values that no episode can fly (turbulence with no mean wind,
+fault_* parameters without a fault) is one ConfigError naming the spec, raised
+before anything runs (the campaign and search commands sample first).
 """
 
 from __future__ import annotations
@@ -14,7 +19,9 @@ from __future__ import annotations
 import dataclasses
 import itertools
 
-from harness.campaign.spec import PARAMS, CampaignSpec
+from harness.campaign.params import PARAMS
+from harness.campaign.spec import CampaignSpec
+from harness.config import ConfigError
 from harness.faults import FaultSpec
 from harness.scenario import EpisodeSpec
 from harness.seeding import Streams, episode_seed
@@ -84,6 +91,12 @@ def build_episode(spec: CampaignSpec, cell: dict, values: dict, index: int) -> E
 
 
 def sample_episodes(spec: CampaignSpec) -> list[EpisodeSpec]:
-    """All episodes of the campaign, in index order."""
+    """All episodes of the campaign, in index order; an episode that cannot be
+    built is a ConfigError of the spec (sampling is cheap: tens of
+    microseconds an episode)."""
     table = cells(spec)
-    return [episode_spec(spec, i, table) for i in range(spec.n_episodes)]
+    try:
+        return [episode_spec(spec, i, table) for i in range(spec.n_episodes)]
+    except (ValueError, TypeError) as e:
+        msg = e.message if isinstance(e, ConfigError) else str(e)
+        raise ConfigError(spec.source, "campaign.params", f"a sampled episode is invalid: {msg}") from None

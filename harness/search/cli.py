@@ -9,6 +9,7 @@ from pathlib import Path
 import click
 
 from harness.campaign.executors import EXECUTORS
+from harness.campaign.sampler import sample_episodes
 from harness.campaign.spec import load_campaign
 from harness.config import read_text
 from harness.errors import HarnessError
@@ -75,6 +76,7 @@ def search_cmd(spec, budget, out_dir, sampler, batch, shrink_budget, shrink_step
         executor = "dask"
     check_settings(budget, sampler, batch, shrink_budget, shrink_steps, executor, workers)
     cspec = load_campaign(spec)  # a malformed spec stops here, before anything is written
+    sample_episodes(cspec)  # so does a combination of values no episode can fly
     res = run_search(cspec, out_dir, budget=budget, sampler=sampler, batch=batch, executor=executor, workers=workers,
                      scheduler=scheduler, shrink_budget=shrink_budget, shrink_steps=shrink_steps, resume=resume,
                      spec_text=read_text(spec), progress=not quiet and not as_json, compare_random=compare_random)

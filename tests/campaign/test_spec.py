@@ -54,9 +54,10 @@ def test_distributions_stay_in_support_and_are_per_episode():
     assert min(yaw) >= -90 and max(yaw) <= 90 and (-90 in yaw or 90 in yaw)  # clipped tails reached
     assert all(e.wind.from_deg == 90.0 for e in eps)
     assert {e.wind.turbulence for e in eps} == {"none", "light"}
-    # a combination the dynamics cannot fly is a spec error at load, not a HARNESS_ERROR row later
+    # a combination the dynamics cannot fly is a spec error when sampled (before anything runs), not a
+    # HARNESS_ERROR row later
     with pytest.raises(ConfigError, match="needs a mean wind"):
-        campaign_from_dict(spec(episodes=50, params={**PARAMS, "wind_speed_mps": {"choice": [0, 2]}}))
+        sample_episodes(campaign_from_dict(spec(episodes=50, params={**PARAMS, "wind_speed_mps": {"choice": [0, 2]}})))
     # an episode's draws depend only on (root seed, index): same spec with more episodes agrees
     s2 = campaign_from_dict(spec(episodes=300, params=PARAMS))
     assert episode_spec(s2, 17) == eps[17]
@@ -124,3 +125,30 @@ def test_groups_add_products():
 
 def test_unknown_site():
     assert "campaign.sites[1]: unknown site 'L9'; known sites:" in err(spec(sites=["L3", "L9"]))
+
+
+@pytest.mark.parametrize("params, needle", [
+    ({"turbulence": "light", "wind_speed_mps": 0.0}, "needs a mean wind"),
+    ({"fault_start_s": 3.0}, "fault_* parameters need the fault parameter"),
+])
+def test_unflyable_combinations_are_one_error_when_sampled(params, needle):
+    """Values each in range that no episode can fly together: the spec loads
+    (each value is valid), sampling it is one ConfigError of the spec."""
+    s = campaign_from_dict(spec(params=params), source="c.toml")
+    with pytest.raises(ConfigError) as e:
+        sample_episodes(s)
+    msg = str(e.value)
+    assert msg.startswith("c.toml: campaign.params: a sampled episode is invalid: ") and needle in msg
+
+
+def test_campaign_command_stops_before_writing_an_unflyable_spec(tmp_path, capsys):
+    from harness.cli import main
+
+    p = tmp_path / "bad.toml"
+    p.write_text('[campaign]\nname = "x"\nsites = ["L3"]\ndetectors = ["oracle"]\n'
+                 '[campaign.params]\nfault_start_s = 3.0\n')
+    out = tmp_path / "run"
+    assert main(["campaign", str(p), "--out", str(out), "--quiet"]) == 2
+    err_lines = capsys.readouterr().err.strip().splitlines()
+    assert len(err_lines) == 1 and err_lines[0].startswith("error: bad.toml: campaign.params: a sampled episode is invalid")
+    assert not out.exists()
