@@ -43,11 +43,13 @@ class FaultSpec:
     by the camera faults.
     """
 
-    kind: str = spec_field("camera_blackout", choices=FAULT_KINDS)
-    start_s: float = spec_field(0.0, lo=0.0, hi=3600.0)
-    start_below_m: float | None = spec_field(None, lo=0.0, hi=100.0)
-    duration_s: float = spec_field(8.0, lo=0.0, hi=3600.0)
-    magnitude: float = spec_field(0.0, lo=-1000.0, hi=1000.0)
+    kind: str = spec_field("camera_blackout", choices=FAULT_KINDS, doc="what goes wrong (harness.faults)")
+    start_s: float = spec_field(0.0, lo=0.0, hi=3600.0, doc="simulated time the fault starts, s")
+    start_below_m: float | None = spec_field(None, lo=0.0, hi=100.0,
+                                             doc="start instead when the estimated height first falls below this, m")
+    duration_s: float = spec_field(8.0, lo=0.0, hi=3600.0, doc="how long the fault lasts, s")
+    magnitude: float = spec_field(0.0, lo=-1000.0, hi=1000.0,
+                                  doc="size of a navigation fault: m (nav_alt_step, gnss_jump) or deg (nav_heading_jump)")
 
 
 class FaultClock:

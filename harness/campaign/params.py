@@ -1,75 +1,210 @@
 """Campaign parameters: the table of what may vary, and the distributions that vary it.
 
-``PARAMS`` maps each campaign parameter (a key of ``[campaign.params]``) to the
-spec dataclass that owns it, its field there and where that dataclass sits in
-an EpisodeSpec ("" for the EpisodeSpec itself). Units are the owning field's,
-carried in the parameter's name (``_m``, ``_mps``, ``_deg``, ``_s``, ``_ms``).
-A ``Distribution`` is how one parameter varies across a campaign's episodes;
-``parse_distribution`` builds one from its TOML value and checks that every
-value it can produce lies in the owning field's range.
+``PARAMS`` maps each campaign parameter (a key of ``[campaign.params]``) to a
+``Param``: the spec dataclass that owns it, its field there and where that
+dataclass sits in EpisodeSpec. The field's ``spec_field`` (type, range,
+choices, default, doc) is the parameter's, read from there and nowhere else;
+the table adds a unit where the name carries none and a doc where the field
+has none. One source, three readers: the validation of ``[campaign.params]``
+(``params_table()``, pydantic), the sampler (``Distribution``) and
+``harness campaign --explain``.
 
-Why a module of its own: the campaign spec (harness.campaign.spec) parses with
-it, the sampler (harness.campaign.sampler) builds episodes with it and the
-result row (harness.episode.result) derives its spec columns from it, and none
-of these needs the others.
+A parameter's value in TOML is one of (a tagged union, tagged by its key)::
+
+    wind_from_deg = 90                                 # fixed
+    turbulence = {choice = ["none", "light"]}           # one per episode, equally likely
+    illumination = {uniform = [2, 9]}                   # numeric parameters only
+    start_yaw_deg = {normal = [0, 60], clip = [-90, 90]}  # clip defaults to the range
+    occlusion = {grid = [0.0, 0.3]}                     # a cell per value
+
+Every value a distribution can produce is checked against the parameter's
+range when the spec is loaded.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import difflib
+import functools
 import math
+import typing
 from dataclasses import dataclass
-from typing import Any
+from typing import Annotated, Any, Optional, Union
+
+from pydantic import BeforeValidator, Discriminator, Field, Tag, create_model, model_validator
 
 from harness.camera.sensor import CameraSpec
-from harness.config import ConfigError, check_value
 from harness.dynamics.navigation import NavSpec
 from harness.dynamics.wind import WindSpec
 from harness.faults import FaultSpec
 from harness.perception.timing import LatencySpec
 from harness.scenario import EpisodeSpec, StartSpec
+from harness.validation import FiniteFloat, Table, bounds, did_you_mean, fail, field_type
 
-# Campaign parameter -> (dataclass that owns it, field name in it, where it sits in EpisodeSpec).
-PARAMS: dict[str, tuple[type, str, str]] = {
-    "illumination": (EpisodeSpec, "illumination", ""),          # 1 (dark) .. 10 (bright)
-    "occlusion": (EpisodeSpec, "occlusion", ""),                # share of the pad hidden, 0..0.9
-    "pad_scale": (EpisodeSpec, "pad_scale", ""),                # multiplies pad length and width
-    "wind_speed_mps": (WindSpec, "speed_mps", "wind"),
-    "wind_from_deg": (WindSpec, "from_deg", "wind"),            # blows from, deg clockwise from north
-    "turbulence": (WindSpec, "turbulence", "wind"),             # none | light | moderate | severe
-    "gust_mps": (WindSpec, "gust_mps", "wind"),
-    "gust_start_s": (WindSpec, "gust_start_s", "wind"),
-    "wind_profile": (WindSpec, "profile", "wind"),              # log | power | uniform
-    "wind_ref_height_m": (WindSpec, "ref_height_m", "wind"),    # height of wind_speed_mps
-    "wind_roughness_m": (WindSpec, "roughness_m", "wind"),      # log-law roughness length
-    "wind_power_exponent": (WindSpec, "power_exponent", "wind"),
-    "start_alt_m": (StartSpec, "alt_m", "start"),
-    "start_north_m": (StartSpec, "north_m", "start"),
-    "start_east_m": (StartSpec, "east_m", "start"),
-    "start_yaw_deg": (StartSpec, "yaw_deg", "start"),
-    "nav": (NavSpec, "level", "nav"),                           # ideal | typical | poor
-    "latency_ms": (LatencySpec, "latency_ms", "latency"),       # detector processing latency, ms
-    "latency_jitter_ms": (LatencySpec, "jitter_ms", "latency"),
-    "device": (LatencySpec, "device", "latency"),               # a target computer's frame time as latency
-    "fault": (FaultSpec, "kind", "fault"),                      # one fault in flight (harness.faults)
-    "fault_start_s": (FaultSpec, "start_s", "fault"),
-    "fault_start_below_m": (FaultSpec, "start_below_m", "fault"),
-    "fault_duration_s": (FaultSpec, "duration_s", "fault"),
-    "fault_magnitude": (FaultSpec, "magnitude", "fault"),
-}
-# the camera's sensor (harness.camera.sensor): the four of the camera issue by
-# their short names, and every field as camera_<field>
-PARAMS.update({
-    "exposure": (CameraSpec, "exposure", "camera"),                # auto | fixed
-    "noise": (CameraSpec, "noise", "camera"),                      # scale of shot and read noise
-    "blur": (CameraSpec, "blur", "camera"),                        # motion blur on/off
-    "distortion": (CameraSpec, "distortion_k1", "camera"),         # radial k1
-})
-PARAMS.update({f"camera_{f.name}": (CameraSpec, f.name, "camera") for f in dataclasses.fields(CameraSpec)})
-# every figure of the navigation level is a parameter too: nav_<figure> (harness.dynamics.navigation.NavSpec)
-PARAMS.update({f"nav_{f.name}": (NavSpec, f.name, "nav") for f in dataclasses.fields(NavSpec) if f.name != "level"})
 DISTRIBUTIONS = ("choice", "uniform", "normal", "grid")
+
+#: units read from the end of a name (names carry units), longest first
+UNIT_SUFFIXES = (("_per_m", "m/m"), ("_mps", "m/s"), ("_dps", "deg/s"), ("_deg", "deg"), ("_ms", "ms"),
+                 ("_s", "s"), ("_m", "m"), ("_e", "electrons"))
+#: units and docs the owning field's name and spec_field do not give; "1": dimensionless
+UNITS = {
+    (EpisodeSpec, "illumination"): "1", (EpisodeSpec, "occlusion"): "1", (EpisodeSpec, "pad_scale"): "1",
+    (WindSpec, "power_exponent"): "1", (FaultSpec, "magnitude"): "m | deg",
+    **{(CameraSpec, f): "1" for f in ("exposure_target", "ae_rate", "max_gain", "noise", "gamma",
+                                      "distortion_k1", "distortion_k2")},
+}
+DOCS = {  # harness.scenario's fields carry their docs in its docstrings
+    (EpisodeSpec, "illumination"): "scene light, 1 (dark, 400 lx) .. 10 (bright, 100 klx)",
+    (EpisodeSpec, "occlusion"): "share of the pad hidden by an extra occluder",
+    (EpisodeSpec, "pad_scale"): "multiplies the pad's length and width",
+    (StartSpec, "alt_m"): "start height above ground, m",
+    (StartSpec, "north_m"): "start offset north of the pad centre, m",
+    (StartSpec, "east_m"): "start offset east of the pad centre, m",
+    (StartSpec, "yaw_deg"): "start heading, deg clockwise from north",
+}
+
+
+@dataclass(frozen=True)
+class Param:
+    """One campaign parameter: field ``field`` of dataclass ``owner``, which sits
+    at ``where`` in EpisodeSpec ("" for EpisodeSpec itself; "camera": an entry
+    of EpisodeSpec.camera, over the site's [camera] table)."""
+
+    name: str
+    owner: type
+    field: str
+    where: str
+
+    @property
+    def _meta(self):
+        return {f.name: f for f in dataclasses.fields(self.owner)}[self.field]
+
+    @property
+    def doc(self) -> str:
+        return self._meta.metadata.get("doc") or DOCS.get((self.owner, self.field), "")
+
+    @property
+    def choices(self) -> tuple | None:
+        """The values a categorical parameter takes (None: numeric)."""
+        if self._meta.metadata.get("choices") is not None:
+            return tuple(self._meta.metadata["choices"])
+        return (True, False) if self.type is bool else None
+
+    @property
+    def type(self) -> type:
+        """The field's Python type (float, bool, str...; Optional dropped)."""
+        tp = typing.get_type_hints(self.owner)[self.field]
+        return next((a for a in typing.get_args(tp) if a is not type(None)), tp)
+
+    @property
+    def numeric(self) -> bool:
+        return self.type in (int, float) and self.choices is None
+
+    @property
+    def unit(self) -> str:
+        if (self.owner, self.field) in UNITS:
+            return UNITS[self.owner, self.field]
+        for suffix, unit in UNIT_SUFFIXES:
+            if self.field.endswith(suffix) or self.name.endswith(suffix):
+                return unit
+        return "-" if not self.numeric else ""
+
+    @property
+    def range(self) -> tuple[float, float]:
+        """(lo, hi), -inf / inf where open-ended."""
+        return bounds(self.owner, self.field)
+
+    @property
+    def range_text(self) -> str:
+        if self.choices is not None:
+            return " | ".join(map(value_text, self.choices))
+        meta, (lo, hi) = self._meta.metadata, self.range
+        left = "(" if meta.get("lo_open") or lo == -math.inf else "["
+        right = ")" if meta.get("hi_open") or hi == math.inf else "]"
+        return f"{left}{lo:g}, {hi:g}{right}"
+
+    @property
+    def default(self) -> Any:
+        """The value an episode has where the campaign leaves the parameter
+        unset (the owner's default; None: decided elsewhere, see ``default_text``)."""
+        return self._meta.default
+
+    @property
+    def default_text(self) -> str:
+        """The default in words: what an episode has where the campaign is silent."""
+        shown = value_text(self.default)
+        if self.where == "fault":
+            return "no fault" if self.field == "kind" else f"{shown} (with a fault)"
+        if self.where == "camera":
+            return f"the site's [camera], else {shown}"
+        if self.default is None:
+            return "the nav level's" if self.owner is NavSpec else "the site's"
+        return shown
+
+
+    @property
+    def value_type(self) -> Any:
+        """The pydantic type of one value: type, range and choices as constraints."""
+        return field_type(self.owner, self.field)
+
+
+def value_text(v: Any) -> str:
+    """A parameter value as TOML writes it (floats to 6 significant digits)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if v is None:
+        return "unset"
+    if isinstance(v, float):
+        return f"{v:g}"
+    if isinstance(v, str):
+        return f'"{v}"'
+    return str(v)
+
+
+def _params() -> dict[str, Param]:
+    table = {
+        "illumination": (EpisodeSpec, "illumination", ""),
+        "occlusion": (EpisodeSpec, "occlusion", ""),
+        "pad_scale": (EpisodeSpec, "pad_scale", ""),
+        "wind_speed_mps": (WindSpec, "speed_mps", "wind"),
+        "wind_from_deg": (WindSpec, "from_deg", "wind"),
+        "turbulence": (WindSpec, "turbulence", "wind"),
+        "gust_mps": (WindSpec, "gust_mps", "wind"),
+        "gust_start_s": (WindSpec, "gust_start_s", "wind"),
+        "wind_profile": (WindSpec, "profile", "wind"),
+        "wind_ref_height_m": (WindSpec, "ref_height_m", "wind"),
+        "wind_roughness_m": (WindSpec, "roughness_m", "wind"),
+        "wind_power_exponent": (WindSpec, "power_exponent", "wind"),
+        "start_alt_m": (StartSpec, "alt_m", "start"),
+        "start_north_m": (StartSpec, "north_m", "start"),
+        "start_east_m": (StartSpec, "east_m", "start"),
+        "start_yaw_deg": (StartSpec, "yaw_deg", "start"),
+        "nav": (NavSpec, "level", "nav"),
+        "latency_ms": (LatencySpec, "latency_ms", "latency"),
+        "latency_jitter_ms": (LatencySpec, "jitter_ms", "latency"),
+        "device": (LatencySpec, "device", "latency"),
+        "fault": (FaultSpec, "kind", "fault"),  # one fault in flight (harness.faults)
+        "fault_start_s": (FaultSpec, "start_s", "fault"),
+        "fault_start_below_m": (FaultSpec, "start_below_m", "fault"),
+        "fault_duration_s": (FaultSpec, "duration_s", "fault"),
+        "fault_magnitude": (FaultSpec, "magnitude", "fault"),
+        # the camera's sensor (harness.camera.sensor): the four of the camera
+        # issue by their short names, and every field as camera_<field>
+        "exposure": (CameraSpec, "exposure", "camera"),
+        "noise": (CameraSpec, "noise", "camera"),
+        "blur": (CameraSpec, "blur", "camera"),
+        "distortion": (CameraSpec, "distortion_k1", "camera"),
+        **{f"camera_{f.name}": (CameraSpec, f.name, "camera") for f in dataclasses.fields(CameraSpec)},
+        # every figure of the navigation level: nav_<figure> (harness.dynamics.navigation.NavSpec)
+        **{f"nav_{f.name}": (NavSpec, f.name, "nav") for f in dataclasses.fields(NavSpec) if f.name != "level"},
+    }
+    params = {name: Param(name, *entry) for name, entry in table.items()}
+    for p in params.values():  # a parameter without a unit or a doc is a bug of this table
+        if not (p.unit and p.doc):
+            raise TypeError(f"campaign parameter {p.name!r} needs a unit and a doc (UNITS, DOCS or its spec_field)")
+    return params
+
+
+PARAMS: dict[str, Param] = _params()
 
 
 @dataclass(frozen=True)
@@ -99,69 +234,159 @@ class Distribution:
             return float(min(max(rng.normal(self.mu, self.sigma), self.lo), self.hi))
         raise ValueError(f"a {self.kind} distribution is not sampled")
 
+    @property
+    def nominal(self) -> Any:
+        """The value a failure is shrunk toward (harness.search): a fixed value,
+        the first choice or grid point, a uniform's midpoint, a normal's mean
+        clipped into its range."""
+        if self.kind in ("fixed", "choice", "grid"):
+            return self.values[0]
+        if self.kind == "uniform":
+            return 0.5 * (self.lo + self.hi)
+        return min(max(self.mu, self.lo), self.hi)
 
-def _check_support(name: str, values: list, source: str, path: str) -> list:
-    owner, fname, _ = PARAMS[name]
-    return [check_value(owner, fname, v, source, path) for v in values]
+    @property
+    def text(self) -> str:
+        """As the TOML writes it: ``uniform [2, 9]``, ``choice ['none', 'light']``..."""
+        if self.kind == "fixed":
+            return value_text(self.values[0])
+        if self.kind in ("choice", "grid"):
+            return f"{self.kind} [{', '.join(map(value_text, self.values))}]"
+        if self.kind == "uniform":
+            return f"uniform [{self.lo:g}, {self.hi:g}]"
+        return f"normal [{self.mu:g}, {self.sigma:g}] clip [{self.lo:g}, {self.hi:g}]"
 
 
-def _field_range(name: str) -> tuple[float, float]:
-    owner, fname, _ = PARAMS[name]
-    meta = {f.name: f for f in dataclasses.fields(owner)}[fname].metadata
-    lo, hi = meta.get("lo"), meta.get("hi")
-    return (-math.inf if lo is None else lo, math.inf if hi is None else hi)
+# --- the TOML forms (pydantic) -------------------------------------------------
+
+def _non_empty(v: Any) -> Any:
+    if not isinstance(v, list) or not v:
+        raise fail(f"expected a non-empty list, got {v!r}")
+    return v
 
 
-def parse_distribution(name: str, raw: Any, source: str, path: str) -> Distribution:
-    """A Distribution for parameter ``name`` from its TOML value, fully checked."""
+def _pair(v: Any) -> Any:
+    _non_empty(v)
+    if len(v) != 2:
+        raise fail(f"expected 2 numbers, got {len(v)}")
+    return v
+
+
+def _ordered(lo: float, hi: float, at: str) -> None:
+    if lo > hi:
+        raise fail(f"lower bound {lo} is above upper bound {hi}", at=at)
+
+
+class _Choice(Table):
+    def distribution(self, param: Param) -> Distribution:
+        return Distribution("choice", tuple(self.choice))
+
+
+class _Grid(Table):
+    @model_validator(mode="after")
+    def _distinct(self):
+        if len(set(map(repr, self.grid))) != len(self.grid):
+            raise fail("grid values must be distinct", at="grid")
+        return self
+
+    def distribution(self, param: Param) -> Distribution:
+        return Distribution("grid", tuple(self.grid))
+
+
+class _Uniform(Table):
+    @model_validator(mode="after")
+    def _bounds(self):
+        _ordered(*self.uniform, at="uniform")
+        return self
+
+    def distribution(self, param: Param) -> Distribution:
+        return Distribution("uniform", lo=self.uniform[0], hi=self.uniform[1])
+
+
+class _Normal(Table):
+    """``normal = [mu, sigma]``; ``clip = [lo, hi]`` defaults to the parameter's range."""
+
+    @model_validator(mode="after")
+    def _spread(self):
+        if self.normal[1] < 0:
+            raise fail(f"sigma must be >= 0, got {self.normal[1]}", at="normal")
+        if self.clip is not None:
+            _ordered(*self.clip, at="clip")
+        return self
+
+    def distribution(self, param: Param) -> Distribution:
+        lo, hi = self.clip if self.clip is not None else param.range
+        return Distribution("normal", lo=lo, hi=hi, mu=self.normal[0], sigma=self.normal[1])
+
+
+def _kind(raw: Any) -> str:
+    """The union tag of a parameter's TOML value: its distribution's key."""
     if not isinstance(raw, dict):
-        return Distribution("fixed", tuple(_check_support(name, [raw], source, path)))
-    kinds = [k for k in raw if k in DISTRIBUTIONS]
-    extra = [k for k in raw if k not in DISTRIBUTIONS and k != "clip"]
-    if extra:
-        hint = difflib.get_close_matches(extra[0], DISTRIBUTIONS + ("clip",), n=1)
-        more = f" (did you mean {hint[0]!r}?)" if hint else ""
-        raise ConfigError(source, f"{path}.{extra[0]}", f"unknown distribution{more}; use one of {', '.join(DISTRIBUTIONS)}")
-    if len(kinds) != 1:
-        raise ConfigError(source, path, f"expected exactly one of {', '.join(DISTRIBUTIONS)}, got {sorted(raw) or 'an empty table'}")
-    kind = kinds[0]
-    args = raw[kind]
-    p = f"{path}.{kind}"
-    if "clip" in raw and kind != "normal":
-        raise ConfigError(source, f"{path}.clip", "clip applies only to a normal distribution")
-    if not isinstance(args, list) or not args:
-        raise ConfigError(source, p, f"expected a non-empty list, got {args!r}")
-    if kind in ("choice", "grid"):
-        vals = _check_support(name, args, source, p)
-        if kind == "grid" and len(set(map(repr, vals))) != len(vals):
-            raise ConfigError(source, p, "grid values must be distinct")
-        return Distribution(kind, tuple(vals))
-    if len(args) != 2:
-        raise ConfigError(source, p, f"expected 2 numbers, got {len(args)}")
-    a, b = (_check_number(v, source, f"{p}[{i}]") for i, v in enumerate(args))
-    if kind == "uniform":
-        if a > b:
-            raise ConfigError(source, p, f"lower bound {a} is above upper bound {b}")
-        _check_support(name, [a, b], source, p)
-        return Distribution("uniform", lo=a, hi=b)
-    if b < 0:
-        raise ConfigError(source, p, f"sigma must be >= 0, got {b}")
-    lo, hi = _field_range(name)
-    if "clip" in raw:
-        clip = raw["clip"]
-        if not isinstance(clip, list) or len(clip) != 2:
-            raise ConfigError(source, f"{path}.clip", f"expected [lo, hi], got {clip!r}")
-        lo, hi = (_check_number(v, source, f"{path}.clip[{i}]") for i, v in enumerate(clip))
-        if lo > hi:
-            raise ConfigError(source, f"{path}.clip", f"lower bound {lo} is above upper bound {hi}")
-        _check_support(name, [lo, hi], source, f"{path}.clip")
-    elif not (math.isfinite(lo) and math.isfinite(hi)):
-        raise ConfigError(source, path, "a normal distribution of an unbounded parameter needs clip = [lo, hi]")
-    _check_support(name, [min(max(a, lo), hi)], source, p)
-    return Distribution("normal", lo=lo, hi=hi, mu=a, sigma=b)
+        return "<fixed>"
+    return next(f"<{k}>" for k in raw if k in DISTRIBUTIONS)
 
 
-def _check_number(v: Any, source: str, path: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise ConfigError(source, path, f"expected a finite number, got {v!r}")
-    return float(v)
+def _distribution_type(param: Param) -> Any:
+    """The pydantic type of parameter ``param``'s TOML value (a tagged union)."""
+    V = param.value_type
+    List = Annotated[list[V], BeforeValidator(_non_empty)]
+    Pair = Annotated[tuple[V, V], BeforeValidator(_pair)]
+    name = "".join(w.title() for w in param.name.split("_"))
+    members = [
+        Annotated[V, Tag("<fixed>")],
+        Annotated[create_model(f"{name}Choice", __base__=_Choice, choice=(List, ...)), Tag("<choice>")],
+        Annotated[create_model(f"{name}Grid", __base__=_Grid, grid=(List, ...)), Tag("<grid>")],
+    ]
+    if param.numeric:
+        members += [
+            Annotated[create_model(f"{name}Uniform", __base__=_Uniform, uniform=(Pair, ...)), Tag("<uniform>")],
+            Annotated[create_model(f"{name}Normal", __base__=_Normal,
+                                   normal=(Annotated[tuple[FiniteFloat, FiniteFloat], BeforeValidator(_pair)], ...),
+                                   clip=(Optional[Pair], None)), Tag("<normal>")],
+        ]
+
+    def check_table(raw: Any) -> Any:
+        if not isinstance(raw, dict):
+            return raw
+        extra = [k for k in raw if k not in DISTRIBUTIONS and k != "clip"]
+        if extra:
+            raise fail(f"unknown distribution{did_you_mean(extra[0], DISTRIBUTIONS + ('clip',))}; "
+                       f"use one of {', '.join(DISTRIBUTIONS)}", at=extra[0])
+        kinds = [k for k in raw if k in DISTRIBUTIONS]
+        if len(kinds) != 1:
+            raise fail(f"expected exactly one of {', '.join(DISTRIBUTIONS)}, got {sorted(raw) or 'an empty table'}")
+        if "clip" in raw and kinds[0] != "normal":
+            raise fail("clip applies only to a normal distribution", at="clip")
+        if kinds[0] in ("uniform", "normal") and not param.numeric:
+            raise fail(f"a {kinds[0]} distribution needs a numeric parameter; {param.name} is one of "
+                       f"{param.range_text}: use choice or grid", at=kinds[0])
+        if kinds[0] == "normal" and "clip" not in raw and not all(map(math.isfinite, param.range)):
+            raise fail("a normal distribution of an unbounded parameter needs clip = [lo, hi]")
+        return raw
+
+    return Annotated[Union[tuple(members)], Discriminator(_kind), BeforeValidator(check_table),
+                     Field(description=param.doc, json_schema_extra={"unit": param.unit})]
+
+
+class ParamsTable(Table):
+    """``[campaign.params]``: one optional field per campaign parameter (see
+    ``params_table``)."""
+
+    unknown_hint = f"; known: {', '.join(PARAMS)}"
+
+    def distributions(self, order: list[str]) -> dict[str, Distribution]:
+        """The Distribution of every parameter set, in ``order`` (the TOML's)."""
+        out = {}
+        for name in order:
+            value = getattr(self, name)
+            out[name] = value.distribution(PARAMS[name]) if isinstance(value, Table) \
+                else Distribution("fixed", (value,))
+        return out
+
+
+@functools.cache
+def params_table() -> type[ParamsTable]:
+    """The pydantic model of ``[campaign.params]``, built from PARAMS on first
+    use (only where a spec is loaded: workers never need it)."""
+    return create_model("CampaignParams", __base__=ParamsTable,
+                        **{name: (Optional[_distribution_type(p)], None) for name, p in PARAMS.items()})

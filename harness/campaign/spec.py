@@ -38,30 +38,41 @@ sites / detectors / estimators / controllers and inherits the rest from
 Distributions (one per parameter): a plain value (fixed), ``{choice = [...]}``,
 ``{uniform = [lo, hi]}``, ``{normal = [mu, sigma], clip = [lo, hi]}`` (``clip``
 defaults to the parameter's own allowed range) or ``{grid = [...]}``. Every
-value a distribution can produce is checked against the parameter's range in
-EpisodeSpec / WindSpec / StartSpec when the spec is loaded; a combination of
-values no episode can fly (turbulence with no mean wind, say) is caught when
-the episodes are sampled (harness.campaign.sampler.sample_episodes), still
-before anything runs.
+value a distribution can produce is checked against the parameter's range
+when the spec is loaded. Parameters, their units, ranges, defaults and docs:
+``harness.campaign.params`` (``harness campaign --explain SPEC`` prints them).
 
-Parameters and units: see harness.campaign.params.PARAMS. A
-detector/estimator/controller entry is a built-in name or an import path
+A detector/estimator/controller entry is a built-in name or an import path
 ``module:Class`` (harness.plugins); it is imported and its options validated
 at load time, so a bad plug-in is one ConfigError before anything runs.
+
+Loading is two steps. The document's shape (unknown keys, types, ranges, the
+name-or-table entries, the distributions) is a pydantic model
+(``CampaignTable``, harness.validation); what needs the world is checked
+after it: that every site exists, every plug-in imports and takes its
+options, and every stack builds and passes its preflight. The result is a
+``CampaignSpec``, the frozen value the sampler, the runner and the run
+manifest use (its hash names the campaign). Whether every sampled episode can
+fly is the sampler's check (``harness.campaign.sampler.sample_episodes``).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import difflib
+import functools
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Optional, Union
 
-from harness.campaign.params import PARAMS, parse_distribution
-from harness.config import ConfigError, config_hash, from_dict, read_toml, spec_field
+from pydantic import AfterValidator, BeforeValidator, Discriminator, Field, StrictInt, StrictStr, Tag, create_model
+
+from harness.campaign.params import PARAMS, Distribution, params_table
+from harness.config import ConfigError, config_hash, read_toml
 from harness.plugins import resolve_class, validate_options
+from harness.validation import FiniteFloat, Table, choice_of, fail, table_of, validate
 from harness.verdict import SuccessCriteria
+
+ROLES = {"detectors": "detector", "estimators": "estimator", "controllers": "controller"}
 
 
 @dataclass(frozen=True)
@@ -92,27 +103,30 @@ class StackGroup:
 
 @dataclass(frozen=True)
 class CampaignSpec:
-    """A Monte-Carlo campaign (see the module docstring for the TOML form).
+    """A Monte-Carlo campaign, as loaded (``campaign_from_dict``; the TOML form,
+    its defaults and limits: ``campaign_table()``).
 
     name: label of the campaign and default run-folder name.
     root_seed: the campaign's root seed; episode i is seeded SeedSequence(root_seed, (i,)).
     episodes: episodes per cell (site x detector x estimator x controller x grid point).
     timeout_s: simulated time limit of each episode, s.
     success: what a successful landing is (``[campaign.success]``, harness.verdict).
+    params: parameter name -> Distribution (harness.campaign.params).
+    groups: the StackGroups beyond the top-level product.
     """
 
-    name: str = spec_field("campaign")
-    root_seed: int = spec_field(0, lo=0)
-    episodes: int = spec_field(1, lo=1, hi=1_000_000)
-    sites: tuple[str, ...] = ("L3",)
-    detectors: tuple[ImplSpec, ...] = (ImplSpec("frcnn"),)
-    estimators: tuple[ImplSpec, ...] = (ImplSpec("kalman"),)
-    controllers: tuple[ImplSpec, ...] = (ImplSpec("paper"),)
-    timeout_s: float = spec_field(120.0, lo=1.0, hi=3600.0)
-    success: SuccessCriteria = field(default_factory=SuccessCriteria)
-    gl: str = spec_field("osmesa", choices=("osmesa", "egl"))
-    params: dict = field(default_factory=dict)  # name -> Distribution
-    groups: tuple = ()  # extra StackGroups beyond the top-level product
+    name: str
+    root_seed: int
+    episodes: int
+    sites: tuple[str, ...]
+    detectors: tuple[ImplSpec, ...]
+    estimators: tuple[ImplSpec, ...]
+    controllers: tuple[ImplSpec, ...]
+    timeout_s: float
+    success: SuccessCriteria
+    gl: str
+    params: dict[str, Distribution]
+    groups: tuple[StackGroup, ...]
     source: str = field(default="<spec>", compare=False)
 
     @property
@@ -138,21 +152,122 @@ class CampaignSpec:
         return config_hash({f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "source"})
 
 
-def _impl_list(raw: Any, role: str, source: str, path: str) -> tuple[ImplSpec, ...]:
-    if isinstance(raw, (str, dict)):
-        raw = [raw]
-    if not isinstance(raw, list) or not raw:
-        raise ConfigError(source, path, f"expected a non-empty list of {role} names or tables")
+# --- the TOML form (pydantic, harness.validation) -------------------------------
+
+class ImplTable(Table):
+    """A role's entry as a table: ``{name = "module:Class", options = {...}}``."""
+
+    name: StrictStr = Field(description="a built-in name or an import path module:Class")
+    options: dict[str, Any] = Field(default_factory=dict, description="the implementation's Options")
+
+
+def _entry(raw: Any) -> Any:
+    if not isinstance(raw, (str, dict)):
+        raise fail(f"expected a name or a table {{name = ..., options = {{...}}}}, got {raw!r}")
+    return raw
+
+
+#: one role entry, tagged by its TOML type: a name, or a table with options
+ImplEntry = Annotated[Union[Annotated[StrictStr, Tag("<name>")], Annotated[ImplTable, Tag("<table>")]],
+                      Discriminator(lambda raw: "<name>" if isinstance(raw, str) else "<table>"),
+                      BeforeValidator(_entry)]
+
+
+def _impls(role: str) -> Any:
+    """The type of a role's list; a single entry stands for a list of one."""
+    def listed(raw: Any) -> Any:
+        raw = [raw] if isinstance(raw, (str, dict)) else raw
+        if not isinstance(raw, list) or not raw:
+            raise fail(f"expected a non-empty list of {role} names or tables")
+        return raw
+
+    return Annotated[list[ImplEntry], BeforeValidator(listed)]
+
+
+Detectors, Estimators, Controllers = (_impls(role) for role in ROLES.values())
+GlBackend = choice_of(("osmesa", "egl"))
+
+
+def _site_list(raw: Any) -> Any:
+    if not isinstance(raw, list):
+        raise fail(f"expected a list of site names, got {type(raw).__name__} {raw!r}")
+    return raw
+
+
+def _sites_distinct(sites: list[str]) -> list[str]:
+    if not sites:
+        raise fail("expected at least one site")
+    if len(set(sites)) != len(sites):
+        raise fail("a site is listed twice")
+    return sites
+
+
+Sites = Annotated[list[StrictStr], BeforeValidator(_site_list), AfterValidator(_sites_distinct),
+                  Field(description="site names (scenes/) or paths to site TOMLs")]
+
+
+class GroupTable(Table):
+    """``[[campaign.groups]]``: one more product; what it leaves out is the campaign's."""
+
+    unknown_hint = "; a group sets sites, detectors, estimators, controllers"
+    sites: Optional[Sites] = None
+    detectors: Optional[Detectors] = None
+    estimators: Optional[Estimators] = None
+    controllers: Optional[Controllers] = None
+
+
+def _groups(raw: Any) -> Any:
+    if not isinstance(raw, list) or not all(isinstance(g, dict) for g in raw):
+        raise fail("expected an array of tables [[campaign.groups]]")
+    return raw
+
+
+SuccessTable = table_of(SuccessCriteria)
+
+
+class CampaignFields(Table):
+    """``[campaign]`` less its params (``CampaignTable`` adds them: see ``campaign_table``)."""
+
+    name: StrictStr = Field("campaign", description="label of the campaign and default run-folder name")
+    root_seed: Annotated[StrictInt, Field(ge=0)] = Field(
+        0, description="episode i is seeded SeedSequence(root_seed, spawn_key=(i,))")
+    episodes: Annotated[StrictInt, Field(ge=1, le=1_000_000)] = Field(1, description="episodes per cell")
+    sites: Sites = ["L3"]
+    detectors: Detectors = Field(["frcnn"], description="detectors to fly (harness.plugins)")
+    estimators: Estimators = Field(["kalman"], description="estimators to fly")
+    controllers: Controllers = Field(["paper"], description="controllers to fly")
+    timeout_s: Annotated[FiniteFloat, Field(ge=1.0, le=3600.0)] = Field(
+        120.0, description="simulated time limit of each episode, s")
+    success: SuccessTable = Field(default_factory=SuccessTable, description="what a successful landing is")
+    gl: GlBackend = Field("osmesa", description="the renderer's GL backend")
+    groups: Annotated[list[GroupTable], BeforeValidator(_groups)] = Field(
+        default_factory=list, description="further products of sites x stacks")
+
+
+@functools.cache
+def campaign_table() -> type[Table]:
+    """The pydantic model of a campaign TOML document (``{campaign = {...}}``),
+    built on first use with the parameter table (harness.campaign.params)."""
+    params = params_table()
+    table = create_model("CampaignTable", __base__=CampaignFields,
+                         params=(params, Field(default_factory=params, description="how the parameters vary")))
+
+    class CampaignDocument(Table):
+        unknown_hint = " (expected only [campaign])"
+        campaign: table
+
+    return CampaignDocument
+
+
+# --- from the TOML form to a CampaignSpec ---------------------------------------
+
+def _impl_specs(entries: list, role: str, source: str, path: str) -> tuple[ImplSpec, ...]:
+    """ImplSpecs of a role's validated entries, each class imported and its options checked."""
     out = []
-    for i, item in enumerate(raw):
+    for i, entry in enumerate(entries):
         p = f"{path}[{i}]"
-        name_path = p if isinstance(item, str) else f"{p}.name"
-        if isinstance(item, str):
-            item = {"name": item}
-        if not isinstance(item, dict):
-            raise ConfigError(source, p, f"expected a name or a table {{name = ..., options = {{...}}}}, got {item!r}")
-        impl = from_dict(ImplSpec, item, source=source, path=p)
-        cls = resolve_class(role, impl.name, source, name_path)
+        impl = ImplSpec(entry) if isinstance(entry, str) else ImplSpec(entry.name, dict(entry.options))
+        cls = resolve_class(role, impl.name, source, p if isinstance(entry, str) else f"{p}.name")
         validate_options(cls, impl.options, source, f"{p}.options")
         out.append(impl)
     labels = [i.name for i in out]
@@ -164,63 +279,24 @@ def _impl_list(raw: Any, role: str, source: str, path: str) -> tuple[ImplSpec, .
 
 def campaign_from_dict(data: dict, source: str = "<spec>") -> CampaignSpec:
     """Build and validate a CampaignSpec from a parsed TOML document."""
-    if set(data) - {"campaign"}:
-        extra = sorted(set(data) - {"campaign"})[0]
-        hint = difflib.get_close_matches(extra, ["campaign"], n=1)
-        more = f" (did you mean {hint[0]!r}?)" if hint else " (expected only [campaign])"
-        raise ConfigError(source, extra, f"unknown key{more}")
-    if "campaign" not in data:
-        raise ConfigError(source, "campaign", "missing required table")
-    if not isinstance(data["campaign"], dict):
-        raise ConfigError(source, "campaign", "expected a table")
-    raw = dict(data["campaign"])
-    roles = {"detectors": "detector", "estimators": "estimator", "controllers": "controller"}
-    special = {k: raw.pop(k) for k in list(raw) if k in roles or k in ("params", "groups")}
-    if "source" in raw:
-        raise ConfigError(source, "campaign.source", "unknown key")
-    base = from_dict(CampaignSpec, raw, source=source, path="campaign")
-    _check_sites(base.sites, source, "campaign.sites")
-    changes: dict[str, Any] = {"source": source}
-    for key, role in roles.items():
-        if key in special:
-            changes[key] = _impl_list(special[key], role, source, f"campaign.{key}")
-        else:
-            default = getattr(base, key)
-            for i, impl in enumerate(default):
-                resolve_class(role, impl.name, source, f"campaign.{key}[{i}]")
-    params_raw = special.get("params", {})
-    if not isinstance(params_raw, dict):
-        raise ConfigError(source, "campaign.params", "expected a table")
-    params = {}
-    for k, v in params_raw.items():
-        if k not in PARAMS:
-            hint = difflib.get_close_matches(k, list(PARAMS), n=1)
-            more = f" (did you mean {hint[0]!r}?)" if hint else f"; known: {', '.join(PARAMS)}"
-            raise ConfigError(source, f"campaign.params.{k}", f"unknown key{more}")
-        params[k] = parse_distribution(k, v, source, f"campaign.params.{k}")
-    changes["params"] = params
-    top = dataclasses.replace(base, **changes)
-    groups_raw = special.get("groups", [])
-    if not isinstance(groups_raw, list) or not all(isinstance(g, dict) for g in groups_raw):
-        raise ConfigError(source, "campaign.groups", "expected an array of tables [[campaign.groups]]")
+    table = validate(campaign_table(), data, source).campaign
+    _check_sites(table.sites, source, "campaign.sites")
+    impls = {key: _impl_specs(getattr(table, key), role, source, f"campaign.{key}") for key, role in ROLES.items()}
     groups = []
-    for i, g in enumerate(groups_raw):
+    for i, g in enumerate(table.groups):
         p = f"campaign.groups[{i}]"
-        for k in g:
-            if k not in ("sites",) + tuple(roles):
-                hint = difflib.get_close_matches(k, ["sites", *roles], n=1)
-                more = f" (did you mean {hint[0]!r}?)" if hint else "; a group sets sites, detectors, estimators, controllers"
-                raise ConfigError(source, f"{p}.{k}", f"unknown key{more}")
-        sites = top.sites
-        if "sites" in g:
-            if not isinstance(g["sites"], list) or not all(isinstance(x, str) for x in g["sites"]):
-                raise ConfigError(source, f"{p}.sites", "expected a list of site names")
-            sites = tuple(g["sites"])
+        sites = table.sites
+        if g.sites is not None:
+            sites = g.sites
             _check_sites(sites, source, f"{p}.sites")
-        impls = {key: _impl_list(g[key], role, source, f"{p}.{key}") if key in g else getattr(top, key)
-                 for key, role in roles.items()}
-        groups.append(StackGroup(sites, impls["detectors"], impls["estimators"], impls["controllers"]))
-    spec = dataclasses.replace(top, groups=tuple(groups))
+        mine = {key: impls[key] if getattr(g, key) is None else _impl_specs(getattr(g, key), role, source, f"{p}.{key}")
+                for key, role in ROLES.items()}
+        groups.append(StackGroup(tuple(sites), mine["detectors"], mine["estimators"], mine["controllers"]))
+    order = [k for k in data["campaign"].get("params", {}) if k in PARAMS]
+    spec = CampaignSpec(
+        name=table.name, root_seed=table.root_seed, episodes=table.episodes, sites=tuple(table.sites), **impls,
+        timeout_s=table.timeout_s, success=table.success.build(), gl=table.gl,
+        params=table.params.distributions(order), groups=tuple(groups), source=source)
     _preflight_stacks(spec, source)
     return spec
 
@@ -233,10 +309,9 @@ def _preflight_stacks(spec: CampaignSpec, source: str) -> None:
     from harness.camera.scene import load_site
     from harness.plugins import build, preflight
 
-    roles = {"detectors": "detector", "estimators": "estimator", "controllers": "controller"}
     for gi, group in enumerate(spec.stack_groups):
         prefix = "campaign" if gi == 0 else f"campaign.groups[{gi - 1}]"
-        for key, role in roles.items():
+        for key, role in ROLES.items():
             for i, impl in enumerate(getattr(group, key)):
                 path = f"{prefix}.{key}[{i}]"
                 try:
@@ -249,11 +324,8 @@ def _preflight_stacks(spec: CampaignSpec, source: str) -> None:
                     preflight(obj, load_site(site).name or site, source, path)
 
 
-def _check_sites(sites: tuple[str, ...], source: str, path: str) -> None:
-    if not sites:
-        raise ConfigError(source, path, "expected at least one site")
-    if len(set(sites)) != len(sites):
-        raise ConfigError(source, path, "a site is listed twice")
+def _check_sites(sites: list[str], source: str, path: str) -> None:
+    """Every site exists (its TOML loads); the list's shape is CampaignTable's."""
     from harness.camera.scene import load_site
     from harness.errors import HarnessError
 

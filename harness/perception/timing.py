@@ -86,9 +86,10 @@ class LatencySpec:
     error (an explicit 0 cannot be told from the default and is allowed).
     """
 
-    latency_ms: float = spec_field(0.0, lo=0.0, hi=10_000.0)
-    jitter_ms: float = spec_field(0.0, lo=0.0, hi=10_000.0)
-    device: str = spec_field("", choices=("",) + tuple(DEVICE_LATENCY_MS))
+    latency_ms: float = spec_field(0.0, lo=0.0, hi=10_000.0, doc="mean detector processing latency, ms")
+    jitter_ms: float = spec_field(0.0, lo=0.0, hi=10_000.0, doc="standard deviation of each frame's latency, ms")
+    device: str = spec_field("", choices=("",) + tuple(DEVICE_LATENCY_MS),
+                             doc="a target computer whose frame time is the latency (\"\": none)")
 
     def __post_init__(self):
         if self.device and self.device not in DEVICE_LATENCY_MS:

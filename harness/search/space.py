@@ -100,13 +100,11 @@ class SearchSpace:
                 if len(d.values) == 1:
                     self.fixed[name] = d.values[0]
                 else:
-                    dims.append(Dimension(name, "categorical", d.values[0], choices=tuple(d.values)))
+                    dims.append(Dimension(name, "categorical", d.nominal, choices=tuple(d.values)))
             elif d.lo == d.hi:
                 self.fixed[name] = d.lo
-            elif d.kind == "uniform":
-                dims.append(Dimension(name, "float", 0.5 * (d.lo + d.hi), lo=d.lo, hi=d.hi))
-            else:  # normal: its clip range is the box, its mean the nominal
-                dims.append(Dimension(name, "float", min(max(d.mu, d.lo), d.hi), lo=d.lo, hi=d.hi))
+            else:  # uniform; normal: its clip range is the box
+                dims.append(Dimension(name, "float", d.nominal, lo=d.lo, hi=d.hi))
         self.dims = tuple(dims)
         if not self.dims:
             raise HarnessError(f"{spec.source}: nothing to search: every parameter and stack of the campaign is fixed; "

@@ -4,9 +4,11 @@ import math
 
 import pytest
 
+from harness.campaign.params import Distribution
 from harness.campaign.sampler import episode_spec, sample_episodes
 from harness.campaign.spec import campaign_from_dict, load_campaign
 from harness.config import ConfigError
+from harness.verdict import SuccessCriteria
 
 
 def spec(**campaign):
@@ -100,6 +102,59 @@ def test_plugin_entries_with_options():
 ])
 def test_malformed_specs(data, needle):
     assert needle in err(data)
+
+
+@pytest.mark.parametrize("data, message", [
+    ({"campaig": {}}, "c.toml: campaig: unknown key (did you mean 'campaign'?)"),
+    ({}, "c.toml: campaign: missing required table"),
+    (spec(episodes=True), "c.toml: campaign.episodes: expected an integer, got bool True"),
+    (spec(timeout_s=math.inf), "c.toml: campaign.timeout_s: must be finite, got inf"),
+    (spec(gl="eg"), "c.toml: campaign.gl: unknown value 'eg'; choose from osmesa, egl (did you mean 'egl'?)"),
+    (spec(success={"max_eror_m": 1}), "c.toml: campaign.success.max_eror_m: unknown key (did you mean 'max_error_m'?)"),
+    (spec(success={"max_error_m": 0}), "c.toml: campaign.success.max_error_m: out of range: 0.0 (must be > 0.0)"),
+    (spec(params={"zzzzzzz": 3}), "c.toml: campaign.params.zzzzzzz: unknown key; known: illumination, occlusion,"),
+    (spec(params={"blur": 1}), "c.toml: campaign.params.blur: expected true or false, got int 1"),
+    (spec(params={"occlusion": 1}), "c.toml: campaign.params.occlusion: out of range: 1.0 (must be <= 0.9)"),
+    (spec(params={"illumination": {"uniform": [1, "a"]}}),
+     "c.toml: campaign.params.illumination.uniform[1]: expected a number, got str 'a'"),
+    (spec(params={"illumination": {"normal": [5, 1], "clip": [0, 2]}}),
+     "c.toml: campaign.params.illumination.clip: out of range: 0.0 (must be >= 1.0)"),
+    (spec(params={"illumination": {"normal": [5, 1], "clip": [3, 2]}}),
+     "c.toml: campaign.params.illumination.clip: lower bound 3.0 is above upper bound 2.0"),
+    (spec(params={"gust_start_s": {"normal": [5, 1]}}),
+     "c.toml: campaign.params.gust_start_s: a normal distribution of an unbounded parameter needs clip = [lo, hi]"),
+    (spec(params={"turbulence": {"uniform": [1, 2]}}),
+     "c.toml: campaign.params.turbulence.uniform: a uniform distribution needs a numeric parameter"),
+    (spec(params={"occlusion": {"grid": [0.1, 0.1]}}), "c.toml: campaign.params.occlusion.grid: grid values must be distinct"),
+    (spec(params={"occlusion": {}}), "c.toml: campaign.params.occlusion: expected exactly one of choice, uniform, normal, "
+                                     "grid, got an empty table"),
+    (spec(detectors=[3]), "c.toml: campaign.detectors[0]: expected a name or a table {name = ..., options = {...}}, got 3"),
+    (spec(detectors=[{"nme": "oracle"}]), "c.toml: campaign.detectors[0].nme: unknown key (did you mean 'name'?)"),
+    (spec(detectors=[{"options": {}}]), "c.toml: campaign.detectors[0].name: missing required key"),
+    (spec(detectors=["oracle", "oracle"]), "c.toml: campaign.detectors: detector 'oracle' is listed twice"),
+    (spec(sites=["L3", "L3"]), "c.toml: campaign.sites: a site is listed twice"),
+    (spec(sites=["L3", 2]), "c.toml: campaign.sites[1]: expected a string, got int 2"),
+    (spec(groups=[{"zzzzz": []}]), "c.toml: campaign.groups[0].zzzzz: unknown key; a group sets sites, detectors,"),
+    (spec(groups={"sites": []}), "c.toml: campaign.groups: expected an array of tables [[campaign.groups]]"),
+    (spec(groups=[{"detectors": []}]),
+     "c.toml: campaign.groups[0].detectors: expected a non-empty list of detector names or tables"),
+])
+def test_malformed_specs_name_file_path_and_problem(data, message):
+    assert err(data).startswith(message)
+
+
+def test_defaults_and_single_entries():
+    s = campaign_from_dict({"campaign": {"detectors": "oracle"}})
+    assert (s.name, s.root_seed, s.episodes, s.sites, s.timeout_s, s.gl) == ("campaign", 0, 1, ("L3",), 120.0, "osmesa")
+    assert [i.name for i in s.detectors + s.estimators + s.controllers] == ["oracle", "kalman", "paper"]
+    assert s.success == SuccessCriteria() and s.params == {} and s.groups == ()
+    # values are the parameter's own type: an integer given for a float is a float
+    s = campaign_from_dict(spec(params={"wind_from_deg": 90, "blur": {"choice": [True, False]},
+                                        "start_yaw_deg": {"normal": [0, 60]}}))
+    assert s.params["wind_from_deg"] == Distribution("fixed", (90.0,))
+    assert type(s.params["wind_from_deg"].values[0]) is float
+    assert s.params["blur"].values == (True, False)
+    assert (s.params["start_yaw_deg"].lo, s.params["start_yaw_deg"].hi) == (-360.0, 360.0)  # clip: the range
 
 
 def test_load_reports_file_name(tmp_path):
