@@ -38,10 +38,19 @@ class HarnessFault(HarnessError):
 @click.option("--until-bound", type=click.FloatRange(0.0, 1.0, min_open=True, max_open=True), default=None,
               metavar="P", help="Stop once the 95% upper bound of the failure probability falls below P.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, retry_errors, no_report, until_bound, quiet):
+@click.option("--explain", is_flag=True,
+              help="Check SPEC and print every campaign key and parameter (unit, range, default, doc) "
+                   "and how SPEC sets it; run nothing.")
+def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, retry_errors, no_report, until_bound, quiet,
+                 explain):
     """Run campaign SPEC (a TOML file) and write its results and report."""
     cspec = load_campaign(spec)  # a malformed spec stops here, before anything is written
     sample_episodes(cspec)  # so does a combination of values no episode can fly
+    if explain:
+        from harness.campaign.explain import explain as explain_lines
+
+        click.echo("\n".join(explain_lines(cspec)))
+        return
     if scheduler:
         executor = "dask"
     run = run_campaign(cspec, out_dir, executor=executor, workers=workers, scheduler=scheduler,
