@@ -28,7 +28,7 @@ import functools
 import math
 import typing
 from dataclasses import dataclass
-from typing import Annotated, Any, Optional, Union
+from typing import Annotated, Any, NamedTuple, Optional, Union
 
 from pydantic import BeforeValidator, Discriminator, Field, Tag, create_model, model_validator
 
@@ -63,13 +63,12 @@ DOCS = {  # harness.scenario's fields carry their docs in its docstrings
 }
 
 
-@dataclass(frozen=True)
-class Param:
+class Param(NamedTuple):
     """One campaign parameter: field ``field`` of dataclass ``owner``, which sits
     at ``where`` in EpisodeSpec ("" for EpisodeSpec itself; "camera": an entry
-    of EpisodeSpec.camera, over the site's [camera] table)."""
+    of EpisodeSpec.camera, over the site's [camera] table). A tuple, so
+    ``owner, field, where = PARAMS[name]`` reads it too."""
 
-    name: str
     owner: type
     field: str
     where: str
@@ -104,7 +103,7 @@ class Param:
         if (self.owner, self.field) in UNITS:
             return UNITS[self.owner, self.field]
         for suffix, unit in UNIT_SUFFIXES:
-            if self.field.endswith(suffix) or self.name.endswith(suffix):
+            if self.field.endswith(suffix):
                 return unit
         return "-" if not self.numeric else ""
 
@@ -197,10 +196,10 @@ def _params() -> dict[str, Param]:
         # every figure of the navigation level: nav_<figure> (harness.dynamics.navigation.NavSpec)
         **{f"nav_{f.name}": (NavSpec, f.name, "nav") for f in dataclasses.fields(NavSpec) if f.name != "level"},
     }
-    params = {name: Param(name, *entry) for name, entry in table.items()}
-    for p in params.values():  # a parameter without a unit or a doc is a bug of this table
+    params = {name: Param(*entry) for name, entry in table.items()}
+    for name, p in params.items():  # a parameter without a unit or a doc is a bug of this table
         if not (p.unit and p.doc):
-            raise TypeError(f"campaign parameter {p.name!r} needs a unit and a doc (UNITS, DOCS or its spec_field)")
+            raise TypeError(f"campaign parameter {name!r} needs a unit and a doc (UNITS, DOCS or its spec_field)")
     return params
 
 
@@ -326,12 +325,12 @@ def _kind(raw: Any) -> str:
     return next(f"<{k}>" for k in raw if k in DISTRIBUTIONS)
 
 
-def _distribution_type(param: Param) -> Any:
-    """The pydantic type of parameter ``param``'s TOML value (a tagged union)."""
+def _distribution_type(pname: str, param: Param) -> Any:
+    """The pydantic type of parameter ``pname``'s TOML value (a tagged union)."""
     V = param.value_type
     List = Annotated[list[V], BeforeValidator(_non_empty)]
     Pair = Annotated[tuple[V, V], BeforeValidator(_pair)]
-    name = "".join(w.title() for w in param.name.split("_"))
+    name = "".join(w.title() for w in pname.split("_"))
     members = [
         Annotated[V, Tag("<fixed>")],
         Annotated[create_model(f"{name}Choice", __base__=_Choice, choice=(List, ...)), Tag("<choice>")],
@@ -358,7 +357,7 @@ def _distribution_type(param: Param) -> Any:
         if "clip" in raw and kinds[0] != "normal":
             raise fail("clip applies only to a normal distribution", at="clip")
         if kinds[0] in ("uniform", "normal") and not param.numeric:
-            raise fail(f"a {kinds[0]} distribution needs a numeric parameter; {param.name} is one of "
+            raise fail(f"a {kinds[0]} distribution needs a numeric parameter; {pname} is one of "
                        f"{param.range_text}: use choice or grid", at=kinds[0])
         if kinds[0] == "normal" and "clip" not in raw and not all(map(math.isfinite, param.range)):
             raise fail("a normal distribution of an unbounded parameter needs clip = [lo, hi]")
@@ -389,4 +388,4 @@ def params_table() -> type[ParamsTable]:
     """The pydantic model of ``[campaign.params]``, built from PARAMS on first
     use (only where a spec is loaded: workers never need it)."""
     return create_model("CampaignParams", __base__=ParamsTable,
-                        **{name: (Optional[_distribution_type(p)], None) for name, p in PARAMS.items()})
+                        **{name: (Optional[_distribution_type(name, p)], None) for name, p in PARAMS.items()})

@@ -61,8 +61,8 @@ def build_episode(spec: CampaignSpec, cell: dict, values: dict, index: int) -> E
     search (harness.search), so a searched episode is an ordinary one."""
     parts: dict[str, dict] = {"": {}, "wind": {}, "start": {}, "nav": {}, "latency": {}, "fault": {}, "camera": {}}
     for name, value in values.items():
-        param = PARAMS[name]
-        parts[param.where][param.field] = value
+        _, fname, where = PARAMS[name]
+        parts[where][fname] = value
     base = EpisodeSpec()
     fault = parts["fault"]
     if fault and "kind" not in fault:
