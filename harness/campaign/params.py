@@ -52,7 +52,7 @@ UNITS = {
     **{(CameraSpec, f): "1" for f in ("exposure_target", "ae_rate", "max_gain", "noise", "gamma",
                                       "distortion_k1", "distortion_k2")},
 }
-DOCS = {  # harness.scenario's fields carry their docs in its docstrings
+DOCS = {  # EpisodeSpec's and StartSpec's fields carry their docs in their class docstrings
     (EpisodeSpec, "illumination"): "scene light, 1 (dark, 400 lx) .. 10 (bright, 100 klx)",
     (EpisodeSpec, "occlusion"): "share of the pad hidden by an extra occluder",
     (EpisodeSpec, "pad_scale"): "multiplies the pad's length and width",
