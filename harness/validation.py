@@ -150,12 +150,8 @@ def table_of(cls: type) -> type[DataclassTable]:
 
 # pydantic error type -> today's wording (harness.config): "expected ..., got <type> <value>"
 _EXPECTED = {
-    "int_type": "an integer", "int_parsing": "an integer", "int_from_float": "an integer",
-    "float_type": "a number", "float_parsing": "a number",
-    "bool_type": "true or false", "bool_parsing": "true or false",
-    "string_type": "a string",
-    "list_type": "a list", "tuple_type": "a list", "iterable_type": "a list",
-    "dict_type": "a table", "model_type": "a table", "model_attributes_type": "a table", "dataclass_type": "a table",
+    "int_type": "an integer", "float_type": "a number", "bool_type": "true or false", "string_type": "a string",
+    "list_type": "a list", "tuple_type": "a list", "dict_type": "a table", "model_type": "a table",
 }
 _BOUNDS = {"greater_than_equal": ("ge", ">="), "greater_than": ("gt", ">"),
            "less_than_equal": ("le", "<="), "less_than": ("lt", "<")}
@@ -181,8 +177,6 @@ def message(err: dict) -> str:
         return f"out of range: {_shown(value, ctx[key])!r} (must be {op} {ctx[key]})"
     if kind == "missing":
         return "missing required key"
-    if kind == "too_short" and ctx.get("min_length") == 1:
-        return "expected a non-empty list"
     if kind == "value_error":
         return str(ctx.get("error", err["msg"]))
     return err["msg"]
