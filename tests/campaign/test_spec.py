@@ -4,9 +4,11 @@ import math
 
 import pytest
 
+from harness.campaign.params import Distribution
 from harness.campaign.sampler import episode_spec, sample_episodes
 from harness.campaign.spec import campaign_from_dict, load_campaign
 from harness.config import ConfigError
+from harness.verdict import SuccessCriteria
 
 
 def spec(**campaign):
@@ -54,9 +56,10 @@ def test_distributions_stay_in_support_and_are_per_episode():
     assert min(yaw) >= -90 and max(yaw) <= 90 and (-90 in yaw or 90 in yaw)  # clipped tails reached
     assert all(e.wind.from_deg == 90.0 for e in eps)
     assert {e.wind.turbulence for e in eps} == {"none", "light"}
-    # a combination the dynamics cannot fly is a spec error at load, not a HARNESS_ERROR row later
+    # a combination the dynamics cannot fly is a spec error when sampled (before anything runs), not a
+    # HARNESS_ERROR row later
     with pytest.raises(ConfigError, match="needs a mean wind"):
-        campaign_from_dict(spec(episodes=50, params={**PARAMS, "wind_speed_mps": {"choice": [0, 2]}}))
+        sample_episodes(campaign_from_dict(spec(episodes=50, params={**PARAMS, "wind_speed_mps": {"choice": [0, 2]}})))
     # an episode's draws depend only on (root seed, index): same spec with more episodes agrees
     s2 = campaign_from_dict(spec(episodes=300, params=PARAMS))
     assert episode_spec(s2, 17) == eps[17]
@@ -101,6 +104,59 @@ def test_malformed_specs(data, needle):
     assert needle in err(data)
 
 
+@pytest.mark.parametrize("data, message", [
+    ({"campaig": {}}, "c.toml: campaig: unknown key (did you mean 'campaign'?)"),
+    ({}, "c.toml: campaign: missing required table"),
+    (spec(episodes=True), "c.toml: campaign.episodes: expected an integer, got bool True"),
+    (spec(timeout_s=math.inf), "c.toml: campaign.timeout_s: must be finite, got inf"),
+    (spec(gl="eg"), "c.toml: campaign.gl: unknown value 'eg'; choose from osmesa, egl (did you mean 'egl'?)"),
+    (spec(success={"max_eror_m": 1}), "c.toml: campaign.success.max_eror_m: unknown key (did you mean 'max_error_m'?)"),
+    (spec(success={"max_error_m": 0}), "c.toml: campaign.success.max_error_m: out of range: 0.0 (must be > 0.0)"),
+    (spec(params={"zzzzzzz": 3}), "c.toml: campaign.params.zzzzzzz: unknown key; known: illumination, occlusion,"),
+    (spec(params={"blur": 1}), "c.toml: campaign.params.blur: expected true or false, got int 1"),
+    (spec(params={"occlusion": 1}), "c.toml: campaign.params.occlusion: out of range: 1.0 (must be <= 0.9)"),
+    (spec(params={"illumination": {"uniform": [1, "a"]}}),
+     "c.toml: campaign.params.illumination.uniform[1]: expected a number, got str 'a'"),
+    (spec(params={"illumination": {"normal": [5, 1], "clip": [0, 2]}}),
+     "c.toml: campaign.params.illumination.clip: out of range: 0.0 (must be >= 1.0)"),
+    (spec(params={"illumination": {"normal": [5, 1], "clip": [3, 2]}}),
+     "c.toml: campaign.params.illumination.clip: lower bound 3.0 is above upper bound 2.0"),
+    (spec(params={"gust_start_s": {"normal": [5, 1]}}),
+     "c.toml: campaign.params.gust_start_s: a normal distribution of an unbounded parameter needs clip = [lo, hi]"),
+    (spec(params={"turbulence": {"uniform": [1, 2]}}),
+     "c.toml: campaign.params.turbulence.uniform: a uniform distribution needs a numeric parameter"),
+    (spec(params={"occlusion": {"grid": [0.1, 0.1]}}), "c.toml: campaign.params.occlusion.grid: grid values must be distinct"),
+    (spec(params={"occlusion": {}}), "c.toml: campaign.params.occlusion: expected exactly one of choice, uniform, normal, "
+                                     "grid, got an empty table"),
+    (spec(detectors=[3]), "c.toml: campaign.detectors[0]: expected a name or a table {name = ..., options = {...}}, got 3"),
+    (spec(detectors=[{"nme": "oracle"}]), "c.toml: campaign.detectors[0].nme: unknown key (did you mean 'name'?)"),
+    (spec(detectors=[{"options": {}}]), "c.toml: campaign.detectors[0].name: missing required key"),
+    (spec(detectors=["oracle", "oracle"]), "c.toml: campaign.detectors: detector 'oracle' is listed twice"),
+    (spec(sites=["L3", "L3"]), "c.toml: campaign.sites: a site is listed twice"),
+    (spec(sites=["L3", 2]), "c.toml: campaign.sites[1]: expected a string, got int 2"),
+    (spec(groups=[{"zzzzz": []}]), "c.toml: campaign.groups[0].zzzzz: unknown key; a group sets sites, detectors,"),
+    (spec(groups={"sites": []}), "c.toml: campaign.groups: expected an array of tables [[campaign.groups]]"),
+    (spec(groups=[{"detectors": []}]),
+     "c.toml: campaign.groups[0].detectors: expected a non-empty list of detector names or tables"),
+])
+def test_malformed_specs_name_file_path_and_problem(data, message):
+    assert err(data).startswith(message)
+
+
+def test_defaults_and_single_entries():
+    s = campaign_from_dict({"campaign": {"detectors": "oracle"}})
+    assert (s.name, s.root_seed, s.episodes, s.sites, s.timeout_s, s.gl) == ("campaign", 0, 1, ("L3",), 120.0, "osmesa")
+    assert [i.name for i in s.detectors + s.estimators + s.controllers] == ["oracle", "kalman", "paper"]
+    assert s.success == SuccessCriteria() and s.params == {} and s.groups == ()
+    # values are the parameter's own type: an integer given for a float is a float
+    s = campaign_from_dict(spec(params={"wind_from_deg": 90, "blur": {"choice": [True, False]},
+                                        "start_yaw_deg": {"normal": [0, 60]}}))
+    assert s.params["wind_from_deg"] == Distribution("fixed", (90.0,))
+    assert type(s.params["wind_from_deg"].values[0]) is float
+    assert s.params["blur"].values == (True, False)
+    assert (s.params["start_yaw_deg"].lo, s.params["start_yaw_deg"].hi) == (-360.0, 360.0)  # clip: the range
+
+
 def test_load_reports_file_name(tmp_path):
     p = tmp_path / "bad.toml"
     p.write_text('[campaign]\nname = "x"\nepisodes = "many"\n')
@@ -124,3 +180,30 @@ def test_groups_add_products():
 
 def test_unknown_site():
     assert "campaign.sites[1]: unknown site 'L9'; known sites:" in err(spec(sites=["L3", "L9"]))
+
+
+@pytest.mark.parametrize("params, needle", [
+    ({"turbulence": "light", "wind_speed_mps": 0.0}, "needs a mean wind"),
+    ({"fault_start_s": 3.0}, "fault_* parameters need the fault parameter"),
+])
+def test_unflyable_combinations_are_one_error_when_sampled(params, needle):
+    """Values each in range that no episode can fly together: the spec loads
+    (each value is valid), sampling it is one ConfigError of the spec."""
+    s = campaign_from_dict(spec(params=params), source="c.toml")
+    with pytest.raises(ConfigError) as e:
+        sample_episodes(s)
+    msg = str(e.value)
+    assert msg.startswith("c.toml: campaign.params: a sampled episode is invalid: ") and needle in msg
+
+
+def test_campaign_command_stops_before_writing_an_unflyable_spec(tmp_path, capsys):
+    from harness.cli import main
+
+    p = tmp_path / "bad.toml"
+    p.write_text('[campaign]\nname = "x"\nsites = ["L3"]\ndetectors = ["oracle"]\n'
+                 '[campaign.params]\nfault_start_s = 3.0\n')
+    out = tmp_path / "run"
+    assert main(["campaign", str(p), "--out", str(out), "--quiet"]) == 2
+    err_lines = capsys.readouterr().err.strip().splitlines()
+    assert len(err_lines) == 1 and err_lines[0].startswith("error: bad.toml: campaign.params: a sampled episode is invalid")
+    assert not out.exists()
