@@ -8,10 +8,9 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 SYSTEM_PKGS := libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri libglu1-mesa chromium
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
-# pyrender pins PyOpenGL==3.1.0, which has no OSMesaCreateContextAttribs and
-# so cannot create an OSMesa context; we install pyrender without its pins
-# and PyOpenGL 3.1.10 (from pyproject.toml) beside it.
-PYRENDER := pyrender==0.1.45
+# The package with every extra: dask (--executor dask), bench (psutil), test
+# (pytest, ruff). pyrender is vendored (harness/_vendor/pyrender/FORK.md).
+EXTRAS := dask,bench,test
 
 .PHONY: demo test install system-deps clean
 
@@ -24,11 +23,10 @@ system-deps:
 	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $$missing; \
 	fi
 
-$(STAMP): pyproject.toml Makefile | system-deps
+$(STAMP): pyproject.toml setup.py Makefile | system-deps
 	@[ -x $(BIN)/python ] || $(PY) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e .
-	$(BIN)/pip install -q --no-deps $(PYRENDER)
+	$(BIN)/pip install -q -e '.[$(EXTRAS)]'
 	@touch $(STAMP)
 
 demo: system-deps $(STAMP)

@@ -28,10 +28,11 @@ from typing import Callable
 
 import click
 
-from harness import __version__
+from harness import __version__, paths
 from harness.errors import HarnessError
 
-REPO = Path(__file__).resolve().parents[1]
+#: The source checkout (its git state is recorded); the working folder for an installed wheel.
+REPO = paths.CHECKOUT or Path.cwd()
 DEFAULT_OUT = Path("reports/baselines/bench.json")
 
 

@@ -35,9 +35,11 @@ from pathlib import Path
 
 import click
 
+from harness import paths
 from harness.errors import HarnessError
 
-REPO = Path(__file__).resolve().parents[1]
+#: The source checkout (README.md, reports/baselines); the working folder for an installed wheel.
+REPO = paths.CHECKOUT or Path.cwd()
 BLOCK_RE = re.compile(r"<!-- generated: ([A-Za-z0-9_-]+) -->\n(.*?)<!-- /generated -->", re.DOTALL)
 PAPER_FILES = ("summary.csv", "table_ii.csv", "table_iii.csv")
 #: Columns the paper block needs from summary.csv (``successes`` and
@@ -60,7 +62,7 @@ class Sources:
 
     readme: Path = REPO / "README.md"
     baselines: Path = REPO / "reports" / "baselines"
-    models: Path = REPO / "models"
+    models: Path = paths.SHIPPED_MODELS
 
     @property
     def bench_json(self) -> Path:

@@ -1,13 +1,17 @@
 """The known pyrender 0.1.45 problems, worked around in one place.
 
+pyrender is vendored (harness/_vendor/pyrender, its FORK.md says what differs
+from the release): the release pins PyOpenGL==3.1.0, so a plain ``pip install``
+could not give it the PyOpenGL it needs (item 2).
+
 Call ``apply(backend)`` before importing pyrender (the renderer does). It:
 
 1. Sets ``PYOPENGL_PLATFORM`` (osmesa | egl) unless the environment already
    chose one; PyOpenGL reads it once, at its first import, so a different
    value afterwards is an error, not a silent switch.
-2. Checks PyOpenGL >= 3.1.7. pyrender pins 3.1.0, which has no
+2. Checks PyOpenGL >= 3.1.7. pyrender's release pins 3.1.0, which has no
    ``OSMesaCreateContextAttribs`` and cannot create an OSMesa context; the
-   Makefile installs pyrender with --no-deps beside PyOpenGL 3.1.10.
+   vendored copy has no pin, and pyproject.toml asks for PyOpenGL 3.1.10.
 3. Restores ``np.infty`` (removed in NumPy 2), which pyrender's mesh bounds
    and shadow code still use.
 4. Replaces pyrender's ShaderProgramCache by ``ProgramCache``: the stock
@@ -94,7 +98,7 @@ def check_pyopengl() -> str:
     if _version_tuple(v) < MIN_PYOPENGL:
         raise HarnessError(
             f"PyOpenGL {v} cannot create an OSMesa context; install PyOpenGL>=3.1.7 "
-            "(pip install 'PyOpenGL==3.1.10'; pyrender itself with --no-deps, see the Makefile)"
+            "(pip install 'PyOpenGL==3.1.10')"
         )
     return v
 
@@ -106,7 +110,7 @@ def patch_numpy() -> None:
 
 def make_program_cache_class():
     """pyrender's ShaderProgramCache, keyed without the GL context object."""
-    from pyrender.shader_program import ShaderProgram, ShaderProgramCache
+    from harness._vendor.pyrender.shader_program import ShaderProgram, ShaderProgramCache
 
     class ProgramCache(ShaderProgramCache):
         """Programs keyed on (shader file names, defines); optional Lambert swap.
@@ -202,8 +206,8 @@ class ShadowFocus:
 def install_tight_shadows(pyrender_renderer, focus: ShadowFocus) -> None:
     """Make directional shadow maps an orthographic box of ``focus``'s size
     around its centre (instead of pyrender's whole-scene box)."""
-    from pyrender import OrthographicCamera
-    from pyrender.light import DirectionalLight
+    from harness._vendor.pyrender import OrthographicCamera
+    from harness._vendor.pyrender.light import DirectionalLight
 
     stock = pyrender_renderer._get_light_cam_matrices
 

@@ -97,7 +97,7 @@ class Renderer:
         self.hfov_deg = float(hfov_deg)
         self.shader = shader
         self.shadows = shadows
-        import pyrender  # after gl_compat.apply: the platform must be chosen first
+        from harness._vendor import pyrender  # after gl_compat.apply: the platform must be chosen first
 
         self._pr = pyrender
         try:

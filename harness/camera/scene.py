@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from harness import paths
 from harness.config import ConfigError, from_dict, read_toml, spec_field
 from harness.errors import HarnessError
 from harness.plugins import PRIOR_NAMES
@@ -48,7 +49,8 @@ from harness.camera.sensor import CameraSpec
 from harness.camera.textures import GROUND_KINDS, OCCLUDER_KINDS, PAD_KINDS
 from harness.camera.truth import compute_truth
 
-SCENES_DIR = Path(__file__).resolve().parents[2] / "scenes"
+#: The shipped sites; with the user's (HARNESS_PATH) they are looked up through harness.paths.
+SCENES_DIR = paths.SHIPPED_SCENES
 OBJECT_KINDS = ("lookalike", "box", "tarp", "drum")
 GROUND_HALF_SIZE_M = 150.0
 MAT_HEIGHT_M = 0.02
@@ -160,12 +162,12 @@ class SiteSpec:
 
 
 def list_sites() -> list[str]:
-    """Names of the site files in scenes/ (without .toml), sorted."""
-    return sorted(p.stem for p in SCENES_DIR.glob("*.toml"))
+    """Names of the site files in every scenes/ folder (HARNESS_PATH, then the shipped one), sorted."""
+    return paths.site_names()
 
 
 def load_site(name_or_path: str) -> SiteSpec:
-    """A site by name (a file in scenes/) or by path to a .toml file.
+    """A site by name (a file in a scenes/ folder, harness.paths) or by path to a .toml file.
 
     An unknown name is a HarnessError listing the known sites; a bad value in
     the file is a ConfigError naming the file and the key.
@@ -173,8 +175,8 @@ def load_site(name_or_path: str) -> SiteSpec:
     s = str(name_or_path)
     p = Path(s)
     if not (s.endswith(".toml") or "/" in s):
-        p = SCENES_DIR / f"{s}.toml"
-        if not p.is_file():
+        p = paths.site_file(s)
+        if p is None:
             raise HarnessError(f"unknown site {s!r}; known sites: {', '.join(list_sites())}")
     elif not p.is_file():
         raise HarnessError(f"site file not found: {s!r}")

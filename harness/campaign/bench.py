@@ -18,11 +18,11 @@ import os
 import time
 
 import click
-import psutil
 
 from harness.campaign.executors import make_pool, run_pool, run_task
 from harness.campaign.sampler import sample_episodes
 from harness.campaign.spec import campaign_from_dict
+from harness.errors import require_extra
 
 
 def bench_specs(episodes: int, timeout_s: float = 120.0):
@@ -42,6 +42,7 @@ def _warm(delay_s: float) -> int:
 
 
 def throughput(workers: int, episodes: int) -> dict:
+    psutil = require_extra("psutil", "bench", "harness bench campaign")
     t0 = time.perf_counter()
     pool = make_pool(workers)
     try:

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import click
 
-from harness.campaign.executors import EXECUTORS
+from harness import paths
+from harness.campaign.executors import EXECUTORS, require_dask
 from harness.campaign.runner import run_campaign
 from harness.campaign.spec import load_campaign
 from harness.config import read_text
@@ -38,10 +39,14 @@ class HarnessFault(HarnessError):
               metavar="P", help="Stop once the 95% upper bound of the failure probability falls below P.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, retry_errors, no_report, until_bound, quiet):
-    """Run campaign SPEC (a TOML file) and write its results and report."""
+    """Run campaign SPEC (a TOML file, or a shipped or HARNESS_PATH campaign's name: quick) and write its results
+    and report."""
+    spec = paths.campaign_file(spec)
     cspec = load_campaign(spec)  # a malformed spec stops here, before anything is written
     if scheduler:
         executor = "dask"
+    if executor == "dask":
+        require_dask()
     run = run_campaign(cspec, out_dir, executor=executor, workers=workers, scheduler=scheduler,
                        resume=resume, retry_errors=retry_errors, spec_text=read_text(spec), progress=not quiet,
                        until_bound=until_bound)

@@ -180,8 +180,16 @@ def run_pool(
             pool.shutdown(wait=True)
 
 
+def require_dask() -> None:
+    """Dask is an optional extra: without it, one clear error before anything runs."""
+    from harness.errors import require_extra
+
+    require_extra("distributed", "dask", "--executor dask")
+
+
 def _dask_client(workers: int | None, scheduler: str | None):
     """(client, cluster or None): an existing cluster's client, or a local cluster's."""
+    require_dask()
     from distributed import Client, LocalCluster
 
     if scheduler:
@@ -200,6 +208,7 @@ def run_dask(
     specs: Iterable[EpisodeSpec], on_result: Callable[[TaskResult], None], task: Callable = run_task,
     workers: int | None = None, scheduler: str | None = None, client: Any = None, **_: Any,
 ) -> None:
+    require_dask()
     from distributed import as_completed as dask_completed
 
     specs = list(specs)

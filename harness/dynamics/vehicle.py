@@ -23,17 +23,17 @@ import math
 import os
 import sys
 from contextlib import contextmanager
-from pathlib import Path
 
 import jsbsim
 import numpy as np
 
-from harness import frames
+from harness import frames, paths
 from harness.errors import HarnessError
 from harness.types import VehicleState
 
-#: Directory holding one sub-directory per aircraft (aircraft/<name>/<name>.xml).
-AIRCRAFT_ROOT = Path(__file__).resolve().parents[2] / "aircraft"
+#: The shipped aircraft (aircraft/<name>/<name>.xml); with the user's
+#: (HARNESS_PATH) they are looked up through harness.paths.
+AIRCRAFT_ROOT = paths.SHIPPED_AIRCRAFT
 
 #: Geodetic position of the world origin (the pad centre). At 45 deg N the
 #: apparent gravity of JSBSim's rotating WGS84 Earth (gravitation less the
@@ -59,7 +59,7 @@ SKID_SPRING_N_PER_M = 1000.0
 
 
 def known_aircraft() -> list[str]:
-    return sorted(p.name for p in AIRCRAFT_ROOT.iterdir() if (p / f"{p.name}.xml").is_file())
+    return paths.aircraft_names()
 
 
 @contextmanager
@@ -111,14 +111,15 @@ class JSBSimVehicle:
             raise HarnessError("initial position, velocity and yaw must be finite")
         self.dt_s = 1.0 / physics_hz
         with _quiet_stdout():
-            fdm = jsbsim.FGFDMExec(str(AIRCRAFT_ROOT.parent), None)
+            aircraft_root = paths.aircraft_root(aircraft)
+            fdm = jsbsim.FGFDMExec(str(aircraft_root.parent), None)
             fdm.set_debug_level(0)
-            fdm.set_aircraft_path("aircraft")
-            fdm.set_engine_path("aircraft")
-            fdm.set_systems_path("aircraft")
+            fdm.set_aircraft_path(str(aircraft_root))
+            fdm.set_engine_path(str(aircraft_root))
+            fdm.set_systems_path(str(aircraft_root))
             fdm.set_dt(self.dt_s)
             if not fdm.load_model(aircraft):
-                raise HarnessError(f"JSBSim could not load aircraft {aircraft!r} from {AIRCRAFT_ROOT}")
+                raise HarnessError(f"JSBSim could not load aircraft {aircraft!r} from {aircraft_root}")
         self.fdm = fdm
         pm = fdm.get_property_manager()
         self._node = lambda name: pm.get_node(name, True)

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import click
 
+from harness import paths
 from harness.perception.frcnn import MODELS_DIR
 
 STAGE1_PATH = MODELS_DIR / "stage1.pt"
@@ -67,7 +68,7 @@ def stage1_cmd(data, out, seed, max_epochs, min_epochs, target_loss, max_time_s,
 @train_cmd.command("stage2")
 @click.option("--site", required=True, help="the target site (a name in scenes/)")
 @click.option("--stage1", "stage1_path", type=click.Path(dir_okay=False), default=str(STAGE1_PATH), show_default=True)
-@click.option("--out", type=click.Path(dir_okay=False), default=None, help="[default: models/stage2/<site>.pt]")
+@click.option("--out", type=click.Path(dir_okay=False), default=None, help="[default: models/stage2/<site>.pt in the first HARNESS_PATH folder, else the shipped models/]")
 @click.option("--images", type=int, default=25, show_default=True, help="augmented images to fine-tune on")
 @click.option("--base-views", type=int, default=5, show_default=True, help="renders of the site they come from")
 @click.option("--eval-frames", type=int, default=100, show_default=True, help="held-out renders to evaluate on (0: none)")
@@ -84,7 +85,7 @@ def stage2_cmd(site, stage1_path, out, images, base_views, eval_frames, seed, ma
     from harness.perception.stages import run_stage2, stage2_config
 
     load_site(site)  # an unknown site is one clear error before any work
-    out = out or str(MODELS_DIR / "stage2" / f"{site}.pt")
+    out = out or str(paths.writable_root() / "models" / "stage2" / f"{site}.pt")
     cfg = stage2_config(seed=seed, max_epochs=max_epochs, target_loss=target_loss, max_time_s=max_time_s,
                         threads=threads)
     meta = run_stage2(site, stage1_path, out, cfg, images, base_views, eval_frames, command=_command(),

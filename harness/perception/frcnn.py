@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from harness import paths
 from harness.config import spec_field
 from harness.errors import HarnessError
 from harness.perception.checkpoint import cached_model
@@ -27,11 +28,13 @@ from harness.perception.runtime import RUNTIMES, TorchRunner, make_runner
 from harness.plugins import EpisodeContext
 from harness.types import Detection, Frame
 
-MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+#: The shipped checkpoints; with the user's (HARNESS_PATH) they are looked up through harness.paths.
+MODELS_DIR = paths.SHIPPED_MODELS
 
 
 def default_checkpoint(site_name: str) -> Path:
-    return MODELS_DIR / "stage2" / f"{site_name}.pt"
+    """models/stage2/<site>.pt, first on the search path (harness.paths)."""
+    return paths.checkpoint(f"stage2/{site_name}.pt")
 
 
 def image_tensor(gray: np.ndarray) -> torch.Tensor:

@@ -8,7 +8,8 @@ from pathlib import Path
 
 import click
 
-from harness.campaign.executors import EXECUTORS
+from harness import paths
+from harness.campaign.executors import EXECUTORS, require_dask
 from harness.campaign.spec import load_campaign
 from harness.config import read_text
 from harness.errors import HarnessError
@@ -69,11 +70,14 @@ def format_summary(s: dict) -> list[str]:
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def search_cmd(spec, budget, out_dir, sampler, batch, shrink_budget, shrink_steps, compare_random, workers, executor,
                scheduler, resume, no_report, as_json, quiet):
-    """Search the space of campaign SPEC for the episodes closest to failing (and failing), and shrink each
-    distinct failure toward the campaign's nominal values."""
+    """Search the space of campaign SPEC (a TOML file or a campaign's name) for the episodes closest to failing
+    (and failing), and shrink each distinct failure toward the campaign's nominal values."""
     if scheduler:
         executor = "dask"
+    if executor == "dask":
+        require_dask()
     check_settings(budget, sampler, batch, shrink_budget, shrink_steps, executor, workers)
+    spec = paths.campaign_file(spec)
     cspec = load_campaign(spec)  # a malformed spec stops here, before anything is written
     res = run_search(cspec, out_dir, budget=budget, sampler=sampler, batch=batch, executor=executor, workers=workers,
                      scheduler=scheduler, shrink_budget=shrink_budget, shrink_steps=shrink_steps, resume=resume,
