@@ -29,6 +29,7 @@ COMMANDS: dict[str, str] = {
     "scenes": "harness.camera.cli:scenes_cmd",
     "docs": "harness.docs:docs_cmd",
     "check-plugin": "harness.plugin_check:check_plugin_cmd",
+    "doctor": "harness.doctor:doctor_cmd",
 }
 
 BENCH_COMMANDS: dict[str, str] = {
