@@ -1,0 +1,83 @@
+"""The install a new user does: ``pip install .`` (not editable) into a fresh virtual environment, then
+the harness from an empty folder renders a site, flies the Faster R-CNN detector and passes ``doctor``.
+
+Slow (a few minutes: torch and the rest are installed) and it writes a venv of
+about 2 GB, so it runs only when asked: ``HARNESS_TEST_INSTALL=1 python -m
+pytest tests/test_install.py``. The package index is whatever pip is set up to use.
+"""
+
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.skipif(not os.environ.get("HARNESS_TEST_INSTALL"),
+                       reason="a fresh-venv install takes minutes; set HARNESS_TEST_INSTALL=1"),
+]
+
+
+def _source_copy(dest: Path) -> Path:
+    """The files git would commit (tracked and untracked-but-not-ignored), as a fresh clone has them."""
+    listed = subprocess.run(["git", "ls-files", "-co", "--exclude-standard", "-z"], cwd=REPO, capture_output=True,
+                            check=True).stdout.decode().split("\0")
+    for rel in filter(None, listed):
+        src = REPO / rel
+        if src.is_file():
+            (dest / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / rel)
+    return dest
+
+
+def test_pip_install_gives_a_working_harness_from_any_folder(tmp_path):
+    src = _source_copy(tmp_path / "src")
+    venv = tmp_path / "venv"
+    base_python = getattr(sys, "_base_executable", sys.executable)
+    subprocess.run([base_python, "-m", "venv", str(venv)], check=True)
+    bin_ = venv / "bin"
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYOPENGL_PLATFORM", "VIRTUAL_ENV")}
+    env["HARNESS_CACHE_DIR"] = str(tmp_path / "cache")
+    t0 = time.perf_counter()
+    subprocess.run([str(bin_ / "pip"), "install", "-q", str(src)], check=True, env=env, cwd=tmp_path)
+    install_s = time.perf_counter() - t0
+    shutil.rmtree(src)  # nothing may be read from the source tree any more
+
+    empty = tmp_path / "empty"
+    empty.mkdir()
+
+    def harness(*args, timeout=600):
+        return subprocess.run([str(bin_ / "harness"), *args], cwd=empty, env=env, capture_output=True, text=True,
+                              timeout=timeout)
+
+    where = subprocess.run([str(bin_ / "python"), "-c", "import harness; print(harness.__file__)"], cwd=empty,
+                           env=env, capture_output=True, text=True, check=True).stdout.strip()
+    assert where.startswith(str(venv)), where
+    check = subprocess.run([str(bin_ / "pip"), "check"], env=env, capture_output=True, text=True)
+    assert check.returncode == 0, check.stdout
+
+    render = harness("scenes", "render", "L3", "--out", "frames")
+    assert render.returncode == 0, render.stderr
+    assert sorted(p.name for p in (empty / "frames").glob("*.png")) == [
+        "L3_above.png", "L3_low.png", "L3_offset.png", "L3_tilted.png"]
+
+    run = harness("run", "L3", "--detector", "frcnn")
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.startswith("L3 frcnn/paper seed 0:0: SUCCESS, LANDED_ON_PAD"), run.stdout
+
+    doctor = harness("doctor")
+    assert doctor.returncode == 0, doctor.stdout
+    assert f"data: {venv}" in doctor.stdout and "(as installed)" in doctor.stdout
+
+    dask = harness("campaign", "quick", "--executor", "dask", "--out", "runs/q")
+    assert dask.returncode == 2
+    assert dask.stderr.strip().splitlines() == [
+        "error: --executor dask needs the Python package 'distributed', which is not installed; "
+        "install it with: pip install 'harness[dask]'"]
+    print(f"fresh-venv install: {install_s:.0f} s")
