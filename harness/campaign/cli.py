@@ -39,8 +39,9 @@ class HarnessFault(HarnessError):
               metavar="P", help="Stop once the 95% upper bound of the failure probability falls below P.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, retry_errors, no_report, until_bound, quiet):
-    """Run campaign SPEC (a TOML file, or a shipped or HARNESS_PATH campaign's name: quick) and write its results
-    and report."""
+    """Run campaign SPEC (a TOML file or a campaign's name) and write its results and report.
+
+    A name is looked up as scenes/campaigns/NAME.toml in HARNESS_PATH, then in the shipped campaigns."""
     spec = paths.campaign_file(spec)
     cspec = load_campaign(spec)  # a malformed spec stops here, before anything is written
     if scheduler:
