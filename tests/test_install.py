@@ -1,5 +1,6 @@
 """The install a new user does: ``pip install .`` (not editable) into a fresh virtual environment, then
-the harness from an empty folder renders a site, flies the Faster R-CNN detector and passes ``doctor``.
+the harness from an empty folder renders a site, flies the Faster R-CNN detector and passes ``doctor``;
+then the same venv with an editable install of a checkout (what ``make install`` does).
 
 Slow (a few minutes: torch and the rest are installed) and it writes a venv of
 about 2 GB, so it runs only when asked: ``HARNESS_TEST_INSTALL=1 python -m
@@ -80,4 +81,13 @@ def test_pip_install_gives_a_working_harness_from_any_folder(tmp_path):
     assert dask.stderr.strip().splitlines() == [
         "error: --executor dask needs the Python package 'distributed', which is not installed; "
         "install it with: pip install 'harness[dask]'"]
+    # make install's way: an editable install of a checkout (the package_dir mapping under setuptools' finder)
+    edit = _source_copy(tmp_path / "checkout")
+    subprocess.run([str(bin_ / "pip"), "install", "-q", "--no-deps", "-e", str(edit)], check=True, env=env,
+                   cwd=tmp_path)
+    listed = harness("scenes", "list")
+    assert listed.returncode == 0 and "L3" in listed.stdout.split(), listed.stderr
+    doctor = harness("doctor")
+    assert doctor.returncode == 0, doctor.stdout
+    assert f"harness: {edit / 'harness'} (data: {edit})" in doctor.stdout
     print(f"fresh-venv install: {install_s:.0f} s")
