@@ -68,7 +68,8 @@ def stage1_cmd(data, out, seed, max_epochs, min_epochs, target_loss, max_time_s,
 @train_cmd.command("stage2")
 @click.option("--site", required=True, help="the target site (a name in scenes/)")
 @click.option("--stage1", "stage1_path", type=click.Path(dir_okay=False), default=str(STAGE1_PATH), show_default=True)
-@click.option("--out", type=click.Path(dir_okay=False), default=None, help="[default: models/stage2/<site>.pt in the first HARNESS_PATH folder, else the shipped models/]")
+@click.option("--out", type=click.Path(dir_okay=False), default=None,
+              help="[default: models/stage2/<site>.pt in the first HARNESS_PATH folder, else the shipped models/]")
 @click.option("--images", type=int, default=25, show_default=True, help="augmented images to fine-tune on")
 @click.option("--base-views", type=int, default=5, show_default=True, help="renders of the site they come from")
 @click.option("--eval-frames", type=int, default=100, show_default=True, help="held-out renders to evaluate on (0: none)")
