@@ -8,7 +8,8 @@ seen from above), radians in code.
 A site file is a ``SiteSpec`` in TOML (keys at the top level, ``[pad]``,
 ``[[distractors]]``, ``[[occluders]]``, ``[camera]``). ``load_site`` reads and
 validates one; harness.camera.scene.build_scene turns it into a Scene. Sites
-are found by name in the one folder ``sites_dir()`` returns.
+are found by name through harness.paths: the scenes/ folders of
+HARNESS_PATH first, then the shipped sites.
 """
 
 from __future__ import annotations
@@ -16,13 +17,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from harness import paths
 from harness.camera.sensor import CameraSpec
 from harness.camera.textures import GROUND_KINDS, OCCLUDER_KINDS, PAD_KINDS
 from harness.config import from_dict, read_toml, spec_field
 from harness.errors import HarnessError
 from harness.plugins import PRIOR_NAMES
 
-SCENES_DIR = Path(__file__).resolve().parents[2] / "scenes"
+#: The shipped sites; with the user's (HARNESS_PATH) they are looked up through harness.paths.
+SCENES_DIR = paths.SHIPPED_SCENES
 OBJECT_KINDS = ("lookalike", "box", "tarp", "drum")
 #: Height of a mat pad's top above the ground, m (the default of every kind but a box).
 MAT_HEIGHT_M = 0.02
@@ -138,22 +141,13 @@ class SiteSpec:
     camera: CameraSpec = field(default_factory=CameraSpec)
 
 
-def sites_dir() -> Path:
-    """The folder the named sites are read from (one ``<name>.toml`` each).
-
-    The only place a site's name becomes a path: ``list_sites`` and
-    ``load_site`` both look here.
-    """
-    return SCENES_DIR
-
-
 def list_sites() -> list[str]:
-    """Names of the site files in ``sites_dir()`` (without .toml), sorted."""
-    return sorted(p.stem for p in sites_dir().glob("*.toml"))
+    """Names of the site files in every scenes/ folder (HARNESS_PATH, then the shipped one), sorted."""
+    return paths.site_names()
 
 
 def load_site(name_or_path: str) -> SiteSpec:
-    """A site by name (a file in ``sites_dir()``) or by path to a .toml file.
+    """A site by name (a file in a scenes/ folder, harness.paths) or by path to a .toml file.
 
     An unknown name is a HarnessError listing the known sites; a bad value in
     the file is a ConfigError naming the file and the key.
@@ -161,8 +155,8 @@ def load_site(name_or_path: str) -> SiteSpec:
     s = str(name_or_path)
     p = Path(s)
     if not (s.endswith(".toml") or "/" in s):
-        p = sites_dir() / f"{s}.toml"
-        if not p.is_file():
+        p = paths.site_file(s)
+        if p is None:
             raise HarnessError(f"unknown site {s!r}; known sites: {', '.join(list_sites())}")
     elif not p.is_file():
         raise HarnessError(f"site file not found: {s!r}")

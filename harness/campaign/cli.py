@@ -7,7 +7,8 @@ from pathlib import Path
 
 import click
 
-from harness.campaign.executors import EXECUTORS
+from harness import paths
+from harness.campaign.executors import EXECUTORS, require_dask
 from harness.campaign.runner import run_campaign
 from harness.campaign.sampler import sample_episodes
 from harness.campaign.spec import load_campaign
@@ -43,7 +44,10 @@ class HarnessFault(HarnessError):
                    "and how SPEC sets it; run nothing.")
 def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, retry_errors, no_report, until_bound, quiet,
                  explain):
-    """Run campaign SPEC (a TOML file) and write its results and report."""
+    """Run campaign SPEC (a TOML file or a campaign's name) and write its results and report.
+
+    A name is looked up as scenes/campaigns/NAME.toml in HARNESS_PATH, then in the shipped campaigns."""
+    spec = paths.campaign_file(spec)
     cspec = load_campaign(spec)  # a malformed spec stops here, before anything is written
     sample_episodes(cspec)  # so does a combination of values no episode can fly
     if explain:
@@ -53,6 +57,8 @@ def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, retry_erro
         return
     if scheduler:
         executor = "dask"
+    if executor == "dask":
+        require_dask()
     run = run_campaign(cspec, out_dir, executor=executor, workers=workers, scheduler=scheduler,
                        resume=resume, retry_errors=retry_errors, spec_text=read_text(spec), progress=not quiet,
                        until_bound=until_bound)

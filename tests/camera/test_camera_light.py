@@ -8,7 +8,8 @@ import pytest
 from harness.camera.light import illuminance_lux, light_for, sun_share
 from harness.camera.meshes import LazyTexture, TextureStream
 from harness.camera.scene import build_scene
-from harness.camera.site import list_sites, load_site, sites_dir
+from harness import paths
+from harness.camera.site import list_sites, load_site
 from harness.camera import textures
 from harness.config import ConfigError
 
@@ -45,10 +46,10 @@ def test_light_out_of_range_is_a_config_error():
         light_for(10.5, 45.0, 0.0)
 
 
-def test_sites_are_listed_and_loaded_from_sites_dir():
+def test_sites_are_listed_and_loaded_through_the_path_lookup():
     names = list_sites()
-    assert names and all((sites_dir() / f"{n}.toml").is_file() for n in names)
-    assert load_site(str(sites_dir() / "L3.toml")) == load_site("L3")
+    assert names and all(paths.site_file(n).is_file() for n in names)
+    assert load_site(str(paths.site_file("L3"))) == load_site("L3")
 
 
 def test_a_lazy_texture_does_not_depend_on_the_others_being_made():
