@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from harness import paths
-from harness.camera.scene import list_sites, load_site
+from harness.camera.site import list_sites, load_site
 from harness.cli import main
 from harness.dynamics.vehicle import JSBSimVehicle
 from harness.errors import HarnessError
