@@ -18,7 +18,7 @@ from harness import __version__
 from harness.errors import HarnessError
 
 COMMANDS: dict[str, str] = {
-    "run": "harness.episode_cli:run_cmd",
+    "run": "harness.episode.cli:run_cmd",
     "campaign": "harness.campaign.cli:campaign_cmd",
     "report": "harness.report.cli:report_cmd",
     "regress": "harness.report.cli:regress_cmd",
@@ -35,7 +35,7 @@ BENCH_COMMANDS: dict[str, str] = {
     "dynamics": "harness.dynamics.bench:bench_dynamics_cmd",
     "render": "harness.camera.bench:bench_render_cmd",
     "detector": "harness.perception.bench:bench_detector_cmd",
-    "episode": "harness.episode_cli:bench_episode_cmd",
+    "episode": "harness.episode.cli:bench_episode_cmd",
     "campaign": "harness.campaign.bench:bench_campaign_cmd",
     "all": "harness.bench_all:bench_all_cmd",
 }

@@ -67,8 +67,8 @@ def _resolve(target: str) -> tuple[str, type]:
 def check_plugin(target: str, options: dict | None = None, site: str = "L3", seed: int = 1) -> tuple[str, dict]:
     """(role, the episode's row) after flying ``target``; raises ConfigError for
     bad input and PluginProblem (with the words of the fault) for a broken plug-in."""
-    from harness.episode import run_episode
-    from harness.scenario import EpisodeSpec, StartSpec
+    from harness.episode.loop import run_episode
+    from harness.episode.spec import EpisodeSpec, StartSpec
 
     role, _ = _resolve(target)
     plugins.build(role, target, options, source="check-plugin", path=role)  # options validated, constructor run

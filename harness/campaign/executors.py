@@ -1,7 +1,7 @@
 """Run a list of episodes serially, in a local process pool, or on Dask.
 
 A *task* is a picklable top-level function ``task(spec) -> TaskResult``; the
-default, ``run_task``, calls ``harness.episode.run_episode`` and turns any
+default, ``run_task``, calls ``harness.episode.loop.run_episode`` and turns any
 exception that escapes it (a fault of the harness: the stack's own exceptions
 are STACK_ERROR rows) into a HARNESS_ERROR row with its traceback, so one bad
 episode never stops a campaign. Results are handed to ``on_result`` in the parent process as they
@@ -11,7 +11,7 @@ store the same way whichever executor ran them.
 - serial: in this process.
 - pool: ``concurrent.futures.ProcessPoolExecutor`` with the ``spawn`` context;
   each worker process keeps its own renderer and detector (cached inside
-  harness.episode) and runs episodes one after another; workers exit within
+  harness.episode.loop) and runs episodes one after another; workers exit within
   about a second when the parent dies, even by SIGKILL (``_exit_with_parent``).
 - dask: ``distributed.LocalCluster`` (processes, one thread each), or an
   existing cluster at ``scheduler="tcp://HOST:PORT"``.
@@ -36,8 +36,8 @@ from typing import Any, Callable, Iterable, Iterator
 import pandas as pd
 
 from harness.errors import HarnessError
-from harness.result import error_row
-from harness.scenario import EpisodeSpec
+from harness.episode.result import error_row
+from harness.episode.spec import EpisodeSpec
 
 EXECUTORS = ("serial", "pool", "dask")
 
@@ -60,14 +60,14 @@ def run_task(spec: EpisodeSpec, episode_fn: Callable | None = None) -> TaskResul
     """Run one episode; an exception becomes a HARNESS_ERROR row, never a lost episode.
 
     episode_fn: ``spec -> object with .row and .telemetry``; default
-    ``harness.episode.run_episode``. Tests pass
+    ``harness.episode.loop.run_episode``. Tests pass
     ``functools.partial(run_task, episode_fn=...)`` (picklable) to exercise
     executors without flying.
     """
     t0 = time.perf_counter()
     try:
         if episode_fn is None:
-            from harness.episode import run_episode as episode_fn
+            from harness.episode.loop import run_episode as episode_fn
 
         out = episode_fn(spec)
         return TaskResult(dict(out.row), getattr(out, "telemetry", None))

@@ -28,7 +28,7 @@ from harness.dynamics.navigation import NavSpec
 from harness.dynamics.wind import WindSpec
 from harness.faults import FaultSpec
 from harness.perception.timing import LatencySpec
-from harness.scenario import EpisodeSpec, StartSpec
+from harness.episode.spec import EpisodeSpec, StartSpec
 
 # Campaign parameter -> (dataclass that owns it, field name in it, where it sits in EpisodeSpec).
 PARAMS: dict[str, tuple[type, str, str]] = {

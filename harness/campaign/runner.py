@@ -27,7 +27,7 @@ from harness.campaign.store import RunStore
 from harness.config import to_dict
 from harness.errors import HarnessError
 from harness.report.metrics import failure_upper_bound
-from harness.result import episode_id
+from harness.episode.result import episode_id
 from harness.types import Outcome
 
 

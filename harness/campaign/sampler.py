@@ -23,7 +23,7 @@ from harness.campaign.params import PARAMS
 from harness.campaign.spec import CampaignSpec
 from harness.config import ConfigError
 from harness.faults import FaultSpec
-from harness.scenario import EpisodeSpec
+from harness.episode.spec import EpisodeSpec
 from harness.seeding import Streams, episode_seed
 
 

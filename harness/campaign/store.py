@@ -3,7 +3,7 @@
 Layout of a run directory::
 
     RUN_DIR/manifest.json              campaign spec, its hash, version, root seed, episode ids
-    RUN_DIR/rows/<episode_id>.json     one finished episode's row (harness.result.COLUMNS)
+    RUN_DIR/rows/<episode_id>.json     one finished episode's row (harness.episode.result.COLUMNS)
     RUN_DIR/telemetry/<episode_id>.parquet   its 20 Hz telemetry (when it produced any)
     RUN_DIR/episodes.parquet, episodes.csv   all rows merged, in index order
 
@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 from harness.errors import HarnessError
-from harness.result import COLUMNS
+from harness.episode.result import COLUMNS
 
 MANIFEST = "manifest.json"
 

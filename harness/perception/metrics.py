@@ -122,7 +122,7 @@ class DetectionStats:
         return float(np.mean(self.ious)) if self.ious else math.nan
 
     def as_dict(self) -> dict:
-        """The result-row columns (harness.result) this accumulator fills."""
+        """The result-row columns (harness.episode.result) this accumulator fills."""
         return {
             "detection_accuracy": self.accuracy,
             "detection_accuracy_paper": self.paper_accuracy,

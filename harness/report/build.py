@@ -204,7 +204,7 @@ def _search_section(run_dir: Path, store: RunStore) -> dict | None:
 
     from harness.plugins import resolve_class
     from harness.report.frames import frame_strip
-    from harness.scenario import EpisodeSpec
+    from harness.episode.spec import EpisodeSpec
 
     path = run_dir / "search.json"
     if not path.is_file():
@@ -261,7 +261,7 @@ def write_report(run_dir: str | Path) -> Path:
         return base64.b64encode(data).decode("ascii")
 
     from harness.report.frames import frame_strip
-    from harness.scenario import EpisodeSpec
+    from harness.episode.spec import EpisodeSpec
 
     strips = []
     for row, tel in tracks[:MAX_FAILED_STRIPS]:

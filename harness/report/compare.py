@@ -32,7 +32,7 @@ from scipy import stats
 
 from harness.campaign.store import RunStore
 from harness.errors import HarnessError
-from harness.result import SPEC_COLUMNS
+from harness.episode.result import SPEC_COLUMNS
 from harness.report.metrics import HARNESS_ERROR, LANDED, require_verdict
 
 #: The spec columns that name the stack, not the conditions: they may differ between the runs.

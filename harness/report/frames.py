@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 import pandas as pd
 
-from harness.scenario import EpisodeSpec
+from harness.episode.spec import EpisodeSpec
 from harness.seeding import Streams, episode_seed
 from harness.types import VehicleState
 
@@ -42,7 +42,7 @@ def frame_strip(spec: EpisodeSpec, telemetry: pd.DataFrame, n_frames: int = 4, w
         return None
     os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
     from harness.camera.renderer import get_renderer
-    from harness.episode import episode_scene
+    from harness.episode.loop import episode_scene
 
     streams = Streams(episode_seed(spec.root_seed, spec.index))
     _, scene = episode_scene(spec, streams)

@@ -38,7 +38,7 @@ from harness.campaign.runner import manifest_for, open_run
 from harness.campaign.spec import CampaignSpec
 from harness.campaign.store import RunStore, atomic_write_bytes
 from harness.errors import HarnessError
-from harness.result import episode_id
+from harness.episode.result import episode_id
 from harness.search.shrink import DEFAULT_STEPS_PER_DIMENSION, Shrinker, distinct_failures, failure_kind, values_of
 from harness.search.space import SearchSpace
 from harness.seeding import Streams

@@ -28,7 +28,7 @@ from typing import Any
 from harness.campaign.sampler import build_episode
 from harness.campaign.spec import CampaignSpec
 from harness.errors import HarnessError
-from harness.scenario import EpisodeSpec
+from harness.episode.spec import EpisodeSpec
 
 STACK = "stack"
 

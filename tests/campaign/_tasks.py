@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from harness.campaign.executors import run_task
-from harness.result import empty_metrics, provenance_columns, spec_columns
+from harness.episode.result import empty_metrics, provenance_columns, spec_columns
 from harness.seeding import Streams, episode_seed
 
 

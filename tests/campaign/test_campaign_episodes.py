@@ -22,7 +22,7 @@ from harness.campaign.runner import run_campaign
 from harness.campaign.spec import campaign_from_dict, load_campaign
 from harness.campaign.store import RunStore, rows_equal
 from harness.cli import main
-from harness.result import COLUMNS, comparable
+from harness.episode.result import COLUMNS, comparable
 
 ROOT = Path(__file__).parents[2]
 CI = ROOT / "scenes" / "campaigns" / "ci.toml"

@@ -22,7 +22,7 @@ from harness.campaign.runner import run_campaign
 from harness.campaign.spec import campaign_from_dict
 from harness.campaign.store import RunStore, rows_equal
 from harness.errors import HarnessError
-from harness.result import COLUMNS, comparable
+from harness.episode.result import COLUMNS, comparable
 
 HERE = Path(__file__).parent
 

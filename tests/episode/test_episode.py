@@ -7,9 +7,9 @@ import sys
 import numpy as np
 import pytest
 
-from harness.episode import run_episode
-from harness.result import COLUMNS, comparable
-from harness.scenario import EpisodeSpec, StartSpec
+from harness.episode.loop import run_episode
+from harness.episode.result import COLUMNS, comparable
+from harness.episode.spec import EpisodeSpec, StartSpec
 
 
 def test_same_seed_same_row_and_telemetry():

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from harness.camera.scene import build_scene, load_site
-from harness.episode import run_episode
-from harness.scenario import EpisodeSpec, StartSpec
+from harness.episode.loop import run_episode
+from harness.episode.spec import EpisodeSpec, StartSpec
 
 pytestmark = pytest.mark.slow
 

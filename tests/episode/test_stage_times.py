@@ -14,11 +14,11 @@ import pytest
 from harness import frames
 from harness.camera.renderer import default_camera
 from harness.camera.truth import compute_truth
-from harness.episode import STAGES, TELEMETRY_COLUMNS, _Telemetry, run_episode
-from harness.episode_cli import _Timed
+from harness.episode.loop import STAGES, TELEMETRY_COLUMNS, _Telemetry, run_episode
+from harness.episode.cli import _Timed
 from harness.perception.baselines import as_seen, clipped_box
 from harness.perception.timing import Run, StepResult
-from harness.scenario import EpisodeSpec, StartSpec
+from harness.episode.spec import EpisodeSpec, StartSpec
 from harness.types import Detection, Estimate, FrameTruth, ImageStates, NavState, Setpoint, VehicleState
 
 

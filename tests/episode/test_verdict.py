@@ -11,9 +11,9 @@ import pytest
 from harness.campaign.spec import campaign_from_dict
 from harness.cli import main
 from harness.config import ConfigError
-from harness.episode import run_episode
+from harness.episode.loop import run_episode
 from harness.report.metrics import summarize
-from harness.scenario import EpisodeSpec, StartSpec
+from harness.episode.spec import EpisodeSpec, StartSpec
 from harness.types import Outcome
 from harness.verdict import SuccessCriteria, judge
 

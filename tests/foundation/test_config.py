@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 import pytest
 
 from harness.config import ConfigError, config_hash, from_dict, load_toml, spec_field
-from harness.scenario import EpisodeSpec
+from harness.episode.spec import EpisodeSpec
 
 
 @dataclass

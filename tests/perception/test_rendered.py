@@ -13,7 +13,7 @@ from harness.perception.dataset import DatasetSpec, load_dataset, render_dataset
 from harness.perception.metrics import iou_xyxy
 from harness.perception.model import ModelConfig
 from harness.perception.train import TrainConfig, new_model, train
-from harness.episode import site_priors
+from harness.episode.loop import site_priors
 from harness.plugins import EpisodeContext
 from harness.seeding import Streams
 from perception_helpers import detect

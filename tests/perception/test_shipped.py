@@ -13,7 +13,7 @@ from harness.perception.dataset import sample_pose, site_frames
 from harness.perception.evaluation import evaluate_frames
 from harness.perception.frcnn import MODELS_DIR, FrcnnDetector
 from harness.perception.metrics import iou_xyxy
-from harness.episode import site_priors
+from harness.episode.loop import site_priors
 from harness.plugins import EpisodeContext, build
 from harness.seeding import Streams
 

@@ -15,7 +15,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from harness.campaign.executors import run_task
-from harness.result import empty_metrics, provenance_columns, spec_columns
+from harness.episode.result import empty_metrics, provenance_columns, spec_columns
 from harness.seeding import Streams, episode_seed
 
 PAD_HALF_M = 0.5

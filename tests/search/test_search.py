@@ -15,7 +15,7 @@ from harness.campaign.spec import campaign_from_dict
 from harness.campaign.store import RunStore, rows_equal
 from harness.cli import main
 from harness.errors import HarnessError
-from harness.result import comparable
+from harness.episode.result import comparable
 from harness.search.search import run_search
 
 

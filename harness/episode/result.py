@@ -13,7 +13,7 @@ import platform
 
 from harness import __version__
 from harness.config import config_hash
-from harness.scenario import EpisodeSpec
+from harness.episode.spec import EpisodeSpec
 from harness.types import Outcome
 
 # Columns in order: spec parameters, then outcome and metrics, then provenance.

@@ -38,9 +38,9 @@ import pandas as pd
 
 from harness import plugins
 from harness.guidance.states import fold_quarter, states_from_corners
-from harness.result import provenance_columns, spec_columns
+from harness.episode.result import provenance_columns, spec_columns
 from harness.camera.sensor import Sensor
-from harness.scenario import EpisodeSpec, camera_spec
+from harness.episode.spec import EpisodeSpec, camera_spec
 from harness.seeding import Streams, episode_seed
 from harness.faults import CAMERA_FAULTS
 from harness.types import (Detection, Estimate, Frame, FrameTruth, ImageStates, NavState, Outcome, RenderedFrame,
@@ -53,7 +53,7 @@ SETTLE_S = 1.0  # simulated after the land detector fires, to see the vehicle at
 
 @dataclass
 class EpisodeOutput:
-    """row: the result row (harness.result.COLUMNS). telemetry: one row per
+    """row: the result row (harness.episode.result.COLUMNS). telemetry: one row per
     control step, truth and estimates side by side. frames: RGB images with
     their detections when recording was asked for, else empty. stages: the
     host's wall time per stage of the loop (StageTimes): machine-dependent,

@@ -10,7 +10,7 @@ import click
 
 from harness.config import ConfigError, from_dict, read_toml
 from harness.errors import HarnessError
-from harness.scenario import EpisodeSpec
+from harness.episode.spec import EpisodeSpec
 
 
 def load_episode_spec(site_or_spec: str) -> EpisodeSpec:
@@ -66,7 +66,7 @@ def _jsonable(v):
 def write_outputs(out, out_dir: Path, video: bool) -> list[Path]:
     """Telemetry (Parquet + CSV), the result row (JSON), and optionally a video
     of the frames with detections, truth and estimates, and a trajectory plot."""
-    from harness.media import trajectory_plot, write_video
+    from harness.episode.media import trajectory_plot, write_video
 
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
@@ -92,8 +92,8 @@ def write_outputs(out, out_dir: Path, video: bool) -> list[Path]:
 @click.option("--json", "as_json", is_flag=True, help="print the result row as one JSON object")
 def run_cmd(site_or_spec, detector, controller, seed, out_dir, video, from_dir, episode_id, as_json):
     """Fly one landing episode (SITE_OR_SPEC: a site name or an episode TOML), or replay a stored one."""
-    from harness.episode import run_episode
-    from harness.result import comparable
+    from harness.episode.loop import run_episode
+    from harness.episode.result import comparable
 
     stored = None
     if from_dir:
@@ -198,7 +198,7 @@ def episode_bench(site: str = "L3", seed: int = 0, repeat: int = 1) -> dict:
     """The --json object of ``harness bench episode`` (see its help)."""
     import torch
 
-    from harness.episode import STAGES, run_episode
+    from harness.episode.loop import STAGES, run_episode
 
     torch.set_num_threads(1)
     res = {}

@@ -55,14 +55,14 @@ def trajectory_plot(telemetry, row: dict, path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from harness.scenario import EpisodeSpec
+    from harness.episode.spec import EpisodeSpec
 
     path = Path(path)
     fig, (ax, az) = plt.subplots(1, 2, figsize=(10, 4.2))
     ax.plot(telemetry["pos_e_m"], telemetry["pos_n_m"], lw=1.2, label="track")
     ax.plot(telemetry["pos_e_m"].iloc[-1], telemetry["pos_n_m"].iloc[-1], "rx", ms=9, label="end")
     try:
-        from harness.episode import episode_scene
+        from harness.episode.loop import episode_scene
 
         _, scene = episode_scene(EpisodeSpec.from_json(row["spec_json"]))
         c = np.asarray(scene.pad_corners_ned_m)
