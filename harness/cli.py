@@ -35,7 +35,7 @@ BENCH_COMMANDS: dict[str, str] = {
     "dynamics": "harness.dynamics.bench:bench_dynamics_cmd",
     "render": "harness.camera.bench:bench_render_cmd",
     "detector": "harness.perception.bench:bench_detector_cmd",
-    "episode": "harness.episode.cli:bench_episode_cmd",
+    "episode": "harness.episode.bench:bench_episode_cmd",
     "campaign": "harness.campaign.bench:bench_campaign_cmd",
     "all": "harness.bench_all:bench_all_cmd",
 }

@@ -3,7 +3,8 @@
 Layout of a run directory::
 
     RUN_DIR/manifest.json              campaign spec, its hash, version, root seed, episode ids
-    RUN_DIR/rows/<episode_id>.json     one finished episode's row (harness.episode.result.COLUMNS)
+    RUN_DIR/rows/<episode_id>.json     one finished episode's row (harness.episode.result.COLUMNS),
+                                       its spec_json the EpisodeSpec it was flown from (``stored_episode``)
     RUN_DIR/telemetry/<episode_id>.parquet   its 20 Hz telemetry (when it produced any)
     RUN_DIR/episodes.parquet, episodes.csv   all rows merged, in index order
 
@@ -25,8 +26,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from harness.errors import HarnessError
 from harness.episode.result import COLUMNS
+from harness.episode.spec import EpisodeSpec
+from harness.errors import HarnessError
 
 MANIFEST = "manifest.json"
 
@@ -104,6 +106,27 @@ class RunStore:
                 raise HarnessError(f"{p}: corrupt row: {e}") from None
         out.sort(key=lambda r: (r["root_seed"], r["index"]))
         return out
+
+    def row(self, episode_id: str) -> dict:
+        """The stored row of one episode; a clear error where the run or the episode is not there."""
+        self.manifest()  # a clear error where run_dir is no campaign run
+        p = self.row_path(str(episode_id))
+        if not p.is_file():
+            some = ", ".join(sorted(self.done_ids())[:5]) or "none stored"
+            raise HarnessError(f"{self.dir}: no episode {str(episode_id)!r} (stored: {some})")
+        try:
+            return json.loads(p.read_text())
+        except json.JSONDecodeError as e:
+            raise HarnessError(f"{p}: corrupt row: {e}") from None
+
+    def row_spec(self, row: dict) -> EpisodeSpec:
+        """The EpisodeSpec a stored row was flown from (its ``spec_json``), to replay or re-render it."""
+        return EpisodeSpec.from_json(row["spec_json"], source=f"{self.dir}:{row.get('episode_id')}")
+
+    def stored_episode(self, episode_id: str) -> tuple[EpisodeSpec, dict]:
+        """(spec, row) of one stored episode: what ``harness run --from RUN_DIR --episode ID`` replays."""
+        row = self.row(episode_id)
+        return self.row_spec(row), row
 
     def telemetry(self, episode_id: str) -> pd.DataFrame | None:
         p = self.telemetry_path(episode_id)

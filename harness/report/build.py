@@ -204,7 +204,6 @@ def _search_section(run_dir: Path, store: RunStore) -> dict | None:
 
     from harness.plugins import resolve_class
     from harness.report.frames import frame_strip
-    from harness.episode.spec import EpisodeSpec
 
     path = run_dir / "search.json"
     if not path.is_file():
@@ -212,13 +211,13 @@ def _search_section(run_dir: Path, store: RunStore) -> dict | None:
     s = json.loads(path.read_text())
     shrunk = []
     for f in s["shrunk"]:
-        row = json.loads(store.row_path(f["shrunk_id"]).read_text())
+        spec, row = store.stored_episode(f["shrunk_id"])
         jpg, no_frames = None, ""
         if not getattr(resolve_class("detector", row["detector"]), "needs_image", True):
             no_frames = f"the {row['detector']} detector is image-free, so this episode rendered no camera frames"
         else:
             tel = store.telemetry(f["shrunk_id"])
-            data = frame_strip(EpisodeSpec.from_json(row["spec_json"]), tel) if tel is not None else None
+            data = frame_strip(spec, tel) if tel is not None else None
             if data is None:
                 no_frames = "no telemetry with the vehicle's pose to render them from"
             else:
@@ -261,11 +260,10 @@ def write_report(run_dir: str | Path) -> Path:
         return base64.b64encode(data).decode("ascii")
 
     from harness.report.frames import frame_strip
-    from harness.episode.spec import EpisodeSpec
 
     strips = []
     for row, tel in tracks[:MAX_FAILED_STRIPS]:
-        jpg = frame_strip(EpisodeSpec.from_json(row["spec_json"]), tel)
+        jpg = frame_strip(store.row_spec(row), tel)
         if jpg is not None:
             strips.append({"id": row["episode_id"], "outcome": row["outcome"], "reason": row["reason"], "jpg": b64(jpg),
                            "cmd": replay_command(run_dir, row["episode_id"])})

@@ -11,16 +11,19 @@ from harness.campaign.spec import campaign_from_dict
 from harness.campaign.store import RunStore
 
 
-@pytest.fixture(scope="module")
-def run_dir(tmp_path_factory):
-    spec = campaign_from_dict({"campaign": {
+def replay_spec():
+    return campaign_from_dict({"campaign": {
         "name": "replay", "root_seed": 9, "episodes": 1, "sites": ["L3"], "detectors": ["oracle"],
         "controllers": ["improved"], "timeout_s": 60.0,
         # one start above the pad (lands), one far off it (never sees it: TARGET_LOST)
         "params": {"start_north_m": {"grid": [0.5, 18.0]}, "start_alt_m": 6.0, "wind_speed_mps": 2.0},
     }}, source="replay.toml")
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
     d = tmp_path_factory.mktemp("runs") / "replay"
-    run_campaign(spec, d, executor="serial", progress=False)
+    run_campaign(replay_spec(), d, executor="serial", progress=False)
     return d
 
 
@@ -58,3 +61,22 @@ def test_replay_of_unknown_episode_is_one_line(run_dir):
     out = _replay(run_dir, "nope")
     assert out.returncode == 2
     assert out.stderr.startswith("error:") and len(out.stderr.strip().splitlines()) == 1
+
+
+def test_the_store_reads_back_the_spec_each_row_was_flown_from(run_dir, tmp_path):
+    """RunStore.stored_episode: the EpisodeSpec of a stored row is the sampler's
+    for that episode (so a replay flies the same episode); a missing one names
+    what is stored."""
+    from harness.campaign.sampler import sample_episodes
+    from harness.errors import HarnessError
+
+    store = RunStore(run_dir)
+    sampled = {f"{e.root_seed}-{e.index:05d}": e for e in sample_episodes(replay_spec())}
+    for eid in sorted(store.done_ids()):
+        spec, row = store.stored_episode(eid)
+        assert spec == sampled[eid] and row["episode_id"] == eid
+    with pytest.raises(HarnessError, match=r"no episode 'nope' \(stored: 9-00000, 9-00001\)"):
+        store.stored_episode("nope")
+    with pytest.raises(HarnessError, match="not a campaign run"):
+        RunStore(tmp_path).stored_episode("9-00000")
+

@@ -15,7 +15,7 @@ from harness import frames
 from harness.camera.renderer import default_camera
 from harness.camera.truth import compute_truth
 from harness.episode.loop import STAGES, TELEMETRY_COLUMNS, _Telemetry, run_episode
-from harness.episode.cli import _Timed
+from harness.episode.bench import _Timed
 from harness.perception.baselines import as_seen, clipped_box
 from harness.perception.timing import Run, StepResult
 from harness.episode.spec import EpisodeSpec, StartSpec
