@@ -369,35 +369,50 @@ class _Perception:
         return res
 
 
-def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOutput:
-    """Fly one episode and judge it.
+@dataclass
+class _Built:
+    """One episode, built and not yet flown: the site and its scene, the stack
+    under test, the camera (renderer, sensor spec, model), the flight, the
+    perception pipeline, the telemetry recorder and the stack's context."""
 
-    The stack is given what a vehicle would have: frames (after the
-    detector's latency), the navigation estimate, the site's priors. An
-    exception inside the stack under test ends the episode as STACK_ERROR (a
-    failure, with its traceback in the row); an exception of the harness
-    itself propagates (the campaign stores it as HARNESS_ERROR).
-    """
+    spec: EpisodeSpec
+    site: object
+    scene: object
+    illumination: float
+    detector: object
+    estimator: object
+    controller: object
+    cam_spec: object
+    flight: object
+    perception: _Perception
+    telemetry: _Telemetry
+    ctx: plugins.EpisodeContext
+
+
+def build_episode(spec: EpisodeSpec, record_frames: bool = False) -> _Built:
+    """Everything one episode needs, from its spec alone (its streams from
+    (root_seed, index)): build the stack and run its preflight (a missing
+    checkpoint is bad input, not a landing failure), the renderer only where
+    the detector needs images or frames are recorded, and the flight at its
+    start pose. The caller owns ``flight`` and must close it."""
     from harness.camera.renderer import default_camera, get_renderer
-    from harness.dynamics.flight import Flight, FlightEnd, flight_end
+    from harness.dynamics.flight import Flight
     from harness.dynamics.navigation import Navigation
 
-    wall0 = time.perf_counter()
     streams = Streams(episode_seed(spec.root_seed, spec.index))
     site, scene = episode_scene(spec, streams)
     illumination = spec.illumination if spec.illumination is not None else site.illumination
-    detector = plugins.build("detector", spec.detector, spec.detector_options, path="detector")
-    estimator = plugins.build("estimator", spec.estimator, spec.estimator_options, path="estimator")
-    controller = plugins.build("controller", spec.controller, spec.controller_options, path="controller")
-    for obj in (detector, estimator, controller):
-        plugins.preflight(obj, site.name or spec.site)  # a missing checkpoint is bad input, not a landing failure
+    stack = [plugins.build(role, getattr(spec, role), getattr(spec, f"{role}_options"), path=role)
+             for role in ("detector", "estimator", "controller")]
+    for obj in stack:
+        plugins.preflight(obj, site.name or spec.site)
+    detector = stack[0]
     renderer = get_renderer(backend=spec.gl) if (detector.needs_image or record_frames) else None
     cam_spec = camera_spec(spec, site)
     camera = renderer.camera_for(cam_spec) if renderer is not None else default_camera()
     if renderer is None and cam_spec.distorted:  # the image-free path's truth follows the same lens
         camera = dataclasses.replace(camera, dist_k=(cam_spec.distortion_k1, cam_spec.distortion_k2))
     dt = 1.0 / spec.control_hz
-
     st = spec.start
     flight = Flight(
         aircraft=spec.aircraft, physics_hz=spec.physics_hz, control_hz=spec.control_hz,
@@ -407,87 +422,168 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
         navigation=Navigation(spec.nav, streams.rng("sensor"), faults=spec.faults),
         surfaces=pad_surfaces(scene),
     )
-    perception = _Perception(spec, detector, scene, camera, renderer, streams, dt,
-                             Sensor(cam_spec, streams.rng("camera")))
-    telemetry_log = _Telemetry(math.ceil((spec.timeout_s + SETTLE_S) * spec.control_hz) + 2)
-    frames = []
-    stages = StageTimes()
-    clock = time.perf_counter
-    estimate_s = control_s = telemetry_s = physics_s = 0.0
-    outcome, reason, stack_tb = None, "", None
     try:
+        perception = _Perception(spec, detector, scene, camera, renderer, streams, dt,
+                                 Sensor(cam_spec, streams.rng("camera")))
+        telemetry = _Telemetry(math.ceil((spec.timeout_s + SETTLE_S) * spec.control_hz) + 2)
         ctx = plugins.EpisodeContext(
             camera=camera, control_dt_s=dt, streams=plugins.RoleStreams(streams), priors=site_priors(site, scene),
             site_name=site.name or spec.site, cg_height_m=flight.cg_height_on_ground_m,
         )
-        settle_until = None
-        last_seen_t = 0.0
-        state = flight.state
-        try:
-            _stack_call("detector", detector.reset, ctx)
-            _stack_call("estimator", estimator.reset, ctx)
-            _stack_call("controller", controller.reset, ctx)
-            loop0 = clock()
-            stages.setup_s = loop0 - wall0
-            while True:
-                t = state.t_s
-                nav = flight.nav_state
-                shown = perception.capture(state, nav) if record_frames else None
-                res = perception.step(t, nav, lambda: shown or perception.capture(state, nav))
-                det = res.detection
-                if det is not None:  # the estimator learns when its frame was taken
-                    if type(det) is Detection:  # what dataclasses.replace gives, without its introspection
-                        det = Detection(det.corners_px, det.bbox_xyxy, det.score, res.capture_t_s)
-                    else:
-                        det = dataclasses.replace(det, capture_t_s=res.capture_t_s)
-                c0 = clock()
-                est = _check_estimate(_stack_call("estimator", estimator.update, t, det, nav))
-                c1 = clock()
-                sp = _check_setpoint(_stack_call("controller", controller.step, t, est, nav))
-                c2 = clock()
-                if est.accepted:
-                    last_seen_t = t
-                truth = perception.truth_now(state)
-                c3 = clock()
-                telemetry_log.append(state, nav, truth, det, est, sp, res, flight.ground_below_m)
-                c4 = clock()
-                estimate_s += c1 - c0
-                control_s += c2 - c1
-                telemetry_s += c4 - c3
-                if shown is not None and shown.rendered.image is not None:
-                    frames.append((shown.rendered.image, det, truth, est))
-
-                end = flight_end(flight, spec.timeout_s)
-                if end is not None and end[0] in (FlightEnd.LANDED, FlightEnd.CRASHED):
-                    if settle_until is None:  # simulate on a little, to see the vehicle at rest
-                        settle_until = t + SETTLE_S
-                    elif t >= settle_until:
-                        outcome, reason = (None if end[0] is FlightEnd.LANDED else Outcome.CRASHED), end[1]
-                        break
-                elif end is not None:
-                    outcome, reason = Outcome(end[0].value), end[1]
-                    break
-                elif t - last_seen_t > LOST_TIMEOUT_S and not sp.land:  # a committed landing needs no target
-                    outcome, reason = Outcome.TARGET_LOST, f"no accepted detection for {LOST_TIMEOUT_S:.0f} s"
-                    break
-                c0 = clock()
-                state = flight.step(sp)
-                physics_s += clock() - c0
-        except StackFault as fault:
-            outcome, reason, stack_tb = Outcome.STACK_ERROR, str(fault), fault.traceback or None
-        final = flight.state
-        touchdown = flight.status.touchdown
-    finally:
+    except BaseException:
         flight.close()
+        raise
+    return _Built(spec, site, scene, illumination, *stack, cam_spec, flight, perception, telemetry, ctx)
 
-    finish0 = clock()
-    steps = telemetry_log.n
+
+@dataclass
+class _Flown:
+    """What the loop left: the end (outcome None: landed, on or off the pad
+    decided by the score), its reason, the stack's traceback on a
+    STACK_ERROR, the final truth state, the first skid contact, the recorded
+    frames, when the loop began (perf_counter, s; None if the stack's reset
+    raised) and the host wall time of the loop's own stages, s."""
+
+    outcome: Outcome | None
+    reason: str
+    stack_tb: str | None
+    final: VehicleState
+    touchdown: object
+    frames: list
+    loop0: float | None
+    stage_s: dict
+
+
+class _EndRules:
+    """The episode's end rules, checked after every control step: the
+    flight's own (landed and crashed after SETTLE_S more, to see the vehicle
+    at rest; flew away; timed out) and TARGET_LOST."""
+
+    def __init__(self, timeout_s: float):
+        from harness.dynamics.flight import FlightEnd, flight_end
+
+        self.timeout_s, self.settle_until, self.last_seen_t = timeout_s, None, 0.0
+        self._flight_end, self._at_rest = flight_end, (FlightEnd.LANDED, FlightEnd.CRASHED)
+        self._landed = FlightEnd.LANDED
+
+    def check(self, flight, t: float, est: Estimate, sp: Setpoint) -> tuple[Outcome | None, str] | None:
+        """(outcome, reason) once the episode ends, outcome None for a landing; None while it goes on."""
+        if est.accepted:
+            self.last_seen_t = t
+        end = self._flight_end(flight, self.timeout_s)
+        if end is not None and end[0] in self._at_rest:
+            if self.settle_until is None:  # simulate on a little, to see the vehicle at rest
+                self.settle_until = t + SETTLE_S
+            elif t >= self.settle_until:
+                return (None if end[0] is self._landed else Outcome.CRASHED), end[1]
+        elif end is not None:
+            return Outcome(end[0].value), end[1]
+        elif t - self.last_seen_t > LOST_TIMEOUT_S and not sp.land:  # a committed landing needs no target
+            return Outcome.TARGET_LOST, f"no accepted detection for {LOST_TIMEOUT_S:.0f} s"
+        return None
+
+
+def _stamped(det: Detection | None, capture_t_s: float | None) -> Detection | None:
+    """The detection as the estimator gets it: stamped with its frame's capture time."""
+    if det is None:
+        return None
+    if type(det) is Detection:  # what dataclasses.replace gives, without its introspection
+        return Detection(det.corners_px, det.bbox_xyxy, det.score, capture_t_s)
+    return dataclasses.replace(det, capture_t_s=capture_t_s)
+
+
+def step_episode(ep: _Built, state: VehicleState, record_frames: bool, stage_s: dict,
+                 frames: list) -> tuple[Estimate, Setpoint]:
+    """One control step at ``state``: camera and detector (through the
+    perception pipeline), estimator, controller, the step's telemetry, and its
+    frame when recording; adds the host wall time of the estimate, control
+    and telemetry stages to ``stage_s``. Returns the estimate and the setpoint."""
+    clock = time.perf_counter
+    flight, perception = ep.flight, ep.perception
+    t = state.t_s
+    nav = flight.nav_state
+    shown = perception.capture(state, nav) if record_frames else None
+    res = perception.step(t, nav, lambda: shown or perception.capture(state, nav))
+    det = _stamped(res.detection, res.capture_t_s)
+    c0 = clock()
+    est = _check_estimate(_stack_call("estimator", ep.estimator.update, t, det, nav))
+    c1 = clock()
+    sp = _check_setpoint(_stack_call("controller", ep.controller.step, t, est, nav))
+    c2 = clock()
+    truth = perception.truth_now(state)
+    c3 = clock()
+    ep.telemetry.append(state, nav, truth, det, est, sp, res, flight.ground_below_m)
+    c4 = clock()
+    stage_s["estimate"] += c1 - c0
+    stage_s["control"] += c2 - c1
+    stage_s["telemetry"] += c4 - c3
+    if shown is not None and shown.rendered.image is not None:
+        frames.append((shown.rendered.image, det, truth, est))
+    return est, sp
+
+
+def fly_episode(ep: _Built, record_frames: bool, stages: StageTimes, wall0: float) -> _Flown:
+    """Reset the stack and step the loop until an end rule fires; an
+    exception of the stack under test ends it as STACK_ERROR. ``wall0``: when
+    the episode began (perf_counter, s), for the set-up time."""
+    clock = time.perf_counter
+    flight = ep.flight
+    stage_s = {"estimate": 0.0, "control": 0.0, "telemetry": 0.0, "physics": 0.0}
+    frames: list = []
+    outcome, reason, stack_tb, loop0 = None, "", None, None
+    try:
+        for role in ("detector", "estimator", "controller"):
+            _stack_call(role, getattr(ep, role).reset, ep.ctx)
+        loop0 = clock()
+        stages.setup_s = loop0 - wall0
+        ends = _EndRules(ep.spec.timeout_s)
+        state = flight.state
+        while True:
+            est, sp = step_episode(ep, state, record_frames, stage_s, frames)
+            end = ends.check(flight, state.t_s, est, sp)
+            if end is not None:
+                outcome, reason = end
+                break
+            c0 = clock()
+            state = flight.step(sp)
+            stage_s["physics"] += clock() - c0
+    except StackFault as fault:
+        outcome, reason, stack_tb = Outcome.STACK_ERROR, str(fault), fault.traceback or None
+    return _Flown(outcome, reason, stack_tb, flight.state, flight.status.touchdown, frames, loop0, stage_s)
+
+
+def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOutput:
+    """Fly one episode and judge it: build, fly (step after step), score.
+
+    The stack is given what a vehicle would have: frames (after the
+    detector's latency), the navigation estimate, the site's priors. An
+    exception inside the stack under test ends the episode as STACK_ERROR (a
+    failure, with its traceback in the row); an exception of the harness
+    itself propagates (the campaign stores it as HARNESS_ERROR).
+    """
+    wall0 = time.perf_counter()
+    ep = build_episode(spec, record_frames)
+    stages = StageTimes()
+    try:
+        flown = fly_episode(ep, record_frames, stages, wall0)
+    finally:
+        ep.flight.close()
+    return score_episode(ep, flown, stages, wall0)
+
+
+def score_episode(ep: _Built, flown: _Flown, stages: StageTimes, wall0: float) -> EpisodeOutput:
+    """The row of a flown episode (its spec, outcome and verdict, landing,
+    detection and estimate metrics, provenance), its telemetry and frames,
+    and the stage times of its loop."""
+    finish0 = time.perf_counter()
+    steps = ep.telemetry.n
     if steps:
-        stages.loop_s = finish0 - loop0
-    telemetry = telemetry_log.frame()
+        stages.loop_s = finish0 - flown.loop0
+    telemetry = ep.telemetry.frame()
+    spec, perception = ep.spec, ep.perception
     stats, pipe = perception.stats, perception.pipeline
-    row = spec_columns(spec, illumination, cam_spec)
-    row.update(_score(spec, scene, outcome, reason, final, touchdown))
+    row = spec_columns(spec, ep.illumination, ep.cam_spec)
+    row.update(_score(spec, ep.scene, flown.outcome, flown.reason, flown.final, flown.touchdown))
     row.update(
         detection_accuracy=stats.accuracy, detection_accuracy_paper=stats.paper_accuracy,
         false_detections=int(stats.false_detections), frames=int(stats.frames),
@@ -495,18 +591,18 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
         detections_lost=int(pipe.n_lost), **_estimate_quality(telemetry),
         mean_frame_ms=stats.mean_ms,
         cpu_percent=100.0 * perception.cpu_s / perception.det_wall_s if perception.det_wall_s > 0 else None,
-        sim_time_s=float(final.t_s), wall_time_s=time.perf_counter() - wall0,
+        sim_time_s=float(flown.final.t_s), wall_time_s=time.perf_counter() - wall0,
     )
-    row.update(provenance_columns(spec, stack_tb))
+    row.update(provenance_columns(spec, flown.stack_tb))
     known = {"render": perception.render_s, "truth": perception.truth_s, "detect": perception.detect_s,
-             "estimate": estimate_s, "control": control_s, "telemetry": telemetry_s, "physics": physics_s}
+             **flown.stage_s}
     known["other"] = max(0.0, stages.loop_s - sum(known.values()))
     stages.stage_s.update(known)
     stages.steps = steps
     # at most 11 clock reads a step: the loop's 7, two around the capture (or truth_now) and two around detect()
     stages.clock_reads = 11 * steps
-    stages.finish_s = clock() - finish0
-    return EpisodeOutput(row, telemetry, frames, stages)
+    stages.finish_s = time.perf_counter() - finish0
+    return EpisodeOutput(row, telemetry, flown.frames, stages)
 
 
 def _estimate_quality(tel: pd.DataFrame) -> dict:
