@@ -1,9 +1,10 @@
 """``harness scenes list`` and ``harness scenes render SITE --out DIR``.
 
 ``render`` writes sample frames of a site (straight above, offset, tilted and
-yawed, low) as PNGs with the ground truth drawn over them: the projected pad
-outline (corner 0, front-left, marked), the clipped box, and the in-frame and
-visible fractions; plus a ``truth.json`` with the numbers.
+yawed, low) as PNGs with the ground truth drawn over them by the episode's one
+overlay drawer (harness.episode.media.overlay): the projected pad outline
+(corner 0, front-left, marked), the clipped box, and the in-frame and visible
+fractions; plus a ``truth.json`` with the numbers.
 """
 
 from __future__ import annotations
@@ -43,23 +44,6 @@ def list_cmd():
                    f"illumination {s.illumination:g}  {', '.join(extra) or '-'}  {s.description}")
 
 
-def draw_truth(image: np.ndarray, truth, label: str = "") -> np.ndarray:
-    """A copy of ``image`` (RGB) with the truth drawn over it."""
-    out = image.copy()
-    c = truth.corners_px
-    if np.isfinite(c).all():
-        pts = np.round(c * 4).astype(np.int32)  # 2 bits of sub-pixel precision
-        cv2.polylines(out, [pts.reshape(-1, 1, 2)], True, (0, 255, 0), 1, cv2.LINE_AA, shift=2)
-        cv2.circle(out, tuple(int(v) for v in np.round(c[0])), 4, (255, 0, 0), -1, cv2.LINE_AA)
-    if truth.bbox_clipped_xyxy is not None:
-        x0, y0, x1, y1 = (int(round(v)) for v in truth.bbox_clipped_xyxy)
-        cv2.rectangle(out, (x0, y0), (x1, y1), (255, 255, 0), 1)
-    text = f"{label} in frame {truth.in_frame_fraction:.2f} visible {truth.visible_fraction:.2f}"
-    cv2.putText(out, text, (6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 3, cv2.LINE_AA)
-    cv2.putText(out, text, (6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
-    return out
-
-
 def sample_states(alt_m: float):
     """(label, VehicleState) sample poses around the site origin."""
     from harness.types import VehicleState
@@ -89,6 +73,7 @@ def render_cmd(site, out_dir, alt_m, illumination, occlusion, seed, backend, hfo
     """Render sample frames of SITE with the ground truth drawn over them."""
     from harness.camera.renderer import get_renderer
     from harness.camera.scene import build_scene, load_site
+    from harness.episode.media import overlay
     from harness.seeding import Streams
 
     if not 0.5 <= alt_m <= 100.0:
@@ -102,7 +87,7 @@ def render_cmd(site, out_dir, alt_m, illumination, occlusion, seed, backend, hfo
     rows = {}
     for label, st in sample_states(alt_m):
         f = r.render(scene, st)
-        img = draw_truth(f.image, f.truth, label)
+        img = overlay(f.image, f.truth, label=label, truth_details=True)
         path = out / f"{spec.name}_{label}.png"
         cv2.imwrite(str(path), img[..., ::-1])
         t = f.truth

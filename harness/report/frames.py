@@ -3,9 +3,10 @@
 An episode's scene is rebuilt exactly as the episode built it (same site,
 illumination, occlusion, pad scale and the episode's own "texture" stream) and
 rendered from the vehicle pose recorded in the telemetry at a few instants up
-to the failure. Drawn over each frame (pixels, image frame): the true pad
-outline (green, from the re-rendered truth), the detector's box (red) and the
-estimator's box (yellow) as the telemetry recorded them (centre, W x H, theta).
+to the failure. Drawn over each frame by the episode's one overlay drawer
+(harness.episode.media.overlay): the true pad outline (from the re-rendered
+truth), the detector's box and the estimator's box as the telemetry recorded
+them (their image states: centre, W x H, theta).
 No episode is re-flown: a strip costs a scene build and a few renders.
 """
 
@@ -18,21 +19,19 @@ import cv2
 import numpy as np
 import pandas as pd
 
+from harness.episode.media import overlay
 from harness.episode.spec import EpisodeSpec
 from harness.seeding import Streams, episode_seed
-from harness.types import VehicleState
+from harness.types import ImageStates, VehicleState
 
 POSE_COLUMNS = ("t_s", "pos_n_m", "pos_e_m", "alt_m", "vel_n_mps", "vel_e_mps", "vel_d_mps",
                 "roll_rad", "pitch_rad", "yaw_rad")
 
 
-def _box(img, prefix: str, r: pd.Series, color) -> None:
-    vals = [r.get(f"{prefix}{k}", math.nan) for k in ("xc_px", "yc_px", "w_px", "h_px", "theta_rad")]
-    if not all(np.isfinite(vals)):
-        return
-    xc, yc, w, h, th = vals
-    pts = cv2.boxPoints(((xc, yc), (w, h), math.degrees(th)))
-    cv2.polylines(img, [np.round(pts).astype(np.int32)], True, color, 2, cv2.LINE_AA)
+def _logged_states(r: pd.Series, prefix: str) -> ImageStates | None:
+    """The image states telemetry logged under ``prefix`` (det_, est_), or None where it logged none."""
+    vals = [r.get(f"{prefix}{k}", math.nan) for k in ("xc_px", "yc_px", "theta_rad", "w_px", "h_px")]
+    return ImageStates(*(float(v) for v in vals)) if all(np.isfinite(vals)) else None
 
 
 def frame_strip(spec: EpisodeSpec, telemetry: pd.DataFrame, n_frames: int = 4, width_px: int = 320) -> bytes | None:
@@ -59,17 +58,8 @@ def frame_strip(spec: EpisodeSpec, telemetry: pd.DataFrame, n_frames: int = 4, w
             rates_frd_rps=np.zeros(3),
         )
         frame = renderer.render(scene, state)
-        img = cv2.cvtColor(frame.image, cv2.COLOR_RGB2BGR)
-        c = frame.truth.corners_px
-        if np.all(np.isfinite(c)):
-            cv2.polylines(img, [np.round(c).astype(np.int32)], True, (0, 200, 0), 2, cv2.LINE_AA)
-        _box(img, "det_", r, (0, 0, 255))
-        _box(img, "est_", r, (0, 220, 255))
-        h, w = img.shape[:2]
-        img = cv2.resize(img, (width_px, round(h * width_px / w)), interpolation=cv2.INTER_AREA)
-        label = f"t={state.t_s:.1f}s alt={state.alt_m:.1f}m"
-        cv2.putText(img, label, (6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 3, cv2.LINE_AA)
-        cv2.putText(img, label, (6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
+        img = overlay(frame.image, frame.truth, _logged_states(r, "det_"), _logged_states(r, "est_"),
+                      label=f"t={state.t_s:.1f}s alt={state.alt_m:.1f}m", width_px=width_px)
         tiles.append(img)
-    ok, buf = cv2.imencode(".jpg", np.hstack(tiles), [cv2.IMWRITE_JPEG_QUALITY, 85])
+    ok, buf = cv2.imencode(".jpg", cv2.cvtColor(np.hstack(tiles), cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, 85])
     return buf.tobytes() if ok else None
