@@ -50,11 +50,11 @@ def bench_detector(checkpoint: str | None = None, site: str = "L3", frames: int 
     """The figures of ``harness bench detector`` as a dict (ms, per frame)."""
     from harness.perception.checkpoint import cached_model
     from harness.perception.dataset import site_frames
-    from harness.perception.frcnn import MODELS_DIR, best_box, image_tensor
+    from harness.perception.frcnn import MODELS_DIR, best_box
     from harness.perception.model import ModelConfig, parameter_count
     from harness.perception.oriented import oriented_corners
     from harness.perception.preprocess import clahe_gray
-    from harness.perception.runtime import OnnxRunner, TorchRunner
+    from harness.perception.runtime import OnnxRunner, TorchRunner, image_tensor
     from harness.perception.train import new_model
 
     torch.set_num_threads(threads)

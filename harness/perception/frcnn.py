@@ -34,11 +34,6 @@ def default_checkpoint(site_name: str) -> Path:
     return MODELS_DIR / "stage2" / f"{site_name}.pt"
 
 
-def image_tensor(gray: np.ndarray) -> torch.Tensor:
-    """(H, W) uint8 -> (1, H, W) float32 in [0, 1]."""
-    return torch.from_numpy(np.ascontiguousarray(gray)).to(torch.float32).div_(255.0).unsqueeze(0)
-
-
 def best_box(model, gray: np.ndarray, score_threshold: float) -> tuple[np.ndarray, float] | None:
     """The highest-scoring pad box (x0, y0, x1, y1) and its score, or None.
     ``model``: a torch model (run by torch) or a runner of runtime.py."""

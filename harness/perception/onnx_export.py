@@ -251,7 +251,7 @@ class ExportableFrcnn(nn.Module):
 
 def input_table(model: nn.Module) -> np.ndarray:
     """(256,) float32: what torch feeds the backbone for each grey level, the
-    division by 255 (frcnn.image_tensor) and the transform's mean/std, in
+    division by 255 (runtime.image_tensor) and the transform's mean/std, in
     torch's own float32 arithmetic. The runtime applies it with one cv2.LUT
     (0.1 ms), exact; the same steps inside the graph cost 0.5 ms (four passes
     over the image) and a table look-up there 1.4 ms (ONNX Gather)."""

@@ -46,6 +46,11 @@ def cache_dir() -> Path:
     return Path(root) / "onnx"
 
 
+def image_tensor(gray: np.ndarray) -> torch.Tensor:
+    """(H, W) uint8 -> (1, H, W) float32 in [0, 1]."""
+    return torch.from_numpy(np.ascontiguousarray(gray)).to(torch.float32).div_(255.0).unsqueeze(0)
+
+
 class TorchRunner:
     """torchvision's FasterRCNN in eval mode; threads are torch's global setting."""
 
@@ -55,8 +60,6 @@ class TorchRunner:
         self.model = model
 
     def __call__(self, gray: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        from harness.perception.frcnn import image_tensor
-
         with torch.inference_mode():
             out = self.model([image_tensor(gray)])[0]
         return out["boxes"].numpy(), out["scores"].numpy()
