@@ -37,10 +37,11 @@ import numpy as np
 import pandas as pd
 
 from harness import plugins
-from harness.guidance.states import fold_quarter, states_from_corners
+from harness.guidance.states import fold_quarter
 from harness.episode.result import provenance_columns, spec_columns
 from harness.camera.sensor import Sensor
 from harness.episode.spec import EpisodeSpec, camera_spec
+from harness.episode.telemetry import TelemetryRecorder
 from harness.seeding import Streams, episode_seed
 from harness.faults import CAMERA_FAULTS
 from harness.types import (Detection, Estimate, Frame, FrameTruth, ImageStates, NavState, Outcome, RenderedFrame,
@@ -98,110 +99,6 @@ class StageTimes:
         """Mean wall time per control step of each stage, ms."""
         n = max(self.steps, 1)
         return {k: 1e3 * v / n for k, v in self.stage_s.items()}
-
-
-#: Telemetry columns, in order, by kind: floats, flags (bool) and counts
-#: (int). One preallocated array per kind, one column per field, a row per
-#: control step; the DataFrame is built once, at the end of the episode.
-_STATE_NAMES = ("xc_px", "yc_px", "theta_rad", "w_px", "h_px")
-TELEMETRY_COLUMNS = (
-    "t_s", "pos_n_m", "pos_e_m", "alt_m", "ground_m", "vel_n_mps", "vel_e_mps", "vel_d_mps", "roll_rad", "pitch_rad", "yaw_rad",
-    "on_ground", "nav_pos_n_m", "nav_pos_e_m", "nav_alt_m", "nav_vel_n_mps", "nav_vel_e_mps", "nav_yaw_rad",
-    "visible_fraction", "in_frame_fraction", "detected", "det_score", "det_age_s", "det_ran", "frames_dropped",
-    "detection_lost", "camera_fault", "est_valid", "est_accepted", "est_age_s", "sp_vel_n_mps", "sp_vel_e_mps",
-    "sp_vel_d_mps", "sp_yaw_rate_rps", "sp_land", "frame_ms",
-) + tuple(p + n for p in ("truth_", "det_", "est_") for n in _STATE_NAMES)
-_FLAG_COLUMNS = ("on_ground", "detected", "det_ran", "detection_lost", "est_valid", "est_accepted", "sp_land")
-_COUNT_COLUMNS = ("frames_dropped",)
-_TEXT_COLUMNS = ("camera_fault",)
-_FLOAT_COLUMNS = tuple(c for c in TELEMETRY_COLUMNS if c not in _FLAG_COLUMNS + _COUNT_COLUMNS + _TEXT_COLUMNS)
-_NAN5 = (math.nan,) * 5
-
-
-def _as_float(v) -> float:
-    """A logged value as a float; NaN for None or anything not a number (a
-    plug-in's odd score), as a DataFrame column of floats shows a gap."""
-    try:
-        return float(v)
-    except (TypeError, ValueError):
-        return math.nan
-
-
-def _corner_states(corners_px) -> tuple:
-    """The image states of corners, or five NaN where they have none (off
-    the image, degenerate, a plug-in's malformed corners)."""
-    try:
-        s = states_from_corners(corners_px)
-    except (ValueError, TypeError):
-        return _NAN5
-    return (s.xc_px, s.yc_px, s.theta_rad, s.w_px, s.h_px)
-
-
-class _Telemetry:
-    """The episode's telemetry, one control step per row, written into
-    preallocated numpy arrays (floats, flags, counts) and a list for the
-    camera-fault text; ``frame()`` builds the DataFrame once. Why: a dict
-    per step turned into a DataFrame at the end cost a tenth of an oracle
-    episode. ``capacity_steps`` is the steps the episode can take; the arrays
-    double if it takes more."""
-
-    def __init__(self, capacity_steps: int):
-        n = max(16, int(capacity_steps))
-        self._f = np.empty((n, len(_FLOAT_COLUMNS)))
-        self._b = np.empty((n, len(_FLAG_COLUMNS)), dtype=bool)
-        self._i = np.empty((n, len(_COUNT_COLUMNS)), dtype=np.int64)
-        self._faults: list[str] = []
-        self.n = 0
-
-    def _grow(self) -> None:
-        self._f = np.concatenate([self._f, np.empty_like(self._f)])
-        self._b = np.concatenate([self._b, np.empty_like(self._b)])
-        self._i = np.concatenate([self._i, np.empty_like(self._i)])
-
-    def append(self, state, nav, truth, det, est, sp, res, ground_m: float = 0.0) -> None:
-        """One control step: truth and what the stack knew side by side
-        (the columns of TELEMETRY_COLUMNS); ``ground_m``: the height of what
-        lies below the CG (a solid pad's top), m."""
-        i = self.n
-        if i == len(self._f):
-            self._grow()
-        pos, vel, eul = state.pos_ned_m, state.vel_ned_mps, state.euler_rad
-        npos, nvel, spv = nav.pos_ned_m, nav.vel_ned_mps, sp.vel_ned_mps
-        released = res.released is not None
-        wall_ms = res.wall_ms
-        if est.valid:
-            es = est.states
-            est_states = (es.xc_px, es.yc_px, es.theta_rad, es.w_px, es.h_px)
-        else:
-            est_states = _NAN5
-        # the order of _FLOAT_COLUMNS
-        self._f[i] = (
-            state.t_s, pos[0], pos[1], state.alt_m, ground_m, vel[0], vel[1], vel[2], eul[0], eul[1], eul[2],
-            npos[0], npos[1], nav.alt_m, nvel[0], nvel[1], nav.euler_rad[2],
-            truth.visible_fraction, truth.in_frame_fraction,
-            _as_float(det.score) if det is not None else math.nan,
-            res.age_s if released else math.nan,
-            _as_float(est.age_s), spv[0], spv[1], spv[2], sp.yaw_rate_rps,
-            wall_ms if wall_ms is not None else math.nan,
-        ) + _corner_states(truth.corners_px) + (
-            _corner_states(det.corners_px) if det is not None else _NAN5) + est_states
-        self._b[i] = (bool(state.on_ground), det is not None, res.ran, res.lost, est.valid, bool(est.accepted),
-                      bool(sp.land))
-        self._i[i, 0] = res.dropped
-        self._faults.append(",".join(res.faults))
-        self.n = i + 1
-
-    def frame(self) -> pd.DataFrame:
-        """The DataFrame: TELEMETRY_COLUMNS in order, float64, bool, int64 and
-        str columns (an episode that took no step: an empty DataFrame)."""
-        n = self.n
-        if n == 0:
-            return pd.DataFrame()
-        cols = {c: self._f[:n, k] for k, c in enumerate(_FLOAT_COLUMNS)}
-        cols.update({c: self._b[:n, k] for k, c in enumerate(_FLAG_COLUMNS)})
-        cols.update({c: self._i[:n, k] for k, c in enumerate(_COUNT_COLUMNS)})
-        cols["camera_fault"] = np.array(self._faults, dtype=object)
-        return pd.DataFrame({c: cols[c] for c in TELEMETRY_COLUMNS})
 
 
 def episode_scene(spec: EpisodeSpec, streams: Streams | None = None):
@@ -385,7 +282,7 @@ class _Built:
     cam_spec: object
     flight: object
     perception: _Perception
-    telemetry: _Telemetry
+    telemetry: TelemetryRecorder
     ctx: plugins.EpisodeContext
 
 
@@ -425,7 +322,7 @@ def build_episode(spec: EpisodeSpec, record_frames: bool = False) -> _Built:
     try:
         perception = _Perception(spec, detector, scene, camera, renderer, streams, dt,
                                  Sensor(cam_spec, streams.rng("camera")))
-        telemetry = _Telemetry(math.ceil((spec.timeout_s + SETTLE_S) * spec.control_hz) + 2)
+        telemetry = TelemetryRecorder(math.ceil((spec.timeout_s + SETTLE_S) * spec.control_hz) + 2)
         ctx = plugins.EpisodeContext(
             camera=camera, control_dt_s=dt, streams=plugins.RoleStreams(streams), priors=site_priors(site, scene),
             site_name=site.name or spec.site, cg_height_m=flight.cg_height_on_ground_m,

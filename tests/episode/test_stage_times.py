@@ -14,7 +14,8 @@ import pytest
 from harness import frames
 from harness.camera.renderer import default_camera
 from harness.camera.truth import compute_truth
-from harness.episode.loop import STAGES, TELEMETRY_COLUMNS, _Telemetry, run_episode
+from harness.episode.loop import STAGES, run_episode
+from harness.episode.telemetry import SCHEMA, TELEMETRY_COLUMNS, TelemetryRecorder
 from harness.episode.bench import _Timed
 from harness.perception.baselines import as_seen, clipped_box
 from harness.perception.timing import Run, StepResult
@@ -39,6 +40,11 @@ def test_stage_times_account_for_the_loop_and_stay_out_of_the_row():
 def test_telemetry_columns_and_dtypes():
     t = run_episode(EpisodeSpec(site="L3", detector="oracle", root_seed=2, timeout_s=2.0)).telemetry
     assert tuple(t.columns) == TELEMETRY_COLUMNS
+    for col in SCHEMA:  # the schema's dtype is the frame's, column by column
+        if col.dtype == "str":
+            assert pd.api.types.is_string_dtype(t[col.name]) and all(isinstance(v, str) for v in t[col.name]), col.name
+        else:
+            assert t[col.name].dtype == np.dtype(col.dtype), col.name
     for c in ("on_ground", "detected", "det_ran", "detection_lost", "est_valid", "est_accepted", "sp_land"):
         assert t[c].dtype == bool, c
     assert t["frames_dropped"].dtype == np.int64
@@ -61,7 +67,7 @@ def _step_inputs(i: int, det_ok: bool):
 
 
 def test_telemetry_grows_past_its_capacity_and_keeps_every_value():
-    log = _Telemetry(capacity_steps=1)  # 16 rows preallocated: 40 steps double it twice
+    log = TelemetryRecorder(capacity_steps=1)  # 16 rows preallocated: 40 steps double it twice
     for i in range(40):
         log.append(*_step_inputs(i, det_ok=i % 4 != 0))
     t = log.frame()
@@ -75,8 +81,20 @@ def test_telemetry_grows_past_its_capacity_and_keeps_every_value():
     assert t["frame_ms"].iloc[7] == 12.5
 
 
+def test_telemetry_schema_names_carry_their_units():
+    """Every column has a unit (or is a flag/text/share) and a meaning; names end in their unit."""
+    suffix = {"m": "_m", "m/s": "_mps", "rad": "_rad", "rad/s": "_rps", "s": "_s", "ms": "_ms", "px": "_px"}
+    assert len({c.name for c in SCHEMA}) == len(SCHEMA) > 40
+    for c in SCHEMA:
+        assert c.doc and c.dtype in ("float64", "bool", "int64", "str"), c
+        if c.unit in suffix:
+            assert c.name.endswith(suffix[c.unit]), c
+        else:
+            assert c.unit in ("", "1", "frames"), c
+
+
 def test_telemetry_of_no_step_is_an_empty_frame():
-    assert _Telemetry(10).frame().equals(pd.DataFrame())
+    assert TelemetryRecorder(10).frame().equals(pd.DataFrame())
 
 
 def test_truth_is_not_served_stale_when_the_pad_moves_in_place():
