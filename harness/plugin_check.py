@@ -20,6 +20,7 @@ import click
 from harness import plugins
 from harness.config import ConfigError
 from harness.errors import HarnessError
+from harness.types import Outcome
 
 #: Chosen here: a start low enough that a working stack lands within the
 #: time limit, high enough that the pad is seen whole first.
@@ -77,7 +78,7 @@ def check_plugin(target: str, options: dict | None = None, site: str = "L3", see
                        controller=roles["controller"], **{f"{role}_options": dict(options or {})},
                        start=StartSpec(alt_m=CHECK_ALT_M), timeout_s=CHECK_TIMEOUT_S, root_seed=seed)
     row = run_episode(spec).row
-    if row["outcome"] == "STACK_ERROR":
+    if row["outcome"] == Outcome.STACK_ERROR:
         raise PluginProblem(_explain(role, target, row))
     return role, row
 

@@ -260,9 +260,13 @@ class Estimate:
         return self.states is not None
 
 
-class Outcome(str, enum.Enum):
+class Outcome(enum.StrEnum):
     """How an episode ended: what happened, not whether it passed (the row's
     ``success`` column is the verdict, harness.verdict).
+
+    A StrEnum: each member equals its name as a string, which is what the
+    row's ``outcome`` column stores, so stored rows, CSV and Parquet compare
+    with the members directly (``df["outcome"] == Outcome.CRASHED``).
 
     LANDED_ON_PAD / LANDED_OFF_PAD: at rest on the skids, the CG over the
     pad's footprint or not. CRASHED: as the dynamics judge it. TARGET_LOST: no
@@ -292,3 +296,17 @@ class Outcome(str, enum.Enum):
     def flown(self) -> bool:
         """Counts in the rates: everything but a harness error."""
         return self is not Outcome.HARNESS_ERROR
+
+
+class FlightPhase(enum.StrEnum):
+    """The phase of a flight (harness.dynamics.flight.FlightStatus.phase).
+
+    FLYING: airborne, or touching down and not yet at rest. LANDED: at rest on
+    its skids (disarmed or spooling down). CRASHED: as the dynamics judge it
+    (too fast a contact, a tip-over). Final once LANDED or CRASHED. A StrEnum
+    whose values are the lower-case words the flight has always reported.
+    """
+
+    FLYING = "flying"
+    LANDED = "landed"
+    CRASHED = "crashed"

@@ -81,7 +81,7 @@ def judge(
     heading_error_rad: already folded into 0..pi/4.
     """
     if not outcome.landed:
-        return False, outcome.value.lower().replace("_", " ")
+        return False, outcome.lower().replace("_", " ")
     if criteria.on_pad and outcome is not Outcome.LANDED_ON_PAD:
         return False, "landed off the pad"
     err = math.nan if landing_error_m is None else float(landing_error_m)

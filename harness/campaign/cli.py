@@ -49,10 +49,10 @@ def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, retry_erro
                        until_bound=until_bound)
     t = run.table
     outcome = t["outcome"]
-    errors = int((outcome == Outcome.HARNESS_ERROR.value).sum())
+    errors = int((outcome == Outcome.HARNESS_ERROR).sum())
     flown = len(t) - errors
     ok = int(t["success"].fillna(False).astype(bool).sum())
-    landed = int(outcome.isin([Outcome.LANDED_ON_PAD.value, Outcome.LANDED_OFF_PAD.value]).sum())
+    landed = int(outcome.isin([o for o in Outcome if o.landed]).sum())
     click.echo(f"{run.run_dir}: {len(t)}/{run.n_episodes} episodes stored ({run.n_ran} run now in {run.wall_s:.1f} s); "
                f"success {ok}/{flown} (landed anywhere {landed}), {errors} harness errors")
     if until_bound is not None:

@@ -142,19 +142,18 @@ def run_campaign(
     store = open_run(run_dir, spec, resume, lambda: manifest_for(spec, spec_text, [episode_id(e) for e in episodes]))
 
     stored = store.rows()
-    harness_error = Outcome.HARNESS_ERROR.value
-    done = {r["episode_id"] for r in stored if not (retry_errors and r["outcome"] == harness_error)}
+    done = {r["episode_id"] for r in stored if not (retry_errors and r["outcome"] == Outcome.HARNESS_ERROR)}
     todo = [e for e in episodes if episode_id(e) not in done]
     kept = [r for r in stored if r["episode_id"] in done]
     finished = len(episodes) - len(todo)
     bar = tqdm(total=len(episodes), initial=finished, desc=spec.name, unit="ep", disable=not progress,
                file=sys.stderr, dynamic_ncols=True, smoothing=0.1)
     counts = {"ok": sum(bool(r.get("success")) for r in kept),
-              "n": sum(r["outcome"] != harness_error for r in kept)}
+              "n": sum(r["outcome"] != Outcome.HARNESS_ERROR for r in kept)}
 
     def on_result(res: TaskResult) -> None:
         store.put(res.row, res.telemetry)
-        counts["n"] += res.row.get("outcome") != harness_error
+        counts["n"] += res.row.get("outcome") != Outcome.HARNESS_ERROR
         counts["ok"] += bool(res.row.get("success"))
         if counts["n"]:
             bar.set_postfix_str(f"success {100.0 * counts['ok'] / counts['n']:.0f}%", refresh=False)

@@ -58,7 +58,7 @@ def _fly_once(sim_s: float, physics_hz: int, control_hz: int, seed: int) -> dict
     flight.close()
     return {
         "wall_s": wall_s, "cpu_s": cpu_s, "setup_s": setup_s, "steps": n_control * flight.steps_per_control,
-        "phase": status.phase,
+        "phase": str(status.phase),
         "touchdown_vd_mps": None if status.touchdown is None else float(status.touchdown.vel_ned_mps[2]),
     }
 

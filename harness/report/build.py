@@ -27,7 +27,7 @@ import pandas as pd
 from harness.campaign.store import RunStore
 from harness.errors import HarnessError
 from harness.report import plots
-from harness.report.metrics import (GROUP_KEYS, HARNESS_ERROR, OUTCOME_COUNTS, failure_sentence, require_verdict,
+from harness.report.metrics import (GROUP_KEYS, OUTCOME_COUNTS, failure_sentence, require_verdict,
                                     summarize, summary_table)
 from harness.types import Outcome
 from harness.report.paper import table_ii, table_iii
@@ -248,7 +248,7 @@ def write_report(run_dir: str | Path) -> Path:
     t3.to_csv(run_dir / "table_iii.csv", index=False)
 
     require_verdict(df)
-    flown = df["outcome"] != HARNESS_ERROR
+    flown = df["outcome"] != Outcome.HARNESS_ERROR
     failed_rows = df[flown & ~df["success"].fillna(False).astype(bool)]
     tracks = []
     for _, r in failed_rows.head(MAX_FAILED_TRACKS).iterrows():
@@ -274,8 +274,8 @@ def write_report(run_dir: str | Path) -> Path:
             "landing_error_median_m", "landing_error_p95_m", "cep50_m", "touchdown_speed_mean_mps",
             "landing_time_mean_s", "detection_accuracy_pct", "detection_accuracy_paper_pct", "frame_ms_mean",
             "cpu_percent_mean"]
-    outcome_text = ", ".join(f"{overall[o.value.lower()]} {o.value.lower().replace('_', ' ')}"
-                             for o in OUTCOME_COUNTS if overall[o.value.lower()]) or "no episode flown"
+    outcome_text = ", ".join(f"{overall[o.lower()]} {o.lower().replace('_', ' ')}"
+                             for o in OUTCOME_COUNTS if overall[o.lower()]) or "no episode flown"
 
     def rows_with_traceback(outcome: str) -> list[dict]:
         return [{"id": r["episode_id"], "reason": r["reason"], "traceback": r["traceback"] or "(no traceback)",
@@ -312,8 +312,8 @@ def write_report(run_dir: str | Path) -> Path:
                  "outcome": r["outcome"], "why": r.get("verdict_reason") or r["reason"],
                  "error": _fmt(r["landing_error_m"]), "cmd": replay_command(run_dir, r["episode_id"])}
                 for _, r in failed_rows.iterrows()],
-        stack_errors=rows_with_traceback(Outcome.STACK_ERROR.value),
-        error_rows=rows_with_traceback(HARNESS_ERROR),
+        stack_errors=rows_with_traceback(Outcome.STACK_ERROR),
+        error_rows=rows_with_traceback(Outcome.HARNESS_ERROR),
     )
     out = run_dir / "report.html"
     out.write_text(page, encoding="utf-8")

@@ -32,8 +32,9 @@ from scipy import stats
 
 from harness.campaign.store import RunStore
 from harness.errors import HarnessError
+from harness.types import Outcome
 from harness.episode.result import SPEC_COLUMNS
-from harness.report.metrics import HARNESS_ERROR, LANDED, require_verdict
+from harness.report.metrics import LANDED, require_verdict
 
 #: The spec columns that name the stack, not the conditions: they may differ between the runs.
 STACK_COLUMNS = ("detector", "estimator", "controller")
@@ -95,7 +96,7 @@ def paired(a: pd.DataFrame, b: pd.DataFrame) -> pd.Index:
 def compare_runs(run_a: Path, run_b: Path, replay=lambda run, eid: f"harness run --from {run} --episode {eid}") -> Comparison:
     a, b = _rows(run_a), _rows(run_b)
     ids = paired(a, b)
-    flown = [e for e in ids if a.at[e, "outcome"] != HARNESS_ERROR and b.at[e, "outcome"] != HARNESS_ERROR]
+    flown = [e for e in ids if a.at[e, "outcome"] != Outcome.HARNESS_ERROR and b.at[e, "outcome"] != Outcome.HARNESS_ERROR]
     sa = np.array([bool(a.at[e, "success"]) for e in flown])
     sb = np.array([bool(b.at[e, "success"]) for e in flown])
     a_only, b_only = int((sa & ~sb).sum()), int((~sa & sb).sum())

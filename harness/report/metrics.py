@@ -29,8 +29,8 @@ from scipy import stats
 from harness.errors import HarnessError
 from harness.types import Outcome
 
-HARNESS_ERROR = Outcome.HARNESS_ERROR.value
-LANDED = (Outcome.LANDED_ON_PAD.value, Outcome.LANDED_OFF_PAD.value)
+#: The outcomes at rest on the skids, on the pad or off it.
+LANDED = tuple(o for o in Outcome if o.landed)
 GROUP_KEYS = ("site", "detector", "estimator", "controller")
 #: The outcome counts of a summary, one column each (lower-case outcome names).
 OUTCOME_COUNTS = tuple(o for o in Outcome if o is not Outcome.HARNESS_ERROR)
@@ -89,10 +89,10 @@ def _mean(x) -> float:
 
 def require_verdict(df: pd.DataFrame) -> None:
     """Rows from before the verdict (old outcome names, no ``success``) cannot be judged."""
-    known = {o.value for o in Outcome}
+    known = set(Outcome)
     old = sorted(set(df["outcome"].dropna().astype(str)) - known)
     unjudged = "success" not in df.columns or bool(
-        df.loc[df["outcome"] != HARNESS_ERROR, "success"].isna().any())
+        df.loc[df["outcome"] != Outcome.HARNESS_ERROR, "success"].isna().any())
     if old or unjudged:
         what = f"outcome {old[0]!r}" if old else "no 'success' verdict"
         raise HarnessError(f"these rows have {what} (written by an older harness, before the verdict); "
@@ -103,14 +103,14 @@ def summarize(df: pd.DataFrame) -> dict:
     """Metrics of one group of rows, as a flat dict (see module docstring for units)."""
     require_verdict(df)
     n_all = len(df)
-    errors = int((df["outcome"] == HARNESS_ERROR).sum())
-    flown = df[df["outcome"] != HARNESS_ERROR]
+    errors = int((df["outcome"] == Outcome.HARNESS_ERROR).sum())
+    flown = df[df["outcome"] != Outcome.HARNESS_ERROR]
     n = len(flown)
     k = int(flown["success"].fillna(False).astype(bool).sum())
     landed = flown[flown["outcome"].isin(LANDED)]
     lo, hi = wilson_interval(k, n)
     err = pd.to_numeric(landed["landing_error_m"], errors="coerce").dropna().to_numpy()
-    counts = {o.value.lower(): int((flown["outcome"] == o.value).sum()) for o in OUTCOME_COUNTS}
+    counts = {o.lower(): int((flown["outcome"] == o).sum()) for o in OUTCOME_COUNTS}
     paper_acc = flown["detection_accuracy_paper"] if "detection_accuracy_paper" in flown else pd.Series(dtype=float)
     return {
         "episodes": n_all,

@@ -22,7 +22,7 @@ from harness.types import Outcome  # noqa: E402
 OUTCOME_MARKERS = {Outcome.LANDED_ON_PAD: "o", Outcome.LANDED_OFF_PAD: "D", Outcome.CRASHED: "x",
                    Outcome.TIMEOUT: "s", Outcome.TARGET_LOST: "^", Outcome.FLEW_AWAY: "v",
                    Outcome.STACK_ERROR: "P", Outcome.HARNESS_ERROR: "*"}
-LANDED = (Outcome.LANDED_ON_PAD.value, Outcome.LANDED_OFF_PAD.value)
+LANDED = tuple(o for o in Outcome if o.landed)
 
 
 def _png(fig) -> bytes:

@@ -65,7 +65,8 @@ import pandas as pd
 
 from harness.config import ConfigError, from_dict, read_toml, spec_field
 from harness.errors import HarnessError
-from harness.report.metrics import HARNESS_ERROR, summarize, two_proportion_test
+from harness.report.metrics import summarize, two_proportion_test
+from harness.types import Outcome
 
 ALL = "all"
 SUCCESS_ALPHA = 0.05
@@ -169,7 +170,7 @@ def _mean_tolerance(metric: str, m: dict) -> tuple[float | None, str]:
 def baseline_toml(df: pd.DataFrame, manifest: dict) -> str:
     """A baseline file (TOML text) from a run's rows and manifest; refuses a gate that cannot fail."""
     campaign = manifest.get("campaign", "?")
-    flown_df = df[df["outcome"] != HARNESS_ERROR]
+    flown_df = df[df["outcome"] != Outcome.HARNESS_ERROR]
     if len(flown_df) < len(df):
         raise HarnessError(f"the run has {len(df) - len(flown_df)} harness error(s): a baseline needs a clean run")
     groups = group_metrics(df)
@@ -306,7 +307,7 @@ def compare(df: pd.DataFrame, baseline: str | Path, manifest: dict | None = None
     the run has the baseline's campaign hash, statistically always."""
     base = load_baseline(baseline)
     checks = []
-    n_err = int((df["outcome"] == HARNESS_ERROR).sum())
+    n_err = int((df["outcome"] == Outcome.HARNESS_ERROR).sum())
     if n_err:
         checks.append(Check(ALL, "harness_errors", 0.0, float(n_err), float(n_err), "0", "REGRESSED"))
     same = bool(manifest) and base.identity.get("campaign_hash") and \

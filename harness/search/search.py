@@ -54,7 +54,6 @@ DEFAULT_SHRINK_BUDGET = 40
 #: Chosen here: TPE's random start, Optuna's default of 10 trials, but at most
 #: a quarter of the budget, so a small budget still gets to exploit.
 TPE_STARTUP_TRIALS = 10
-HARNESS_ERROR = Outcome.HARNESS_ERROR.value
 
 
 @dataclass
@@ -320,7 +319,7 @@ def _summary(spec, space, run_dir, settings, trial_rows, failures, distinct, shr
              invalid, wall_s) -> dict:
     from harness.report.build import replay_command
 
-    flown = [r for r in trial_rows if r["outcome"] != HARNESS_ERROR]
+    flown = [r for r in trial_rows if r["outcome"] != Outcome.HARNESS_ERROR]
     margins = [r["robustness_margin"] for r in flown if r["robustness_margin"] is not None]
     nominal = space.nominal()
     out = []

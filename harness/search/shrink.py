@@ -42,8 +42,8 @@ def failure_kind(row: dict) -> str:
     pad", "touchdown at # m/s, over the # m/s limit" ..."""
     outcome = Outcome(row["outcome"])
     if not outcome.landed:
-        return outcome.value
-    return re.sub(r"\d+(\.\d+)?", "#", str(row.get("verdict_reason") or outcome.value))
+        return str(outcome)
+    return re.sub(r"\d+(\.\d+)?", "#", str(row.get("verdict_reason") or outcome))
 
 
 def values_of(space: SearchSpace, row: dict) -> dict:

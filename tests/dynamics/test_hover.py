@@ -3,7 +3,7 @@
 import numpy as np
 
 from harness import frames
-from harness.types import Setpoint
+from harness.types import FlightPhase, Setpoint
 
 
 def test_hover_10m_10s_drifts_under_5cm(make_flight):
@@ -15,7 +15,7 @@ def test_hover_10m_10s_drifts_under_5cm(make_flight):
         worst = max(worst, float(np.linalg.norm(s.pos_ned_m - start)))
     assert f.t_s == 10.0
     assert worst < 0.05
-    assert f.status.phase == "flying"
+    assert f.status.phase == FlightPhase.FLYING
 
 
 def test_hover_motor_command_matches_weight(make_flight):

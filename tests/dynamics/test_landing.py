@@ -7,7 +7,7 @@ import pytest
 
 from harness.dynamics.flight import CRASH_TOUCHDOWN_SPEED_MPS, FlightEnd, flight_end
 from harness.dynamics.wind import WindSpec
-from harness.types import Setpoint
+from harness.types import FlightPhase, Setpoint
 
 
 def _land(f, descent_mps=0.25, max_s=20.0):
@@ -18,7 +18,7 @@ def _land(f, descent_mps=0.25, max_s=20.0):
     while f.t_s < max_s:
         s = f.step(sp)
         rows.append((s.t_s, s.alt_m, s.pos_ned_m[0], s.pos_ned_m[1], s.vel_ned_mps[2]))
-        if landed_at is None and f.status.phase == "landed":
+        if landed_at is None and f.status.phase == FlightPhase.LANDED:
             landed_at = f.t_s
         if landed_at is not None and f.t_s > landed_at + 5.0:
             break
@@ -32,7 +32,7 @@ def test_touchdown_comes_to_rest_without_liftoff(make_flight, descent_cmd_mps, m
     f = make_flight(alt_m=1.2, control_hz=240)
     rows, landed_at = _land(f, descent_cmd_mps)
     st = f.status
-    assert st.phase == "landed" and landed_at is not None
+    assert st.phase == FlightPhase.LANDED and landed_at is not None
     td = st.touchdown
     assert td is not None
     assert min_touchdown_mps <= td.vel_ned_mps[2] <= descent_cmd_mps
@@ -50,7 +50,7 @@ def test_touchdown_comes_to_rest_without_liftoff(make_flight, descent_cmd_mps, m
 def test_landed_vehicle_stays_put_in_3mps_wind(make_flight):
     f = make_flight(alt_m=1.2, control_hz=20, wind=WindSpec(speed_mps=3.0, from_deg=250.0))
     rows, landed_at = _land(f, 0.25)
-    assert f.status.phase == "landed"
+    assert f.status.phase == FlightPhase.LANDED
     sitting = rows[rows[:, 0] >= landed_at + 1.5]  # spooled down and disarmed
     creep_m = math.hypot(sitting[-1, 2] - sitting[0, 2], sitting[-1, 3] - sitting[0, 3])
     assert len(sitting) > 50
@@ -58,7 +58,7 @@ def test_landed_vehicle_stays_put_in_3mps_wind(make_flight):
     # status is final: more steps do not change it back
     for _ in range(20):
         f.step(Setpoint(np.array([0.0, 0.0, -1.0])))
-    assert f.status.phase == "landed"
+    assert f.status.phase == FlightPhase.LANDED
 
 
 def test_hard_touchdown_is_a_crash(make_flight):
@@ -67,7 +67,7 @@ def test_hard_touchdown_is_a_crash(make_flight):
     for _ in range(240):
         f.step(Setpoint(np.array([0.0, 0.0, 0.3]), land=True))
     st = f.status
-    assert st.phase == "crashed"
+    assert st.phase == FlightPhase.CRASHED
     assert st.touchdown.vel_ned_mps[2] > CRASH_TOUCHDOWN_SPEED_MPS
     assert "touchdown" in st.reason
     assert flight_end(f, timeout_s=60.0)[0] is FlightEnd.CRASHED
@@ -81,7 +81,7 @@ def test_flipped_vehicle_crashes_and_rests_on_crash_contacts(make_flight):
         s = f.step(Setpoint.hold())
         low = min(low, s.alt_m)
     st = f.status
-    assert st.phase == "crashed"
+    assert st.phase == FlightPhase.CRASHED
     assert "tilt" in st.reason or "crash contact" in st.reason
     assert low > 0.0  # the crash contacts stop it from sinking through the ground
     assert max(f.vehicle.motor_commands()) < 1e-3
@@ -106,7 +106,7 @@ def test_touch_and_go_before_land_detector(make_flight):
     f.step(Setpoint(np.array([0.0, 0.0, 0.3])))
     for _ in range(40):
         s = f.step(Setpoint(np.array([0.0, 0.0, -0.5])))
-    assert f.status.phase == "flying"
+    assert f.status.phase == FlightPhase.FLYING
     assert s.alt_m > 0.6 and not s.on_ground
 
 
@@ -131,7 +131,7 @@ def test_a_box_pad_is_solid_the_vehicle_rests_on_its_top():
         assert f.nav_state.alt_m == pytest.approx(1.2 - 0.3, abs=1e-6)  # the height above what is below
         _land(f)
         st = f.status
-        assert st.phase == "landed", st.reason
+        assert st.phase == FlightPhase.LANDED, st.reason
         cg_height = -f.state.pos_ned_m[2]
         assert cg_height == pytest.approx(0.3 + f.cg_height_on_ground_m, abs=0.01)  # on the top, not through it
         assert -st.touchdown.pos_ned_m[2] == pytest.approx(0.3 + 0.17, abs=0.03)  # touched down on the top
@@ -148,7 +148,7 @@ def test_a_vehicle_astride_a_box_edge_tips(north_lo, north_hi, why):
     try:
         _land(f)
         st = f.status
-        assert st.phase == "crashed" and why in st.reason, st.reason
+        assert st.phase == FlightPhase.CRASHED and why in st.reason, st.reason
         assert flight_end(f, 60.0)[0] is FlightEnd.CRASHED
     finally:
         f.close()
@@ -158,6 +158,6 @@ def test_a_mat_under_one_skid_only_tilts_the_vehicle():
     f = _flight_over(_box(0.05, 0.5, top_m=0.02))  # the front feet on a 2 cm mat, the CG beside it
     try:
         _land(f)
-        assert f.status.phase == "landed", f.status.reason
+        assert f.status.phase == FlightPhase.LANDED, f.status.reason
     finally:
         f.close()

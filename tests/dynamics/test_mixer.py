@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from harness.types import Setpoint
+from harness.types import FlightPhase, Setpoint
 
 
 def test_roll_pitch_priority_under_full_thrust(make_flight):
@@ -25,7 +25,7 @@ def test_roll_pitch_priority_under_full_thrust(make_flight):
         assert fdm["ap/t-mix"] <= 1.0 - max(abs(u_roll), abs(u_pitch)) + 1e-9
     assert saturated > 100
     assert f.state.vel_ned_mps[2] < -3.0  # it does climb hard
-    assert f.status.phase == "flying"
+    assert f.status.phase == FlightPhase.FLYING
 
 
 def test_first_order_motor_lag(make_flight):
