@@ -38,7 +38,7 @@ import pandas as pd
 
 from harness import plugins
 from harness.guidance.states import fold_quarter
-from harness.episode.result import provenance_columns, spec_columns
+from harness.episode.result import EpisodeRow, provenance_columns, spec_columns
 from harness.camera.sensor import Sensor
 from harness.episode.spec import EpisodeSpec, camera_spec
 from harness.episode.telemetry import TelemetryRecorder
@@ -54,7 +54,7 @@ SETTLE_S = 1.0  # simulated after the land detector fires, to see the vehicle at
 
 @dataclass
 class EpisodeOutput:
-    """row: the result row (harness.episode.result.COLUMNS). telemetry: one row per
+    """row: the result row (harness.episode.result.EpisodeRow, as its dict). telemetry: one row per
     control step, truth and estimates side by side. frames: RGB images with
     their detections when recording was asked for, else empty. stages: the
     host's wall time per stage of the loop (StageTimes): machine-dependent,
@@ -479,9 +479,9 @@ def score_episode(ep: _Built, flown: _Flown, stages: StageTimes, wall0: float) -
     telemetry = ep.telemetry.frame()
     spec, perception = ep.spec, ep.perception
     stats, pipe = perception.stats, perception.pipeline
-    row = spec_columns(spec, ep.illumination, ep.cam_spec)
-    row.update(_score(spec, ep.scene, flown.outcome, flown.reason, flown.final, flown.touchdown))
-    row.update(
+    row = EpisodeRow(
+        **spec_columns(spec, ep.illumination, ep.cam_spec),
+        **_score(spec, ep.scene, flown.outcome, flown.reason, flown.final, flown.touchdown),
         detection_accuracy=stats.accuracy, detection_accuracy_paper=stats.paper_accuracy,
         false_detections=int(stats.false_detections), frames=int(stats.frames),
         frames_visible=int(stats.frames_visible), frames_dropped=int(pipe.n_dropped),
@@ -489,8 +489,8 @@ def score_episode(ep: _Built, flown: _Flown, stages: StageTimes, wall0: float) -
         mean_frame_ms=stats.mean_ms,
         cpu_percent=100.0 * perception.cpu_s / perception.det_wall_s if perception.det_wall_s > 0 else None,
         sim_time_s=float(flown.final.t_s), wall_time_s=time.perf_counter() - wall0,
-    )
-    row.update(provenance_columns(spec, flown.stack_tb))
+        **provenance_columns(spec, flown.stack_tb),
+    ).as_dict()
     known = {"render": perception.render_s, "truth": perception.truth_s, "detect": perception.detect_s,
              **flown.stage_s}
     known["other"] = max(0.0, stages.loop_s - sum(known.values()))

@@ -62,10 +62,12 @@ def _table_html(df: pd.DataFrame, pct: tuple[str, ...] = ()) -> str:
 def grid_columns(manifest: dict, df: pd.DataFrame) -> tuple[str, ...]:
     """The row columns of the campaign's grid parameters (its conditions: e.g.
     nav or latency_ms crossed with the stacks), so the summary keeps them apart."""
+    from harness.episode.result import COLUMN_OF
+
     params = (manifest.get("campaign_spec") or {}).get("params") or {}
     cols = []
     for name, dist in sorted(params.items()):
-        col = "nav" if name == "nav" else name
+        col = COLUMN_OF.get(name, name)  # an alias shows in its field's column (distortion: distortion_k1)
         if isinstance(dist, dict) and dist.get("kind") == "grid" and col in df.columns and col not in cols:
             cols.append(col)
     return tuple(cols)
