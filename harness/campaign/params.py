@@ -37,7 +37,7 @@ from harness.dynamics.navigation import NavSpec
 from harness.dynamics.wind import WindSpec
 from harness.faults import FaultSpec
 from harness.perception.timing import LatencySpec
-from harness.scenario import EpisodeSpec, StartSpec
+from harness.episode.spec import EpisodeSpec, StartSpec
 from harness.validation import FiniteFloat, Table, bounds, did_you_mean, fail, field_type
 
 DISTRIBUTIONS = ("choice", "uniform", "normal", "grid")

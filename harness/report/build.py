@@ -27,7 +27,7 @@ import pandas as pd
 from harness.campaign.store import RunStore
 from harness.errors import HarnessError
 from harness.report import plots
-from harness.report.metrics import (GROUP_KEYS, HARNESS_ERROR, OUTCOME_COUNTS, failure_sentence, require_verdict,
+from harness.report.metrics import (GROUP_KEYS, OUTCOME_COUNTS, failure_sentence, require_verdict,
                                     summarize, summary_table)
 from harness.types import Outcome
 from harness.report.paper import table_ii, table_iii
@@ -62,10 +62,12 @@ def _table_html(df: pd.DataFrame, pct: tuple[str, ...] = ()) -> str:
 def grid_columns(manifest: dict, df: pd.DataFrame) -> tuple[str, ...]:
     """The row columns of the campaign's grid parameters (its conditions: e.g.
     nav or latency_ms crossed with the stacks), so the summary keeps them apart."""
+    from harness.episode.result import COLUMN_OF
+
     params = (manifest.get("campaign_spec") or {}).get("params") or {}
     cols = []
     for name, dist in sorted(params.items()):
-        col = "nav" if name == "nav" else name
+        col = COLUMN_OF.get(name, name)  # an alias shows in its field's column (distortion: distortion_k1)
         if isinstance(dist, dict) and dist.get("kind") == "grid" and col in df.columns and col not in cols:
             cols.append(col)
     return tuple(cols)
@@ -204,7 +206,6 @@ def _search_section(run_dir: Path, store: RunStore) -> dict | None:
 
     from harness.plugins import resolve_class
     from harness.report.frames import frame_strip
-    from harness.scenario import EpisodeSpec
 
     path = run_dir / "search.json"
     if not path.is_file():
@@ -212,13 +213,13 @@ def _search_section(run_dir: Path, store: RunStore) -> dict | None:
     s = json.loads(path.read_text())
     shrunk = []
     for f in s["shrunk"]:
-        row = json.loads(store.row_path(f["shrunk_id"]).read_text())
+        spec, row = store.stored_episode(f["shrunk_id"])
         jpg, no_frames = None, ""
         if not getattr(resolve_class("detector", row["detector"]), "needs_image", True):
             no_frames = f"the {row['detector']} detector is image-free, so this episode rendered no camera frames"
         else:
             tel = store.telemetry(f["shrunk_id"])
-            data = frame_strip(EpisodeSpec.from_json(row["spec_json"]), tel) if tel is not None else None
+            data = frame_strip(spec, tel) if tel is not None else None
             if data is None:
                 no_frames = "no telemetry with the vehicle's pose to render them from"
             else:
@@ -249,7 +250,7 @@ def write_report(run_dir: str | Path) -> Path:
     t3.to_csv(run_dir / "table_iii.csv", index=False)
 
     require_verdict(df)
-    flown = df["outcome"] != HARNESS_ERROR
+    flown = df["outcome"] != Outcome.HARNESS_ERROR
     failed_rows = df[flown & ~df["success"].fillna(False).astype(bool)]
     tracks = []
     for _, r in failed_rows.head(MAX_FAILED_TRACKS).iterrows():
@@ -261,11 +262,10 @@ def write_report(run_dir: str | Path) -> Path:
         return base64.b64encode(data).decode("ascii")
 
     from harness.report.frames import frame_strip
-    from harness.scenario import EpisodeSpec
 
     strips = []
     for row, tel in tracks[:MAX_FAILED_STRIPS]:
-        jpg = frame_strip(EpisodeSpec.from_json(row["spec_json"]), tel)
+        jpg = frame_strip(store.row_spec(row), tel)
         if jpg is not None:
             strips.append({"id": row["episode_id"], "outcome": row["outcome"], "reason": row["reason"], "jpg": b64(jpg),
                            "cmd": replay_command(run_dir, row["episode_id"])})
@@ -276,8 +276,8 @@ def write_report(run_dir: str | Path) -> Path:
             "landing_error_median_m", "landing_error_p95_m", "cep50_m", "touchdown_speed_mean_mps",
             "landing_time_mean_s", "detection_accuracy_pct", "detection_accuracy_paper_pct", "frame_ms_mean",
             "cpu_percent_mean"]
-    outcome_text = ", ".join(f"{overall[o.value.lower()]} {o.value.lower().replace('_', ' ')}"
-                             for o in OUTCOME_COUNTS if overall[o.value.lower()]) or "no episode flown"
+    outcome_text = ", ".join(f"{overall[o.lower()]} {o.lower().replace('_', ' ')}"
+                             for o in OUTCOME_COUNTS if overall[o.lower()]) or "no episode flown"
 
     def rows_with_traceback(outcome: str) -> list[dict]:
         return [{"id": r["episode_id"], "reason": r["reason"], "traceback": r["traceback"] or "(no traceback)",
@@ -314,8 +314,8 @@ def write_report(run_dir: str | Path) -> Path:
                  "outcome": r["outcome"], "why": r.get("verdict_reason") or r["reason"],
                  "error": _fmt(r["landing_error_m"]), "cmd": replay_command(run_dir, r["episode_id"])}
                 for _, r in failed_rows.iterrows()],
-        stack_errors=rows_with_traceback(Outcome.STACK_ERROR.value),
-        error_rows=rows_with_traceback(HARNESS_ERROR),
+        stack_errors=rows_with_traceback(Outcome.STACK_ERROR),
+        error_rows=rows_with_traceback(Outcome.HARNESS_ERROR),
     )
     out = run_dir / "report.html"
     out.write_text(page, encoding="utf-8")
