@@ -542,7 +542,7 @@ def record_paper(run_dir: Path, paper_dir: Path, command: str | None = None) -> 
     require_paper_columns(pd.read_csv(run_dir / "summary.csv"), run_dir / "summary.csv")
     source = _spec_path(manifest.get("campaign_source") or "SPEC")
     created = manifest.get("created_unix_s")
-    date = datetime.datetime.fromtimestamp(created, datetime.timezone.utc).date().isoformat() if created else None
+    date = datetime.datetime.fromtimestamp(created, datetime.UTC).date().isoformat() if created else None
     measured = measurement_metadata(command or f"harness campaign {source}", date=date)
     measured.update({
         "version": manifest.get("version", measured["version"]),

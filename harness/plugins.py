@@ -326,7 +326,7 @@ def build(role: str, name: str, options: dict | None = None, source: str = "<spe
         raise ConfigError(source, path or role, f"{name!r} is not a detector: it lacks the attribute needs_image")
     if role == "detector" and getattr(obj, "frame_policy", "drop") not in ("drop", "latest"):
         raise ConfigError(source, path or role, f"{name!r}: frame_policy must be 'drop' or 'latest', "
-                                                f"got {getattr(obj, 'frame_policy')!r}")
+                                                f"got {obj.frame_policy!r}")
     return obj
 
 

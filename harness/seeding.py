@@ -41,7 +41,7 @@ class Streams:
         self.seq = seq
 
     @classmethod
-    def from_seed(cls, seed: int) -> "Streams":
+    def from_seed(cls, seed: int) -> Streams:
         return cls(np.random.SeedSequence(int(seed)))
 
     def child(self, name: str) -> np.random.SeedSequence:

@@ -75,7 +75,7 @@ class NavState:
         return float(self.euler_rad[2])
 
     @staticmethod
-    def from_truth(state: VehicleState) -> "NavState":
+    def from_truth(state: VehicleState) -> NavState:
         """A perfect navigation: the truth, in copies (so a stack that writes
         into its arrays cannot change the truth)."""
         return NavState(
@@ -104,7 +104,7 @@ class Setpoint:
     land: bool = False
 
     @staticmethod
-    def hold() -> "Setpoint":
+    def hold() -> Setpoint:
         return Setpoint(np.zeros(3), 0.0, False)
 
 
@@ -215,7 +215,7 @@ class Detection:
     capture_t_s: float | None = None
 
     @staticmethod
-    def from_box(bbox_xyxy, score: float = 1.0) -> "Detection":
+    def from_box(bbox_xyxy, score: float = 1.0) -> Detection:
         x0, y0, x1, y1 = (float(v) for v in bbox_xyxy)
         corners = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=float)
         return Detection(corners, np.array([x0, y0, x1, y1], dtype=float), float(score))

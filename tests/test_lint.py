@@ -1,10 +1,7 @@
 """ruff, with pyproject.toml's [tool.ruff] configuration, over the harness, the tests and the examples.
 
-PENDING are the rules that still had findings when ruff was configured
-(2026-12-16: 69 findings, 62 of them fixable by ``ruff check --fix``); they
-are cleared by one ``ruff check --fix`` pass and a few hand edits after the
-redesign's branches are merged, and then removed from this list. Every other
-selected rule holds already and is enforced now, so new code cannot add to it.
+The whole selected rule set holds (the redesign's branches were merged and
+``ruff check --fix`` run with a few hand edits); new code cannot add a finding.
 ruff comes with the ``test`` extra; under CI a missing ruff is a failure, not a skip.
 """
 
@@ -19,7 +16,6 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 TARGETS = ("harness", "tests", "examples")
-PENDING = ("I001", "UP037", "F401", "UP035", "B023", "E741", "UP017", "F541", "B009", "F821", "B007")
 
 
 def ruff_command() -> list[str]:
@@ -33,9 +29,8 @@ def ruff_command() -> list[str]:
     pytest.skip("ruff is not installed (pip install -e '.[test]')")
 
 
-def test_ruff_finds_nothing_outside_the_pending_rules():
-    cmd = [*ruff_command(), "check", "--no-cache", "--output-format", "concise", "--extend-ignore", ",".join(PENDING),
-           *TARGETS]
+def test_ruff_finds_nothing():
+    cmd = [*ruff_command(), "check", "--no-cache", "--output-format", "concise", *TARGETS]
     proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr
 

@@ -29,7 +29,7 @@ class ProportionalController(ControllerBase):
         centred_m: float = spec_field(0.3, lo=0.0, lo_open=True)
         final_alt_m: float = spec_field(0.3, lo=0.0)
 
-    def __init__(self, options: "ProportionalController.Options | None" = None):
+    def __init__(self, options: ProportionalController.Options | None = None):
         self.opt = options or ProportionalController.Options()
 
     def reset(self, ctx: EpisodeContext) -> None:

@@ -27,7 +27,7 @@ class ThresholdDetector(DetectorBase):
         max_saturation: int = spec_field(60, lo=0, hi=255)
         min_area_px: int = spec_field(40, lo=1)
 
-    def __init__(self, options: "ThresholdDetector.Options | None" = None):
+    def __init__(self, options: ThresholdDetector.Options | None = None):
         self.opt = options or ThresholdDetector.Options()
 
     def detect(self, frame: Frame) -> Detection | None:

@@ -28,7 +28,7 @@ class MyDetector(DetectorBase):
     class Options:            # every field is a validated option of the campaign's options table
         threshold: float = spec_field(0.5, lo=0.0, hi=1.0, doc="lowest score reported")
 
-    def __init__(self, options: "MyDetector.Options | None" = None):
+    def __init__(self, options: MyDetector.Options | None = None):
         self.options = options or MyDetector.Options()
 
     def preflight(self, site_name: str) -> None:

@@ -32,12 +32,11 @@ import cv2
 import numpy as np
 
 from harness import frames
+from harness.camera import distortion, gl_compat
+from harness.camera.scene import Scene
+from harness.camera.sensor import Sensor, image_flow_px_s
 from harness.errors import HarnessError
 from harness.types import CameraModel, FrameTruth, RenderedFrame, VehicleState
-from harness.camera import gl_compat
-from harness.camera.scene import Scene
-from harness.camera import distortion
-from harness.camera.sensor import Sensor, image_flow_px_s
 
 SHADERS = ("lambert", "pbr")
 ZNEAR_M, ZFAR_M = 0.05, 600.0
@@ -342,7 +341,7 @@ def get_renderer(backend: str | None = None, width_px: int = 640, height_px: int
     return _RENDERER
 
 
-_LIVE: "weakref.WeakSet[Renderer]" = weakref.WeakSet()
+_LIVE: weakref.WeakSet[Renderer] = weakref.WeakSet()
 
 
 @atexit.register

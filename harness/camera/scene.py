@@ -21,8 +21,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from harness.camera.light import Light, light_for
-from harness.camera.meshes import (MeshSpec, TextureStream, ground_meshes, object_meshes, occluder_meshes,
-                                   pad_meshes, rect_corners)
+from harness.camera.meshes import (
+    MeshSpec,
+    TextureStream,
+    ground_meshes,
+    object_meshes,
+    occluder_meshes,
+    pad_meshes,
+    rect_corners,
+)
 from harness.camera.site import ObjectSpec, OccluderSpec, SiteSpec
 from harness.camera.textures import OCCLUDER_KINDS
 from harness.camera.truth import compute_truth

@@ -76,8 +76,8 @@ def ground_texture(kind: str, rng: np.random.Generator, size: int = 1024) -> np.
         ln = rng.integers(3, 9, n)
         shade = rng.choice([0.65, 1.35], n)
         canvas = np.ones((size, size), np.float32)
-        for (x, y), a, l, s in zip(xy, ang, ln, shade):
-            x2, y2 = int(x + l * np.cos(a)), int(y - l * np.sin(a))
+        for (x, y), a, length, s in zip(xy, ang, ln, shade):
+            x2, y2 = int(x + length * np.cos(a)), int(y - length * np.sin(a))
             cv2.line(canvas, (int(x), int(y)), (x2, y2), float(s), 1, cv2.LINE_AA)
         img *= canvas[..., None]
     elif kind == "road":

@@ -25,8 +25,8 @@ import math
 
 import numpy as np
 
-from harness.types import CameraModel, FrameTruth, VehicleState
 from harness import frames
+from harness.types import CameraModel, FrameTruth, VehicleState
 
 _NEAR_M = 1e-3  # points closer than this to the camera plane count as out of frame
 

@@ -28,16 +28,17 @@ import sys
 import threading
 import time
 import traceback
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable, Iterator
+from typing import Any
 
 import pandas as pd
 
-from harness.errors import HarnessError
 from harness.episode.result import error_row
 from harness.episode.spec import EpisodeSpec
+from harness.errors import HarnessError
 
 EXECUTORS = ("serial", "pool", "dask")
 

@@ -35,9 +35,9 @@ from pydantic import BeforeValidator, Discriminator, Field, Tag, create_model, m
 from harness.camera.sensor import CameraSpec
 from harness.dynamics.navigation import NavSpec
 from harness.dynamics.wind import WindSpec
+from harness.episode.spec import EpisodeSpec, StartSpec
 from harness.faults import FaultSpec
 from harness.perception.timing import LatencySpec
-from harness.episode.spec import EpisodeSpec, StartSpec
 from harness.validation import FiniteFloat, Table, bounds, did_you_mean, fail, field_type
 
 DISTRIBUTIONS = ("choice", "uniform", "normal", "grid")
@@ -341,7 +341,7 @@ def _distribution_type(pname: str, param: Param) -> Any:
             Annotated[create_model(f"{name}Uniform", __base__=_Uniform, uniform=(Pair, ...)), Tag("<uniform>")],
             Annotated[create_model(f"{name}Normal", __base__=_Normal,
                                    normal=(Annotated[tuple[FiniteFloat, FiniteFloat], BeforeValidator(_pair)], ...),
-                                   clip=(Optional[Pair], None)), Tag("<normal>")],
+                                   clip=(Optional[Pair], None)), Tag("<normal>")],  # noqa: UP045 (a runtime type for pydantic)
         ]
 
     def check_table(raw: Any) -> Any:
@@ -363,7 +363,7 @@ def _distribution_type(pname: str, param: Param) -> Any:
             raise fail("a normal distribution of an unbounded parameter needs clip = [lo, hi]")
         return raw
 
-    return Annotated[Union[tuple(members)], Discriminator(_kind), BeforeValidator(check_table),
+    return Annotated[Union[tuple(members)], Discriminator(_kind), BeforeValidator(check_table),  # noqa: UP007 (a runtime union of models)
                      Field(description=param.doc, json_schema_extra={"unit": param.unit})]
 
 
@@ -388,4 +388,5 @@ def params_table() -> type[ParamsTable]:
     """The pydantic model of ``[campaign.params]``, built from PARAMS on first
     use (only where a spec is loaded: workers never need it)."""
     return create_model("CampaignParams", __base__=ParamsTable,
-                        **{name: (Optional[_distribution_type(name, p)], None) for name, p in PARAMS.items()})
+                        **{name: (Optional[_distribution_type(name, p)], None)  # noqa: UP045 (a runtime type)
+                           for name, p in PARAMS.items()})

@@ -12,9 +12,9 @@ from __future__ import annotations
 import platform
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import pandas as pd
 from tqdm import tqdm
@@ -25,9 +25,9 @@ from harness.campaign.sampler import sample_episodes
 from harness.campaign.spec import CampaignSpec
 from harness.campaign.store import RunStore
 from harness.config import to_dict
+from harness.episode.result import episode_id
 from harness.errors import HarnessError
 from harness.report.metrics import failure_upper_bound
-from harness.episode.result import episode_id
 from harness.types import Outcome
 
 

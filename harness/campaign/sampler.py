@@ -22,8 +22,8 @@ import itertools
 from harness.campaign.params import PARAMS
 from harness.campaign.spec import CampaignSpec
 from harness.config import ConfigError
-from harness.faults import FaultSpec
 from harness.episode.spec import EpisodeSpec
+from harness.faults import FaultSpec
 from harness.seeding import Streams, episode_seed
 
 

@@ -62,7 +62,7 @@ import dataclasses
 import functools
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Any, Optional, Union
+from typing import Annotated, Any
 
 from pydantic import AfterValidator, BeforeValidator, Discriminator, Field, StrictInt, StrictStr, Tag, create_model
 
@@ -168,7 +168,7 @@ def _entry(raw: Any) -> Any:
 
 
 #: one role entry, tagged by its TOML type: a name, or a table with options
-ImplEntry = Annotated[Union[Annotated[StrictStr, Tag("<name>")], Annotated[ImplTable, Tag("<table>")]],
+ImplEntry = Annotated[Annotated[StrictStr, Tag("<name>")] | Annotated[ImplTable, Tag("<table>")],
                       Discriminator(lambda raw: "<name>" if isinstance(raw, str) else "<table>"),
                       BeforeValidator(_entry)]
 
@@ -210,10 +210,10 @@ class GroupTable(Table):
     """``[[campaign.groups]]``: one more product; what it leaves out is the campaign's."""
 
     unknown_hint = "; a group sets sites, detectors, estimators, controllers"
-    sites: Optional[Sites] = None
-    detectors: Optional[Detectors] = None
-    estimators: Optional[Estimators] = None
-    controllers: Optional[Controllers] = None
+    sites: Sites | None = None
+    detectors: Detectors | None = None
+    estimators: Estimators | None = None
+    controllers: Controllers | None = None
 
 
 def _groups(raw: Any) -> Any:

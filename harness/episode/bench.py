@@ -12,7 +12,6 @@ import click
 
 from harness.episode.spec import EpisodeSpec
 
-
 #: The detector time, ms per frame, at which ``harness bench episode``
 #: projects the full loop's real-time factor: chosen here, the target of
 #: the detector's move to ONNX Runtime (issue #16), so the figure says whether

@@ -37,15 +37,25 @@ import numpy as np
 import pandas as pd
 
 from harness import plugins
-from harness.guidance.states import fold_quarter
-from harness.episode.result import EpisodeRow, provenance_columns, spec_columns
 from harness.camera.sensor import Sensor
+from harness.episode.result import EpisodeRow, provenance_columns, spec_columns
 from harness.episode.spec import EpisodeSpec, camera_spec
 from harness.episode.telemetry import TelemetryRecorder
-from harness.seeding import Streams, episode_seed
 from harness.faults import CAMERA_FAULTS
-from harness.types import (Detection, Estimate, Frame, FrameTruth, ImageStates, NavState, Outcome, RenderedFrame,
-                           Setpoint, VehicleState)
+from harness.guidance.states import fold_quarter
+from harness.seeding import Streams, episode_seed
+from harness.types import (
+    Detection,
+    Estimate,
+    Frame,
+    FrameTruth,
+    ImageStates,
+    NavState,
+    Outcome,
+    RenderedFrame,
+    Setpoint,
+    VehicleState,
+)
 from harness.verdict import judge, landed_outcome, pad_margin_m
 
 LOST_TIMEOUT_S = 10.0
@@ -63,7 +73,7 @@ class EpisodeOutput:
     row: dict
     telemetry: pd.DataFrame
     frames: list = field(default_factory=list)
-    stages: "StageTimes | None" = None
+    stages: StageTimes | None = None
 
 
 #: The stages of one control step, in loop order, as StageTimes reports them.

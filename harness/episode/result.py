@@ -125,7 +125,7 @@ def _as_dict(self) -> dict:
     return {c: getattr(self, c) for c in COLUMNS}
 
 
-def _from_dict(cls, row: dict) -> "EpisodeRow":
+def _from_dict(cls, row: dict) -> EpisodeRow:
     """A stored row, checked: every column present (a row written before a
     column existed gets None for it), no unknown key, each value of its kind."""
     extra = sorted(set(row) - set(COLUMNS))

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from harness.config import from_dict, spec_field, to_dict
 from harness.dynamics.navigation import NavSpec
@@ -17,6 +18,9 @@ from harness.dynamics.wind import WindSpec
 from harness.faults import FaultSpec
 from harness.perception.timing import LatencySpec
 from harness.verdict import SuccessCriteria
+
+if TYPE_CHECKING:  # the camera package is imported only where a camera is built
+    from harness.camera.sensor import CameraSpec
 
 
 @dataclass(frozen=True)
@@ -91,14 +95,14 @@ class EpisodeSpec:
         return json.dumps(to_dict(self), sort_keys=True)
 
     @staticmethod
-    def from_json(text: str, source: str = "<stored spec>") -> "EpisodeSpec":
+    def from_json(text: str, source: str = "<stored spec>") -> EpisodeSpec:
         return from_dict(EpisodeSpec, json.loads(text), source=source)
 
-    def replace(self, **changes) -> "EpisodeSpec":
+    def replace(self, **changes) -> EpisodeSpec:
         return dataclasses.replace(self, **changes)
 
 
-def camera_spec(spec: EpisodeSpec, site) -> "CameraSpec":
+def camera_spec(spec: EpisodeSpec, site) -> CameraSpec:
     """The camera sensor in effect: the site's [camera] with the episode's
     overrides; a bad override is a ConfigError naming it."""
     from harness.camera.sensor import CameraSpec

@@ -138,7 +138,7 @@ class PaperController:
         hold_after_s: float = spec_field(0.5, lo=0.0, doc="hold after this long without an estimate, s. Chosen "
                                          "here: ten frames")
 
-    def __init__(self, options: "PaperController.Options | None" = None):
+    def __init__(self, options: PaperController.Options | None = None):
         self.opt = options or PaperController.Options()
 
     def reset(self, ctx: EpisodeContext) -> None:
@@ -254,7 +254,7 @@ class ImprovedController:
         land_max_speed_mps: float = spec_field(0.5, lo=0.0, doc="horizontal speed limit while landing, m/s. "
                                                "Chosen here: gentle corrections in ground effect")
 
-    def __init__(self, options: "ImprovedController.Options | None" = None):
+    def __init__(self, options: ImprovedController.Options | None = None):
         self.opt = options or ImprovedController.Options()
 
     def reset(self, ctx: EpisodeContext) -> None:

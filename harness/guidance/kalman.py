@@ -45,7 +45,6 @@ of the descent would be gated as outliers.
 from __future__ import annotations
 
 import collections
-
 from dataclasses import dataclass
 
 import numpy as np
@@ -89,7 +88,7 @@ class KalmanEstimator:
         latency_compensation: bool = spec_field(True, doc="bring a late detection (processing latency) up to now. "
                                                 "Ours, not the paper's (module docstring)")
 
-    def __init__(self, options: "KalmanEstimator.Options | None" = None):
+    def __init__(self, options: KalmanEstimator.Options | None = None):
         self.opt = options or KalmanEstimator.Options()
         self.kf: KalmanFilter | None = None
         self.dt_s = 0.05

@@ -86,7 +86,7 @@ class OracleDetector:
             0.05, lo=0.0, hi=1.0, doc="below this share of the pad visible, nothing is detected"
         )
 
-    def __init__(self, options: "OracleDetector.Options | None" = None):
+    def __init__(self, options: OracleDetector.Options | None = None):
         self.options = options or OracleDetector.Options()
         self._rng: np.random.Generator | None = None
         self._camera: CameraModel | None = None
@@ -159,7 +159,7 @@ class GpsDetector:
         tau_s: float = spec_field(30.0, lo=0.01, hi=1e5, doc="correlation time of the error, s")
         smoothing_s: float = spec_field(2.0, lo=0.0, hi=1e3, doc="low-pass of the fused position estimate, s (0: raw GPS)")
 
-    def __init__(self, options: "GpsDetector.Options | None" = None):
+    def __init__(self, options: GpsDetector.Options | None = None):
         self.options = options or GpsDetector.Options()
         self._gm: GaussMarkov | None = None
         self._pad_w: np.ndarray | None = None
@@ -254,7 +254,7 @@ class ArucoDetector:
         marker_id: int = spec_field(-1, lo=-1, hi=1023, doc="the marker id to accept; -1 accepts any")
         expand_to_pad: bool = spec_field(True, doc="scale marker corners to the pad when the site gives the ratio")
 
-    def __init__(self, options: "ArucoDetector.Options | None" = None):
+    def __init__(self, options: ArucoDetector.Options | None = None):
         self.options = options or ArucoDetector.Options()
         dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, self.options.dictionary))
         params = cv2.aruco.DetectorParameters()

@@ -93,7 +93,7 @@ def bench_detector(checkpoint: str | None = None, site: str = "L3", frames: int 
             outs[k] = r(gray)
             total[k].append(1000 * (t1 - t0) + 1000 * (time.perf_counter() - t2))
         first = next(iter(outs.values()))
-        hit = best_box(lambda _g: first, gray, SCORE_THRESHOLD)
+        hit = best_box(lambda _g, out=first: out, gray, SCORE_THRESHOLD)
         if hit is not None:
             found += 1
             t3 = time.perf_counter()

@@ -109,7 +109,7 @@ def render_card(models_dir: Path) -> str:
         f"{h1['first_epoch_at_target']}; training continued to at least {m1['train_config']['min_epochs']} epochs "
         "because a loss of 1 is reached long before the boxes are accurate.",
         f"- Loss parts at the end: {json.dumps(h1['final_loss_parts'])}.",
-        f"- Accuracy (best box IoU >= 0.5 on frames with >= 30 % of the pad visible): " +
+        "- Accuracy (best box IoU >= 0.5 on frames with >= 30 % of the pad visible): " +
         "; ".join(f"{k} {_pct(v['accuracy'])} % ({v['frames_visible']} frames, {v['false_detections']} false)"
                   for k, v in m1["eval"].items()) + ".",
         "",

@@ -70,7 +70,7 @@ class FrcnnDetector:
         torch_threads: int = spec_field(1, lo=0, hi=256, doc="intra-op threads of the runtime, torch or onnx (a worker "
                                         "is one core; the name is kept for existing specs); 0 leaves the runtime's own")
 
-    def __init__(self, options: "FrcnnDetector.Options | None" = None):
+    def __init__(self, options: FrcnnDetector.Options | None = None):
         self.options = options or FrcnnDetector.Options()
         self.model = None
         self.runner = None

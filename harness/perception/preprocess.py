@@ -13,7 +13,7 @@ import numpy as np
 CLIP_LIMIT = 2.0
 TILES = 8
 
-_clahe_cache: dict[tuple[float, int], "cv2.CLAHE"] = {}
+_clahe_cache: dict[tuple[float, int], cv2.CLAHE] = {}
 
 
 def _clahe(clip_limit: float, tiles: int):

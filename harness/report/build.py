@@ -21,16 +21,22 @@ import shlex
 from pathlib import Path
 
 import jinja2
-from markupsafe import Markup
 import pandas as pd
+from markupsafe import Markup
 
 from harness.campaign.store import RunStore
 from harness.errors import HarnessError
 from harness.report import plots
-from harness.report.metrics import (GROUP_KEYS, OUTCOME_COUNTS, failure_sentence, require_verdict,
-                                    summarize, summary_table)
-from harness.types import Outcome
+from harness.report.metrics import (
+    GROUP_KEYS,
+    OUTCOME_COUNTS,
+    failure_sentence,
+    require_verdict,
+    summarize,
+    summary_table,
+)
 from harness.report.paper import table_ii, table_iii
+from harness.types import Outcome
 
 MAX_FAILED_TRACKS = 8
 MAX_FAILED_STRIPS = 4  # failed episodes whose camera frames are re-rendered into the report

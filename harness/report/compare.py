@@ -31,10 +31,10 @@ import pandas as pd
 from scipy import stats
 
 from harness.campaign.store import RunStore
-from harness.errors import HarnessError
-from harness.types import Outcome
 from harness.episode.result import SPEC_COLUMNS
+from harness.errors import HarnessError
 from harness.report.metrics import LANDED, require_verdict
+from harness.types import Outcome
 
 #: The spec columns that name the stack, not the conditions: they may differ between the runs.
 STACK_COLUMNS = ("detector", "estimator", "controller")

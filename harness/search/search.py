@@ -27,9 +27,9 @@ import math
 import sys
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 from tqdm import tqdm
 
@@ -37,8 +37,8 @@ from harness.campaign.executors import EXECUTORS, TaskResult, open_executor, run
 from harness.campaign.runner import manifest_for, open_run
 from harness.campaign.spec import CampaignSpec
 from harness.campaign.store import RunStore, atomic_write_bytes
-from harness.errors import HarnessError
 from harness.episode.result import episode_id
+from harness.errors import HarnessError
 from harness.search.shrink import DEFAULT_STEPS_PER_DIMENSION, Shrinker, distinct_failures, failure_kind, values_of
 from harness.search.space import SearchSpace
 from harness.seeding import Streams

@@ -23,7 +23,8 @@ from __future__ import annotations
 import json
 import math
 import re
-from typing import Any, Iterator
+from collections.abc import Iterator
+from typing import Any
 
 from harness.search.space import Dimension, SearchSpace
 from harness.types import Outcome

@@ -27,8 +27,8 @@ from typing import Any
 
 from harness.campaign.sampler import build_episode
 from harness.campaign.spec import CampaignSpec
-from harness.errors import HarnessError
 from harness.episode.spec import EpisodeSpec
+from harness.errors import HarnessError
 
 STACK = "stack"
 

@@ -3,13 +3,13 @@
 import cv2
 import numpy as np
 import pytest
+from camera_helpers import state_at
 
 from harness import frames
 from harness.camera.distortion import distort_px, undistort_px
 from harness.camera.scene import build_scene
-from harness.camera.site import load_site
 from harness.camera.sensor import CameraSpec, Sensor
-from camera_helpers import state_at
+from harness.camera.site import load_site
 
 
 def _boundary_px(mask: np.ndarray) -> np.ndarray:
@@ -55,8 +55,9 @@ def test_distorted_truth_lies_on_the_rendered_pad_edges(renderer, k1, k2):
 
 
 def test_undistort_inverts_distort():
-    from harness.camera.renderer import default_camera
     import dataclasses
+
+    from harness.camera.renderer import default_camera
 
     cam = dataclasses.replace(default_camera(), dist_k=(-0.25, 0.08))
     px = np.array([[0.0, 0.0], [639.0, 479.0], [320.0, 10.0], [319.5, 239.5]])

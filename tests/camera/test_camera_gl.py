@@ -7,13 +7,13 @@ import multiprocessing
 import numpy as np
 import psutil
 import pytest
+from camera_helpers import render_digests, state_at
 
-from harness.cli import main
-from harness.errors import HarnessError
 from harness.camera import gl_compat
 from harness.camera.scene import build_scene
 from harness.camera.site import load_site
-from camera_helpers import render_digests, state_at
+from harness.cli import main
+from harness.errors import HarnessError
 
 
 def test_numpy_infty_restored_and_shadows_render(renderer):

@@ -5,12 +5,12 @@ import math
 import numpy as np
 import pytest
 
+from harness import paths
+from harness.camera import textures
 from harness.camera.light import illuminance_lux, light_for, sun_share
 from harness.camera.meshes import LazyTexture, TextureStream
 from harness.camera.scene import build_scene
-from harness import paths
 from harness.camera.site import list_sites, load_site
-from harness.camera import textures
 from harness.config import ConfigError
 
 

@@ -5,10 +5,10 @@ import math
 import cv2
 import numpy as np
 import pytest
+from camera_helpers import state_at, write_site
 
 from harness.camera.scene import build_scene
 from harness.camera.site import load_site
-from camera_helpers import state_at, write_site
 
 
 def _edge_distance(points: np.ndarray, poly: np.ndarray) -> np.ndarray:

@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
+from camera_helpers import state_at
 
 from harness.camera.scene import build_scene
-from harness.camera.site import load_site
 from harness.camera.sensor import CameraSpec, Exposure, Sensor, blur_kernel, image_flow_px_s
-from camera_helpers import state_at
+from harness.camera.site import load_site
 
 
 def _scene(level, site="L3"):

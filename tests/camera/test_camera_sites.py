@@ -4,13 +4,13 @@ import math
 
 import numpy as np
 import pytest
+from camera_helpers import state_at, write_site
 
-from harness.config import ConfigError
-from harness.errors import HarnessError
+from harness.camera.renderer import default_camera
 from harness.camera.scene import build_scene
 from harness.camera.site import list_sites, load_site
-from harness.camera.renderer import default_camera
-from camera_helpers import state_at, write_site
+from harness.config import ConfigError
+from harness.errors import HarnessError
 
 PAPER_TABLE_I = {  # site: (illumination, ground, length_m, width_m)
     "L1": (2, "road", 1.8, 0.5),

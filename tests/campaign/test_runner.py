@@ -16,13 +16,13 @@ from pathlib import Path
 
 import psutil
 import pytest
-
 from _tasks import seeded_task
+
 from harness.campaign.runner import run_campaign
 from harness.campaign.spec import campaign_from_dict
 from harness.campaign.store import RunStore, rows_equal
-from harness.errors import HarnessError
 from harness.episode.result import COLUMNS, comparable
+from harness.errors import HarnessError
 
 HERE = Path(__file__).parent
 

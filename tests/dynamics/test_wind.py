@@ -8,7 +8,6 @@ import pytest
 from harness import frames
 from harness.dynamics.atmosphere import wind_to_ned
 from harness.dynamics.wind import WindSpec
-from harness.errors import HarnessError
 from harness.types import Setpoint
 
 

@@ -1,7 +1,6 @@
 """The paper's full loop with the shipped Faster R-CNN: rendered frames, CLAHE,
 detection, Kalman filter, state controller, JSBSim. Slow (real inference)."""
 
-import math
 
 import numpy as np
 import pytest

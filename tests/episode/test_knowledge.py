@@ -4,12 +4,12 @@ truth, processing latency, and faults in flight (PX4's vision-loss test)."""
 import numpy as np
 import pytest
 
-from harness.episode.loop import run_episode
 from harness.dynamics.navigation import NavSpec
-from harness.faults import FaultSpec
-from harness.perception.timing import LatencySpec
+from harness.episode.loop import run_episode
 from harness.episode.result import comparable
 from harness.episode.spec import EpisodeSpec, StartSpec
+from harness.faults import FaultSpec
+from harness.perception.timing import LatencySpec
 
 
 def _spec(**kw):

@@ -3,7 +3,7 @@ videos, the report's frame strips and ``harness scenes render``."""
 
 import numpy as np
 
-from harness.episode.media import (DETECTION_RGB, ESTIMATE_RGB, TRUTH_BOX_RGB, TRUTH_RGB, overlay)
+from harness.episode.media import DETECTION_RGB, ESTIMATE_RGB, TRUTH_BOX_RGB, TRUTH_RGB, overlay
 from harness.types import Detection, Estimate, FrameTruth, ImageStates
 
 

@@ -35,7 +35,7 @@ def _replay(run_dir, eid, *extra):
 def test_replay_reproduces_landed_and_failed_rows(run_dir):
     rows = {r["outcome"]: r for r in RunStore(run_dir).rows()}
     assert set(rows) == {"LANDED_ON_PAD", "TARGET_LOST"}
-    for outcome, stored in rows.items():
+    for stored in rows.values():
         out = _replay(run_dir, stored["episode_id"], "--no-video")
         assert out.returncode == 0, out.stdout + out.stderr
         assert "replay matches the stored row" in out.stdout

@@ -14,8 +14,18 @@ import pytest
 from harness.campaign.params import PARAMS
 from harness.campaign.sampler import sample_episodes
 from harness.campaign.spec import campaign_from_dict
-from harness.episode.result import (COLUMN_OF, COLUMNS, KINDS, PARAM_COLUMNS, SPEC_COLUMNS, EpisodeRow, empty_metrics,
-                                    error_row, provenance_columns, spec_columns)
+from harness.episode.result import (
+    COLUMN_OF,
+    COLUMNS,
+    KINDS,
+    PARAM_COLUMNS,
+    SPEC_COLUMNS,
+    EpisodeRow,
+    empty_metrics,
+    error_row,
+    provenance_columns,
+    spec_columns,
+)
 from harness.episode.spec import EpisodeSpec
 from harness.types import FlightPhase, Outcome
 

@@ -14,12 +14,12 @@ import pytest
 from harness import frames
 from harness.camera.renderer import default_camera
 from harness.camera.truth import compute_truth
-from harness.episode.loop import STAGES, run_episode
-from harness.episode.telemetry import SCHEMA, TELEMETRY_COLUMNS, TelemetryRecorder
 from harness.episode.bench import _Timed
+from harness.episode.loop import STAGES, run_episode
+from harness.episode.spec import EpisodeSpec, StartSpec
+from harness.episode.telemetry import SCHEMA, TELEMETRY_COLUMNS, TelemetryRecorder
 from harness.perception.baselines import as_seen, clipped_box
 from harness.perception.timing import Run, StepResult
-from harness.episode.spec import EpisodeSpec, StartSpec
 from harness.types import Detection, Estimate, FrameTruth, ImageStates, NavState, Setpoint, VehicleState
 
 

@@ -12,8 +12,8 @@ from harness.campaign.spec import campaign_from_dict
 from harness.cli import main
 from harness.config import ConfigError
 from harness.episode.loop import run_episode
-from harness.report.metrics import summarize
 from harness.episode.spec import EpisodeSpec, StartSpec
+from harness.report.metrics import summarize
 from harness.types import Outcome
 from harness.verdict import SuccessCriteria, judge
 

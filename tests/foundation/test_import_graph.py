@@ -8,6 +8,8 @@ import b`` is an edge to ``harness.a.b`` where that is a module, else to
 to those too (``harness.a`` for ``harness.a.b``). Why function-level imports
 count: a cycle dodged by importing inside a function is still a cycle of
 the design (two modules that each need the other), only hidden from Python.
+The vendored renderer (harness/_vendor, the pyrender release kept byte for
+byte) is not the harness's design and is left out.
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ def module_names(package_dir: Path) -> dict[str, Path]:
     base = package_dir.parent
     out = {}
     for p in sorted(package_dir.rglob("*.py")):
+        if "_vendor" in p.relative_to(package_dir).parts:
+            continue
         parts = list(p.relative_to(base).with_suffix("").parts)
         if parts[-1] == "__init__":
             parts = parts[:-1]

@@ -3,12 +3,12 @@ import math
 import cv2
 import numpy as np
 import pytest
+from perception_helpers import H, W, camera, context, detect, frame_for, pad_corners, state
 
 from harness.config import ConfigError
 from harness.perception.baselines import ArucoDetector, GpsDetector, OracleDetector, clipped_box
 from harness.perception.metrics import iou_xyxy
 from harness.plugins import build
-from perception_helpers import H, W, camera, context, detect, frame_for, pad_corners, state
 
 
 def _run(det, frames):

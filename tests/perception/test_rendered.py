@@ -3,21 +3,27 @@
 import json
 
 import numpy as np
-import pytest
+from perception_helpers import detect
 
 from harness.camera.renderer import get_renderer
 from harness.camera.scene import build_scene
 from harness.camera.site import load_site
 from harness.cli import main
+from harness.episode.loop import site_priors
 from harness.perception.baselines import ArucoDetector, GpsDetector
-from harness.perception.dataset import DatasetSpec, load_dataset, render_dataset, sample_pose, site_frames, split_samples
+from harness.perception.dataset import (
+    DatasetSpec,
+    load_dataset,
+    render_dataset,
+    sample_pose,
+    site_frames,
+    split_samples,
+)
 from harness.perception.metrics import iou_xyxy
 from harness.perception.model import ModelConfig
 from harness.perception.train import TrainConfig, new_model, train
-from harness.episode.loop import site_priors
 from harness.plugins import EpisodeContext
 from harness.seeding import Streams
-from perception_helpers import detect
 
 
 def _ctx(scene, renderer, seed=0):

@@ -8,13 +8,13 @@ import pytest
 from harness.camera.renderer import get_renderer
 from harness.camera.scene import build_scene
 from harness.camera.site import load_site
+from harness.episode.loop import site_priors
 from harness.guidance.states import fold_quarter, states_from_corners
 from harness.perception.checkpoint import load_checkpoint, read_checkpoint
 from harness.perception.dataset import sample_pose, site_frames
 from harness.perception.evaluation import evaluate_frames
 from harness.perception.frcnn import MODELS_DIR, FrcnnDetector
 from harness.perception.metrics import iou_xyxy
-from harness.episode.loop import site_priors
 from harness.plugins import EpisodeContext, build
 from harness.seeding import Streams
 

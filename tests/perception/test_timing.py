@@ -10,8 +10,13 @@ import pytest
 
 from harness.config import ConfigError, from_dict
 from harness.faults import FaultSpec
-from harness.perception.timing import (DEVICE_LATENCY_MS, DetectionPipeline, LatencySpec, PAPER_I3_4010U_FRAME_MS,
-                                       frame_policy)
+from harness.perception.timing import (
+    DEVICE_LATENCY_MS,
+    PAPER_I3_4010U_FRAME_MS,
+    DetectionPipeline,
+    LatencySpec,
+    frame_policy,
+)
 from harness.types import Detection
 
 DT = 0.05

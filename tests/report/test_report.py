@@ -1,6 +1,5 @@
 """Metrics, the HTML report (checked in headless chromium) and the regression gate."""
 
-import json
 import math
 import shutil
 import subprocess
@@ -9,19 +8,24 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pandas as pd
 import pytest
-from PIL import Image
-
 from _tasks import seeded_task
+from PIL import Image
+from scipy import stats
+
 from harness.campaign.runner import run_campaign
 from harness.campaign.spec import campaign_from_dict
 from harness.campaign.store import RunStore
 from harness.cli import main
-from harness.report.build import write_report
-from scipy import stats
-
 from harness.errors import HarnessError
-from harness.report.metrics import (cep50_m, failure_sentence, failure_upper_bound, summarize, two_proportion_test,
-                                    wilson_interval)
+from harness.report.build import write_report
+from harness.report.metrics import (
+    cep50_m,
+    failure_sentence,
+    failure_upper_bound,
+    summarize,
+    two_proportion_test,
+    wilson_interval,
+)
 
 
 def test_wilson_interval_known_values():

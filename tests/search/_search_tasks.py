@@ -12,8 +12,6 @@ from __future__ import annotations
 import functools
 from types import SimpleNamespace
 
-import numpy as np
-
 from harness.campaign.executors import run_task
 from harness.episode.result import empty_metrics, provenance_columns, spec_columns
 from harness.seeding import Streams, episode_seed

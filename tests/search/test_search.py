@@ -9,13 +9,13 @@ milliseconds); test_real_failures_replay_and_report flies real oracle episodes.
 import json
 
 import pytest
-
 from _search_tasks import corner_task
+
 from harness.campaign.spec import campaign_from_dict
 from harness.campaign.store import RunStore, rows_equal
 from harness.cli import main
-from harness.errors import HarnessError
 from harness.episode.result import comparable
+from harness.errors import HarnessError
 from harness.search.search import run_search
 
 
@@ -128,6 +128,7 @@ def test_other_samplers_fly_the_same_space(tmp_path, sampler):
 def test_report_shows_frames_of_a_rendered_stack(tmp_path):
     # the seeded (non-flying) episode records a pose track, so the report re-renders frames of a camera stack
     from _tasks import seeded_task
+
     from harness.report.build import write_report
 
     spec = corner_spec(detectors=["frcnn"], params={"start_north_m": {"uniform": [-2, 2]}, "wind_speed_mps": {"uniform": [0, 4]}})
