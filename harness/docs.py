@@ -421,10 +421,11 @@ def render_constants(_sources=None) -> str:
 
     from harness.guidance.controller import ImprovedController, PaperController
     from harness.guidance.kalman import KalmanEstimator
+    from harness.guidance.pad_track import PadTracker
 
     lines = ["Every constant of the built-in stack's filter and controllers, from their `Options` "
              "(`harness/guidance/`); a campaign overrides any of them in the stack's `options` table.", ""]
-    for cls in (KalmanEstimator, PaperController, ImprovedController):
+    for cls in (KalmanEstimator, PaperController, ImprovedController, PadTracker):
         lines += [f"`{cls.__name__}`:", "", "| option | default | meaning and origin |", "|---|---|---|"]
         for f in dataclasses.fields(cls.Options):
             doc = f.metadata.get("doc") or "chosen here (no reason recorded)"

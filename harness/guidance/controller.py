@@ -22,6 +22,7 @@ import numpy as np
 
 from harness.config import spec_field
 from harness.frames import R_WB_from_euler
+from harness.guidance.pad_track import PadTracker
 from harness.plugins import EpisodeContext
 from harness.types import Estimate, NavState, Setpoint
 
@@ -191,36 +192,43 @@ class PaperController:
 
 
 class ImprovedController:
-    """Our controller: metric errors from the estimate, attitude-compensated.
+    """Our controller: metric errors from the estimate, attitude-compensated,
+    steered by a pad tracker that knows the navigation's velocity error.
 
     - The pad centre's ray (from Xc, Yc and the intrinsics) is rotated by the
-      vehicle's attitude into the level frame and intersected with the ground
-      at the skids' height, giving the pad's horizontal offset in metres (NED):
-      no coupling of tilt into position error, and gains that do not change
+      vehicle's attitude into the level frame and intersected with the pad's
+      top (the ground, or ``pad_height_m`` above it where the site declares
+      it: a box), giving the pad's horizontal offset in metres (NED): no
+      coupling of tilt into position error, and gains that do not change
       with altitude (the paper's pixel gains do, by f / h).
     - The height is the mean of the autopilot's and the one the box size and
       the known pad size give (h = f sqrt(L W_pad / (W H))) where the two
       agree within 30%; the autopilot's alone where they do not (a pad cut by
       the image edge looks too small).
-    - PD on metric offset with the KF's image-rate feed-forward; yaw by PID
-      on theta.
+    - Each fresh (accepted) estimate's offset goes into a PadTracker
+      (harness.guidance.pad_track): the pad's offset from the vehicle in NED
+      and the navigation's velocity error, dead-reckoned between detections
+      by the navigation's velocity. A box the image edge cuts still goes in,
+      with a larger noise (``cut_box_sigma``: its centre no longer locates the
+      pad's centre). Why: the autopilot's velocity loop closes on an
+      estimated velocity that is off by about 0.1 m/s (harness.dynamics.
+      navigation), so a vehicle told to stand still drifts at minus that
+      error: 0.1 m/s for the 3-5 s of a blind final descent is the pad's
+      half-width. The navigation's position is no reference either: its
+      error wanders at up to 0.2 m/s (this controller held the pad in the
+      navigation's position frame before and landed 0.3-1.1 m off under a
+      typical navigation). PX4's precision landing also falls back to a
+      last known target position.
+    - PD on the tracked offset (the derivative from the tracker's relative
+      velocity), plus the tracked velocity error fed forward (the velocity
+      loop flies the command minus the error); yaw by PID on theta.
     - Continuous descent inside a cone: descend at a speed that falls off with
       the horizontal error (fast high, slow near the ground), hold while the
-      error exceeds the cone; final landing below ``final_alt_m``, or blind
-      from below ``blind_commit_alt_m`` when the pad outgrows the view right
-      after a centred step (as in PaperController).
-    - It remembers where the pad is in the navigation's own frame (its
-      position plus the metric offset, each time a fresh estimate arrives).
-      During the final landing it steers towards that position by the
-      navigation's position, updated from each fresh estimate whose box lies
-      whole in the image (a box the image edge cuts no longer locates the
-      pad's centre); so does the hold while the estimate is lost. A
-      real autopilot's velocity loop closes on an estimated velocity whose
-      error (a tenth of a metre per second, harness.dynamics.navigation)
-      would otherwise carry a blind descent off the pad; the navigation's
-      position error wanders over tens of seconds, so over the last seconds it
-      barely moves. (PX4's precision landing also falls back to the last
-      known target position.)
+      error exceeds the cone; final landing below ``final_alt_m`` above the
+      pad's top, or blind from below ``blind_commit_alt_m`` when the pad
+      outgrows the view right after a centred step (as in PaperController).
+    - During the final landing and while the estimate is lost it steers
+      towards the tracked pad, the velocity error fed forward.
     """
 
     @dataclass(frozen=True)
@@ -253,88 +261,122 @@ class ImprovedController:
         hold_after_s: float = spec_field(0.5, lo=0.0, doc="hold after this long without an estimate, s. Chosen here")
         land_max_speed_mps: float = spec_field(0.5, lo=0.0, doc="horizontal speed limit while landing, m/s. "
                                                "Chosen here: gentle corrections in ground effect")
+        meas_sigma_m: float = spec_field(0.02, lo=0.0, lo_open=True, doc="offset measurement noise floor, m. "
+                                         "Chosen here: a few pixels near the ground")
+        meas_sigma_per_m: float = spec_field(0.015, lo=0.0, doc="offset noise per metre of height, m/m. Chosen "
+                                             "here: 3 px of centroid noise (0.005) plus a 0.5 deg tilt error (0.009)")
+        meas_sigma_rel: float = spec_field(0.15, lo=0.0, doc="offset noise per metre of offset: the height's "
+                                           "error scales the offset. Chosen here: a baro error of 15 %")
+        vel_error_sigma_mps: float = spec_field(PadTracker.Options.vel_error_sigma_mps, lo=0.0, lo_open=True,
+                                                doc="the PadTracker's (harness.guidance.pad_track), m/s. "
+                                                "Chosen here, as its own default says why")
+        vel_error_tau_s: float = spec_field(PadTracker.Options.vel_error_tau_s, lo=0.0, lo_open=True,
+                                            doc="the PadTracker's, s. Chosen here, as its own "
+                                            "default says why")
+        cut_box_sigma: float = spec_field(0.1, doc="noise added to a box the image edge cuts, per metre of the "
+                                          "pad's length; negative: such boxes are not used. Chosen here on oracle "
+                                          "episodes under a typical navigation (seeds 1-8): 0.1 landed closer than "
+                                          "0.5 or 2 (the centre of a cut box is off, but a blind descent is worse)")
+        feed_forward: bool = spec_field(True, doc="command the tracked navigation velocity error on top (the "
+                                        "velocity loop flies the command minus it). Ours (class docstring)")
 
     def __init__(self, options: "ImprovedController.Options | None" = None):
         self.opt = options or ImprovedController.Options()
 
     def reset(self, ctx: EpisodeContext) -> None:
+        o = self.opt
         self.ctx = ctx
         self.Kinv = np.linalg.inv(ctx.camera.K)
         self.R_BC = ctx.camera.R_BC
         length_m, width_m = ctx.priors.pad_size_m  # a prior the site declares (harness.plugins)
         self.pad_area_m2 = float(length_m * width_m)
+        self.pad_long_m = float(max(length_m, width_m))
+        # the pad's top above the ground where the site declares it (a box), m
+        self.pad_top_m = float(ctx.priors.pad_height_m) if "pad_height_m" in ctx.priors else 0.0
         self.f = float(ctx.camera.K[0, 0])
-        self.prev_err: np.ndarray | None = None
-        self.yaw_pid = Pid(self.opt.kp_yaw, 0.05, 0.05, self.opt.max_yaw_rate_rps, ctx.control_dt_s)
+        self.yaw_pid = Pid(o.kp_yaw, 0.05, 0.05, o.max_yaw_rate_rps, ctx.control_dt_s)
+        self.tracker = PadTracker(PadTracker.Options(vel_error_sigma_mps=o.vel_error_sigma_mps,
+                                                     vel_error_tau_s=o.vel_error_tau_s), ctx.control_dt_s)
         self.landing = False
         self.was_centred = False
         self.hold_alt_m: float | None = None
-        self.pad_nav_m: np.ndarray | None = None  # the pad's (north, east) in the navigation's frame
 
-    def _towards(self, target_m: np.ndarray, nav: NavState, limit_mps: float) -> np.ndarray:
-        """A horizontal velocity towards ``target_m`` by the navigation's position."""
-        v = self.opt.kp_pos_per_s * (np.asarray(target_m) - np.asarray(nav.pos_ned_m[:2], float))
+    def _command(self, nav: NavState, limit_mps: float, kd: float = 0.0) -> np.ndarray:
+        """Horizontal velocity command towards the tracked pad, m/s (NED): PD on
+        the offset plus the navigation's velocity error fed forward."""
+        if not self.tracker.ready:
+            return np.zeros(2)
+        r, b = self.tracker.offset_m, self.tracker.vel_error_mps
+        r_dot = -(np.asarray(nav.vel_ned_mps[:2], float) - b)  # the pad's motion relative to the vehicle
+        v = self.opt.kp_pos_per_s * r + kd * r_dot
         speed = float(np.hypot(*v))
-        return v * (limit_mps / speed) if speed > limit_mps else v
+        if speed > limit_mps:
+            v *= limit_mps / speed
+        return v + b if self.opt.feed_forward else v
 
-    def _landing(self, estimate: Estimate, state: NavState) -> Setpoint:
+    def _measure(self, estimate: Estimate, state: NavState, h_cam_m: float) -> None:
+        """Fuse a fresh estimate's pad offset into the tracker."""
+        if not (estimate.valid and estimate.accepted):
+            return
+        o, s = self.opt, estimate.states
+        err = self.pad_offset_ned_m(s.xc_px, s.yc_px, state, h_cam_m)
+        sigma = o.meas_sigma_m + o.meas_sigma_per_m * h_cam_m + o.meas_sigma_rel * float(np.hypot(*err))
+        if not _whole_in_view(s, self.ctx.camera):
+            if o.cut_box_sigma < 0:
+                return
+            sigma += o.cut_box_sigma * self.pad_long_m  # a cut box's centre is off
+        self.tracker.update(err, sigma)
+
+    def _landing(self, estimate: Estimate, state: NavState, h_cam_m: float) -> Setpoint:
         o = self.opt
-        v = np.zeros(2)
-        if estimate.valid and estimate.age_s <= o.hold_after_s and _whole_in_view(estimate.states, self.ctx.camera):
-            s = estimate.states
-            self.pad_nav_m = np.asarray(state.pos_ned_m[:2], float) + self.pad_offset_ned_m(
-                s.xc_px, s.yc_px, state, state.alt_m)
-        if self.pad_nav_m is not None:
-            v = self._towards(self.pad_nav_m, state, o.land_max_speed_mps)
+        self._measure(estimate, state, h_cam_m)
+        v = self._command(state, o.land_max_speed_mps)
         return Setpoint(np.array([v[0], v[1], o.land_speed_mps]), 0.0, land=True)
 
     def pad_offset_ned_m(self, xc: float, yc: float, state: NavState, h_cam_m: float) -> np.ndarray:
-        """Horizontal (north, east) offset of the pad centre from the camera, m."""
+        """Horizontal (north, east) offset of the pad centre from the camera, m,
+        for a camera ``h_cam_m`` above the pad's top."""
         ray_c = self.Kinv @ np.array([xc, yc, 1.0])
         ray_w = R_WB_from_euler(*state.euler_rad) @ (self.R_BC @ ray_c)
         if ray_w[2] <= 1e-6:
             return np.zeros(2)
-        return ray_w[:2] * (h_cam_m / ray_w[2])
+        return ray_w[:2] * (max(h_cam_m, 0.05) / ray_w[2])
 
     def step(self, t_s: float, estimate: Estimate, state: NavState) -> Setpoint:
         o = self.opt
-        h_m = state.alt_m - self.ctx.cg_height_m
+        self.tracker.predict(state.vel_ned_mps)
+        h_cam = state.alt_m - self.pad_top_m  # the camera sits at the CG
+        h_m = h_cam - self.ctx.cg_height_m  # the skids above the pad's top
         if self.landing:
-            return self._landing(estimate, state)
+            return self._landing(estimate, state, h_cam)
         if not estimate.valid or estimate.age_s > o.hold_after_s:
             if h_m < o.blind_commit_alt_m and self.was_centred:
                 self.landing = True  # the pad outgrew the view right above it
-                return self._landing(estimate, state)
-            self.prev_err = None
+                return self._landing(estimate, state, h_cam)
             self.hold_alt_m = h_m if self.hold_alt_m is None else self.hold_alt_m
-            v = self._towards(self.pad_nav_m, state, o.max_speed_xy_mps) if self.pad_nav_m is not None else np.zeros(2)
+            v = self._command(state, o.max_speed_xy_mps)
             return Setpoint(np.array([v[0], v[1], _clamp(0.8 * (h_m - self.hold_alt_m), -0.5, 0.5)]), 0.0)
         self.hold_alt_m = None
         s = estimate.states
-        h_cam = state.alt_m  # camera sits at the CG; pad top is at the ground
         if s.w_px > 4 and s.h_px > 4:
             h_box = self.f * math.sqrt(self.pad_area_m2 / (s.w_px * s.h_px))
             # a pad cut by the image edge looks smaller, so the box height is an
             # upper bound; trust it only where it agrees with navigation
             if 0.7 * h_cam < h_box < 1.3 * h_cam:
                 h_cam = 0.5 * (h_cam + h_box)
-        err = self.pad_offset_ned_m(s.xc_px, s.yc_px, state, h_cam)
-        self.pad_nav_m = np.asarray(state.pos_ned_m[:2], float) + err
-        derr = np.zeros(2) if self.prev_err is None else (err - self.prev_err) / self.ctx.control_dt_s
-        self.prev_err = err
-        v = o.kp_pos_per_s * err + o.kd_pos * derr
-        speed = float(np.hypot(*v))
-        if speed > o.max_speed_xy_mps:
-            v *= o.max_speed_xy_mps / speed
+        self._measure(estimate, state, h_cam)
+        if not self.tracker.ready:  # a valid estimate that was never accepted cannot happen; be safe
+            return Setpoint.hold()
+        v = self._command(state, o.max_speed_xy_mps, kd=o.kd_pos)
         yaw_rate = self.yaw_pid(s.theta_rad)
-        e = float(np.hypot(*err))
+        e = float(np.hypot(*self.tracker.offset_m))
         cone = max(o.cone_min_m, o.cone_m_per_m * h_m)
         self.was_centred = e < cone
         fill = _image_fill(s, self.ctx.camera)
         low = h_m < o.final_alt_m or fill >= o.commit_fill
         if low and e < max(o.land_tol_m, cone) and abs(s.theta_rad) < 0.15:
             self.landing = True
-            return self._landing(estimate, state)
+            return self._landing(Estimate(None), state, h_cam)  # this step's estimate is fused already
         base = o.descent_high_mps if h_m > o.slow_alt_m else o.descent_low_mps
         # below the final-landing height an unaligned vehicle holds and re-centres
         vz = base * max(0.0, 1.0 - e / cone) if h_m > o.final_alt_m else 0.0

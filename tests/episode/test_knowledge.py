@@ -66,3 +66,21 @@ def test_poor_navigation_and_latency_land_worse_than_ideal():
     poor, rows = errors(nav=NavSpec(level="poor"), latency=LatencySpec(latency_ms=300.0))
     assert np.mean(poor) > np.mean(ideal) + 0.2
     assert sum(r["success"] for r in rows) < 3
+
+
+def test_improved_holds_the_last_seen_pad_through_a_2_s_vision_loss():
+    """Under a typical navigation whose velocity is off by a further 0.2 m/s
+    north (the velocity loop flies on it: told to stand still, the vehicle
+    drifts 0.4 m south in 2 s), the improved controller's pad tracker learns
+    the error while it sees the pad, holds over the pad through a 2 s camera
+    blackout and lands within 0.3 m."""
+    fault = FaultSpec(kind="camera_blackout", start_below_m=4.0, duration_s=2.0)
+    spec = EpisodeSpec(site="L3", detector="oracle", controller="improved", root_seed=6,
+                       start=StartSpec(alt_m=8.0, north_m=0.6, east_m=-0.4),
+                       nav=NavSpec(level="typical", vel_bias_n_mps=0.2), faults=(fault,))
+    out = run_episode(spec)
+    t, r = out.telemetry, out.row
+    dark = t[t["camera_fault"] == "camera_blackout"]
+    assert len(dark) == 41 and not dark["detected"].any()
+    assert np.hypot(dark["pos_n_m"], dark["pos_e_m"]).max() < 0.2  # held over the pad, blind
+    assert r["outcome"] == "LANDED_ON_PAD" and r["landing_error_m"] < 0.3

@@ -55,3 +55,20 @@ def test_paper_descends_stepwise_only_when_aligned(ctx):
     on = c.step(0.05, est(319.5, 239.5), state(alt=5.1))
     assert c.z_target_m == pytest.approx(5.0 - 0.5)  # Z_pos = Z_i - Z_f
     assert on.vel_ned_mps[2] > 0
+
+
+def test_improved_measures_the_offset_from_the_pads_top(ctx):
+    """Over a box (the site declares pad_height_m) the ray meets the box's top,
+    not the ground: 100 px right of centre from 1.3 m above ground and 1.0 m
+    above a 0.3 m box is 100 / f * 1.0 m east, not 100 / f * 1.3."""
+    from harness.plugins import EpisodeContext, Priors
+
+    box = EpisodeContext(camera=ctx.camera, control_dt_s=0.05, streams=ctx.streams, cg_height_m=0.1,
+                         priors=Priors("box", {"pad_size_m": (0.5, 0.5), "pad_height_m": 0.3}))
+    f = float(ctx.camera.K[0, 0])
+    for c, top in ((box, 0.3), (ctx, 0.0)):
+        ctl = ImprovedController()
+        ctl.reset(c)
+        # a box this small gives a box height far from the navigation's: the navigation's is used
+        ctl.step(0.0, Estimate(ImageStates(419.5, 239.5, 0.0, 5.0, 5.0), np.zeros(5), 0.0, True), state(alt=1.3))
+        assert ctl.tracker.offset_m == pytest.approx([0.0, 100.0 / f * (1.3 - top)], abs=1e-6)
