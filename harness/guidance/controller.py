@@ -198,7 +198,8 @@ class ImprovedController:
     - The pad centre's ray (from Xc, Yc and the intrinsics) is rotated by the
       vehicle's attitude into the level frame and intersected with the pad's
       top (the ground, or ``pad_height_m`` above it where the site declares
-      it: a box), giving the pad's horizontal offset in metres (NED): no
+      it: a box), plus the camera's mounting offset from the CG, giving the
+      pad's horizontal offset from the CG in metres (NED): no
       coupling of tilt into position error, and gains that do not change
       with altitude (the paper's pixel gains do, by f / h).
     - The height is the mean of the autopilot's and the one the box size and
@@ -288,6 +289,7 @@ class ImprovedController:
         self.ctx = ctx
         self.Kinv = np.linalg.inv(ctx.camera.K)
         self.R_BC = ctx.camera.R_BC
+        self.t_BC = np.asarray(ctx.camera.t_BC_m, float)
         length_m, width_m = ctx.priors.pad_size_m  # a prior the site declares (harness.plugins)
         self.pad_area_m2 = float(length_m * width_m)
         self.pad_long_m = float(max(length_m, width_m))
@@ -333,19 +335,22 @@ class ImprovedController:
         v = self._command(state, o.land_max_speed_mps)
         return Setpoint(np.array([v[0], v[1], o.land_speed_mps]), 0.0, land=True)
 
-    def pad_offset_ned_m(self, xc: float, yc: float, state: NavState, h_cam_m: float) -> np.ndarray:
-        """Horizontal (north, east) offset of the pad centre from the camera, m,
-        for a camera ``h_cam_m`` above the pad's top."""
-        ray_c = self.Kinv @ np.array([xc, yc, 1.0])
-        ray_w = R_WB_from_euler(*state.euler_rad) @ (self.R_BC @ ray_c)
+    def pad_offset_ned_m(self, xc: float, yc: float, state: NavState, h_cg_m: float) -> np.ndarray:
+        """Horizontal (north, east) offset of the pad centre from the vehicle's
+        CG, m, for a CG ``h_cg_m`` above the pad's top; the camera's mounting
+        offset (t_BC_m, body FRD) rotated by the attitude is added."""
+        R_WB = R_WB_from_euler(*state.euler_rad)
+        ray_w = R_WB @ (self.R_BC @ (self.Kinv @ np.array([xc, yc, 1.0])))
         if ray_w[2] <= 1e-6:
             return np.zeros(2)
-        return ray_w[:2] * (max(h_cam_m, 0.05) / ray_w[2])
+        cam_w = R_WB @ self.t_BC  # the camera's origin from the CG, NED
+        h = max(h_cg_m - float(cam_w[2]), 0.05)  # the camera's height above the pad's top
+        return cam_w[:2] + ray_w[:2] * (h / ray_w[2])
 
     def step(self, t_s: float, estimate: Estimate, state: NavState) -> Setpoint:
         o = self.opt
         self.tracker.predict(state.vel_ned_mps)
-        h_cam = state.alt_m - self.pad_top_m  # the camera sits at the CG
+        h_cam = state.alt_m - self.pad_top_m  # the CG above the pad's top (the camera is t_BC_m from it)
         h_m = h_cam - self.ctx.cg_height_m  # the skids above the pad's top
         if self.landing:
             return self._landing(estimate, state, h_cam)

@@ -72,3 +72,18 @@ def test_improved_measures_the_offset_from_the_pads_top(ctx):
         # a box this small gives a box height far from the navigation's: the navigation's is used
         ctl.step(0.0, Estimate(ImageStates(419.5, 239.5, 0.0, 5.0, 5.0), np.zeros(5), 0.0, True), state(alt=1.3))
         assert ctl.tracker.offset_m == pytest.approx([0.0, 100.0 / f * (1.3 - top)], abs=1e-6)
+
+
+def test_improved_adds_the_cameras_mounting_offset(ctx):
+    """A camera 0.2 m ahead of the CG, heading east: a pad at the image centre
+    is 0.2 m east of the CG."""
+    from harness.plugins import EpisodeContext
+    from harness.types import CameraModel
+
+    cam = ctx.camera
+    ahead = CameraModel(cam.width_px, cam.height_px, cam.K, cam.R_BC, np.array([0.2, 0.0, 0.0]))
+    c = EpisodeContext(camera=ahead, control_dt_s=0.05, streams=ctx.streams, priors=ctx.priors, cg_height_m=0.1)
+    ctl = ImprovedController()
+    ctl.reset(c)
+    ctl.step(0.0, est(cam.K[0, 2], cam.K[1, 2], w=5.0, h=5.0), state(alt=3.0, yaw=math.pi / 2))
+    assert ctl.tracker.offset_m == pytest.approx([0.0, 0.2], abs=1e-9)
