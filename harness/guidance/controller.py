@@ -65,13 +65,14 @@ def _image_fill(s, camera) -> float:
 EDGE_MARGIN_PX = 3.0
 
 
-def _whole_in_view(s, camera) -> bool:
-    """Whether the pad's box (centroid +- half its larger side, which covers any
-    rotation's extent conservatively) lies inside the image: its centre then
-    locates the pad's centre."""
-    half = 0.5 * math.hypot(s.w_px, s.h_px)
-    m = EDGE_MARGIN_PX + half
-    return m <= s.xc_px <= camera.width_px - 1 - m and m <= s.yc_px <= camera.height_px - 1 - m
+def _axes_in_view(s, camera) -> tuple[bool, bool]:
+    """Whether the pad's box lies inside the image along image x, and along
+    image y (its extent along each from W, H and theta, px): along an axis
+    where it does, the box's centre locates the pad's centre."""
+    c, sn = abs(math.cos(s.theta_rad)), abs(math.sin(s.theta_rad))
+    ex, ey = 0.5 * (s.w_px * c + s.h_px * sn), 0.5 * (s.w_px * sn + s.h_px * c)
+    m = EDGE_MARGIN_PX
+    return (m + ex <= s.xc_px <= camera.width_px - 1 - m - ex, m + ey <= s.yc_px <= camera.height_px - 1 - m - ey)
 
 
 def _clamp(x: float, lo: float, hi: float) -> float:
@@ -209,9 +210,11 @@ class ImprovedController:
     - Each fresh (accepted) estimate's offset goes into a PadTracker
       (harness.guidance.pad_track): the pad's offset from the vehicle in NED
       and the navigation's velocity error, dead-reckoned between detections
-      by the navigation's velocity. A box the image edge cuts still goes in,
-      with a larger noise (``cut_box_sigma``: its centre no longer locates the
-      pad's centre). Why: the autopilot's velocity loop closes on an
+      by the navigation's velocity. A box the image edge cuts still goes in:
+      while approaching with a larger noise (``cut_box_sigma``: its centre no
+      longer locates the pad's centre), while landing only along the image
+      axis it is not cut across (a detector's box on the part of a pad that
+      outgrows the view can lie anywhere along the cut axis). Why: the autopilot's velocity loop closes on an
       estimated velocity that is off by about 0.1 m/s (harness.dynamics.
       navigation), so a vehicle told to stand still drifts at minus that
       error: 0.1 m/s for the 3-5 s of a blind final descent is the pad's
@@ -274,10 +277,14 @@ class ImprovedController:
         vel_error_tau_s: float = spec_field(PadTracker.Options.vel_error_tau_s, lo=0.0, lo_open=True,
                                             doc="the PadTracker's, s. Chosen here, as its own "
                                             "default says why")
-        cut_box_sigma: float = spec_field(0.1, doc="noise added to a box the image edge cuts, per metre of the "
-                                          "pad's length; negative: such boxes are not used. Chosen here on oracle "
-                                          "episodes under a typical navigation (seeds 1-8): 0.1 landed closer than "
-                                          "0.5 or 2 (the centre of a cut box is off, but a blind descent is worse)")
+        cut_box_sigma: float = spec_field(0.1, doc="noise added to a box the image edge cuts while approaching, "
+                                          "per metre of the pad's length; negative: only its uncut axes are used, as "
+                                          "while landing. Chosen here on oracle episodes under a typical navigation "
+                                          "(seeds 1-8): 0.1 landed closer than 0.5, 2 or leaving cut boxes out")
+        size_ratio_max: float = spec_field(2.5, lo=1.0, doc="a box whose size and the pad's give a height more "
+                                           "than this factor off the navigation's is not fused. Chosen here: wide of a "
+                                           "0.5 m baro error at 0.5 m, narrow enough to drop the small false boxes a "
+                                           "detector finds on a pad that fills the view")
         feed_forward: bool = spec_field(True, doc="command the tracked navigation velocity error on top (the "
                                         "velocity loop flies the command minus it). Ours (class docstring)")
 
@@ -317,17 +324,36 @@ class ImprovedController:
         return v + b if self.opt.feed_forward else v
 
     def _measure(self, estimate: Estimate, state: NavState, h_cam_m: float) -> None:
-        """Fuse a fresh estimate's pad offset into the tracker."""
+        """Fuse a fresh estimate's pad offset into the tracker: whole where the
+        box lies inside the image; where the image edge cuts it, while
+        approaching, whole with ``cut_box_sigma`` more noise, and while
+        landing (the pad outgrows the view, and a detector's box on what is
+        left of it can be anywhere) only along the image axes it is not cut
+        across."""
         if not (estimate.valid and estimate.accepted):
             return
         o, s = self.opt, estimate.states
+        inside = _axes_in_view(s, self.ctx.camera)
+        # a box whose size says the pad is far nearer or farther than the
+        # navigation's height is not the pad (a cut box is smaller, so only
+        # "far farther" is checked for it)
+        h_nav = max(state.alt_m - self.pad_top_m, 0.05)
+        h_box = self.f * math.sqrt(self.pad_area_m2 / max(s.w_px * s.h_px, 1.0)) if s.w_px > 0 and s.h_px > 0 else math.inf
+        if h_box > o.size_ratio_max * h_nav or (all(inside) and h_box < h_nav / o.size_ratio_max):
+            return
         err = self.pad_offset_ned_m(s.xc_px, s.yc_px, state, h_cam_m)
         sigma = o.meas_sigma_m + o.meas_sigma_per_m * h_cam_m + o.meas_sigma_rel * float(np.hypot(*err))
-        if not _whole_in_view(s, self.ctx.camera):
-            if o.cut_box_sigma < 0:
-                return
-            sigma += o.cut_box_sigma * self.pad_long_m  # a cut box's centre is off
-        self.tracker.update(err, sigma)
+        if all(inside):
+            self.tracker.update(err, sigma)
+        elif not self.landing and o.cut_box_sigma >= 0:
+            self.tracker.update(err, sigma + o.cut_box_sigma * self.pad_long_m)  # a cut box's centre is off
+        else:
+            R_WC = R_WB_from_euler(*state.euler_rad) @ self.R_BC
+            for axis in (0, 1):  # image x, image y
+                u = R_WC[:2, axis]  # that image axis on the ground, NED
+                n = float(np.hypot(*u))
+                if inside[axis] and n > 1e-6:
+                    self.tracker.update_along(float(u @ err) / n, u / n, sigma)
 
     def _landing(self, estimate: Estimate, state: NavState, h_cam_m: float) -> Setpoint:
         o = self.opt

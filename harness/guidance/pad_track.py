@@ -43,6 +43,10 @@ from filterpy.kalman import KalmanFilter
 from harness.config import spec_field
 
 
+#: The 1-dof gate of ``update_along``: chi-square p = 0.001, as ``gate_chi2``'s default for 2 dof.
+GATE_CHI2_1DOF = 10.83
+
+
 class PadTracker:
     """The filter of the module docstring; ``predict`` once per control step,
     ``update`` with each fresh measurement of the pad's offset."""
@@ -121,11 +125,36 @@ class PadTracker:
         y = z - self.kf.x[:2]
         S = self.kf.P[:2, :2] + R
         if float(y @ np.linalg.solve(S, y)) > self.opt.gate_chi2:
-            self.rejected += 1
-            if self.rejected >= self.opt.reinit_after:
-                self._new(z, sigma_m, b=self.kf.x[2:].copy(), P_b=self.kf.P[2:, 2:].copy())
-                return True
-            return False
+            return self._rejected(z, sigma_m)
         self.rejected = 0
         self.kf.update(z, R=R)
         return True
+
+    def update_along(self, z_m: float, u: np.ndarray, sigma_m: float) -> bool:
+        """Fuse one component of r: ``z_m`` = u . r for the unit (north, east)
+        direction ``u`` (a box cut by the image edge across u still locates
+        the pad along it). Needs a filter already started; gated at the same
+        p as ``update``; False when gated out or not started."""
+        if self.kf is None:
+            return False
+        u = np.asarray(u, float)
+        H = np.concatenate([u, np.zeros(2)])[None, :]
+        y = float(z_m) - float(u @ self.kf.x[:2])
+        s = float(u @ self.kf.P[:2, :2] @ u) + sigma_m**2
+        if y * y / s > GATE_CHI2_1DOF:
+            self.rejected += 1
+            return False
+        self.rejected = 0
+        kf = self.kf  # a scalar measurement: the Kalman update by hand (Joseph form, as filterpy's)
+        K = (kf.P @ H.T) / s
+        kf.x = kf.x + K[:, 0] * y
+        I_KH = np.eye(4) - K @ H
+        kf.P = I_KH @ kf.P @ I_KH.T + (K * sigma_m**2) @ K.T
+        return True
+
+    def _rejected(self, z: np.ndarray, sigma_m: float) -> bool:
+        self.rejected += 1
+        if self.rejected >= self.opt.reinit_after:
+            self._new(z, sigma_m, b=self.kf.x[2:].copy(), P_b=self.kf.P[2:, 2:].copy())
+            return True
+        return False

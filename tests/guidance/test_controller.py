@@ -33,7 +33,7 @@ def test_moves_towards_pad_and_aligns_yaw(ctx, cls):
 def test_final_landing_sequence_below_0_3_m(ctx, cls):
     c = cls()
     c.reset(ctx)
-    sp = c.step(0.0, est(319.5, 239.5), state(alt=0.1 + 0.25))
+    sp = c.step(0.0, est(319.5, 239.5, w=1700.0, h=1700.0), state(alt=0.1 + 0.25))  # the pad fills the view
     assert sp.land and sp.vel_ned_mps[2] > 0
     # latched: keeps landing whatever the estimate says next
     assert c.step(0.05, Estimate(None), state(alt=0.3)).land
@@ -66,11 +66,11 @@ def test_improved_measures_the_offset_from_the_pads_top(ctx):
     box = EpisodeContext(camera=ctx.camera, control_dt_s=0.05, streams=ctx.streams, cg_height_m=0.1,
                          priors=Priors("box", {"pad_size_m": (0.5, 0.5), "pad_height_m": 0.3}))
     f = float(ctx.camera.K[0, 0])
-    for c, top in ((box, 0.3), (ctx, 0.0)):
+    for c, top, area in ((box, 0.3, 0.25), (ctx, 0.0, 1.2)):
         ctl = ImprovedController()
         ctl.reset(c)
-        # a box this small gives a box height far from the navigation's: the navigation's is used
-        ctl.step(0.0, Estimate(ImageStates(419.5, 239.5, 0.0, 5.0, 5.0), np.zeros(5), 0.0, True), state(alt=1.3))
+        side = f * math.sqrt(area) / 2.0  # a box that says 2 m, more than 30 % off: the navigation's height is used
+        ctl.step(0.0, Estimate(ImageStates(419.5, 239.5, 0.0, side, side), np.zeros(5), 0.0, True), state(alt=1.3))
         assert ctl.tracker.offset_m == pytest.approx([0.0, 100.0 / f * (1.3 - top)], abs=1e-6)
 
 
@@ -85,5 +85,20 @@ def test_improved_adds_the_cameras_mounting_offset(ctx):
     c = EpisodeContext(camera=ahead, control_dt_s=0.05, streams=ctx.streams, priors=ctx.priors, cg_height_m=0.1)
     ctl = ImprovedController()
     ctl.reset(c)
-    ctl.step(0.0, est(cam.K[0, 2], cam.K[1, 2], w=5.0, h=5.0), state(alt=3.0, yaw=math.pi / 2))
+    side = float(cam.K[0, 0]) * math.sqrt(1.2) / 5.0  # the 1.2 m^2 pad from 5 m: not averaged with the 3 m
+    ctl.step(0.0, est(cam.K[0, 2], cam.K[1, 2], w=side, h=side), state(alt=3.0, yaw=math.pi / 2))
     assert ctl.tracker.offset_m == pytest.approx([0.0, 0.2], abs=1e-9)
+
+
+def test_improved_does_not_fuse_a_box_the_wrong_size_for_the_height(ctx):
+    """3 m above a 1.2 m^2 pad its box is about 200 px; a 40 px box is a
+    false detection (the size says 16 m), and is not fused."""
+    side = float(ctx.camera.K[0, 0]) * math.sqrt(1.2) / 3.0
+    ctl = ImprovedController()
+    ctl.reset(ctx)
+    ctl.step(0.0, est(319.5, 239.5, w=side, h=side), state(alt=3.1))
+    before = ctl.tracker.offset_m
+    ctl.step(0.05, est(100.0, 100.0, w=40.0, h=34.0), state(alt=3.1))
+    assert ctl.tracker.offset_m == pytest.approx(before, abs=1e-9)
+    ctl.step(0.1, est(400.0, 239.5, w=side, h=side), state(alt=3.1))  # the right size: fused
+    assert ctl.tracker.offset_m[1] > before[1] + 0.1

@@ -58,3 +58,15 @@ def test_nothing_before_the_first_measurement():
     assert not t.ready
     t.update(np.array([0.5, -0.2]), 0.1)
     assert t.ready and t.offset_m == pytest.approx([0.5, -0.2]) and t.vel_error_mps == pytest.approx([0.0, 0.0])
+
+
+def test_one_component_moves_only_along_its_direction():
+    t = PadTracker(dt_s=DT)
+    assert not t.update_along(1.0, np.array([1.0, 0.0]), 0.05)  # nothing to update yet
+    t.update(np.array([0.0, 0.0]), 0.5)
+    for _ in range(20):
+        t.predict(np.zeros(2))
+        assert t.update_along(0.4, np.array([0.0, 1.0]), 0.02)  # east only: the box is cut north-south
+    assert t.offset_m[1] == pytest.approx(0.4, abs=0.02) and abs(t.offset_m[0]) < 0.01
+    t.predict(np.zeros(2))
+    assert not t.update_along(5.0, np.array([0.0, 1.0]), 0.02)  # gated
