@@ -42,7 +42,6 @@ from filterpy.kalman import KalmanFilter
 
 from harness.config import spec_field
 
-
 #: The 1-dof gate of ``update_along``: chi-square p = 0.001, as ``gate_chi2``'s default for 2 dof.
 GATE_CHI2_1DOF = 10.83
 
@@ -69,7 +68,7 @@ class PadTracker:
                                        "(the filter lost the pad; the velocity error is kept). Chosen here: half a "
                                        "second of detections at 20 Hz")
 
-    def __init__(self, options: "PadTracker.Options | None" = None, dt_s: float = 0.05):
+    def __init__(self, options: PadTracker.Options | None = None, dt_s: float = 0.05):
         self.opt = options or PadTracker.Options()
         self.dt_s = dt_s
         self.kf: KalmanFilter | None = None
