@@ -14,6 +14,11 @@ and each block is rendered from files that a command wrote from a real run:
 - ``paper``: ``reports/baselines/paper/summary.csv`` and ``measured.json``,
   copied from a finished run of ``scenes/campaigns/paper.toml`` by
   ``harness docs --record-paper RUN_DIR``;
+- ``generalisation``: ``reports/baselines/generalisation/episodes.csv`` (the
+  run's rows, reduced to the columns the block needs) and ``measured.json``,
+  copied from a finished run of ``scenes/campaigns/generalisation.toml`` by
+  ``harness docs --record-generalisation RUN_DIR``; the issue's targets are
+  judged from those rows when the block is rendered;
 - ``detector``: the held-out evaluation stored in ``models/stage2/*.pt`` by
   ``harness train stage2``.
 
@@ -71,6 +76,10 @@ class Sources:
     @property
     def paper_dir(self) -> Path:
         return self.baselines / "paper"
+
+    @property
+    def generalisation_dir(self) -> Path:
+        return self.baselines / "generalisation"
 
 
 # -- small formatting helpers --------------------------------------------------------------------------------
@@ -414,6 +423,182 @@ def _unseen_sentence(heldout: list[dict]) -> str:
             f"is {_span(acc)} %: " + ", ".join(f"{h['site']} {a:g}" for h, a in zip(have, acc)) + ".")
 
 
+# -- the generalisation block -------------------------------------------------------------------------------
+
+GEN_CAMPAIGN = "generalisation"
+#: Columns of the run's episodes.csv that the block is rendered from (and that
+#: a recorded run keeps: the conditions, the verdict, the outcome and why, the
+#: landing error and both detection accuracies).
+GEN_COLUMNS = ("episode_id", "site", "detector", "estimator", "controller", "illumination", "occlusion",
+               "wind_speed_mps", "outcome", "reason", "success", "verdict_reason", "landing_error_m",
+               "detection_accuracy", "detection_accuracy_paper", "false_detections")
+#: "Calm air" for issue 15's first target, chosen here: a mean wind of at most
+#: 1 m/s at 10 m, the top of Beaufort 1 ("light air", 0.3-1.5 m/s) rounded
+#: down, in which the wind moves the vehicle by less than the navigation's own
+#: velocity error moves it; the campaign flies wind U(0, 4) m/s, so about a
+#: quarter of its episodes are calm by this rule.
+CALM_WIND_MAX_MPS = 1.0
+GEN_TARGET_SITES = PAPER_SITES
+GEN_ILLUMINATIONS = tuple(float(i) for i in range(1, 11))
+
+
+@dataclasses.dataclass(frozen=True)
+class GenTarget:
+    """One of issue 15's targets: ``metric`` (``success`` or ``detection``) at least ``minimum`` over the
+    episodes of the L1-L5 sites within the wind and occlusion limits; ``per_cell``: in every
+    site x illumination 1-10 cell (each cell's own rate), else pooled over the episodes."""
+
+    text: str
+    metric: str
+    minimum: float
+    wind_max_mps: float
+    occlusion_max: float = math.inf
+    per_cell: bool = False
+
+
+GEN_TARGETS = (
+    GenTarget(f"every L1-L5 site at every illumination 1-10 in calm air (wind <= {CALM_WIND_MAX_MPS:g} m/s): "
+              "success >= 95 %", "success", 0.95, CALM_WIND_MAX_MPS, per_cell=True),
+    GenTarget(f"every L1-L5 site at every illumination 1-10 in calm air (wind <= {CALM_WIND_MAX_MPS:g} m/s): "
+              "detection accuracy >= 95 %", "detection", 0.95, CALM_WIND_MAX_MPS, per_cell=True),
+    GenTarget("L1-L5 with occlusion <= 0.3 and wind <= 4 m/s: success >= 90 %", "success", 0.90, 4.0,
+              occlusion_max=0.3),
+)
+
+
+def require_gen_columns(rows, path) -> None:
+    missing = [c for c in GEN_COLUMNS if c not in rows.columns]
+    if missing:
+        raise HarnessError(f"{path}: no column {', '.join(repr(c) for c in missing)}; rerun the generalisation "
+                           "campaign with this harness")
+
+
+def load_generalisation(gen_dir: Path):
+    """(rows DataFrame, measured dict) of the recorded generalisation run, checked for the columns needed."""
+    import pandas as pd
+
+    hint = "record a finished generalisation run with `harness docs --record-generalisation RUN_DIR`"
+    measured = _read_json(gen_dir / "measured.json", hint)
+    path = gen_dir / "episodes.csv"
+    if not path.is_file():
+        raise HarnessError(f"{path}: missing ({hint})")
+    rows = pd.read_csv(path)
+    require_gen_columns(rows, path)
+    return rows, measured
+
+
+def _flown(rows):
+    """The rows that count in the rates (a harness error is in none), success as bool."""
+    from harness.types import Outcome
+
+    flown = rows[rows["outcome"] != Outcome.HARNESS_ERROR].copy()
+    flown["success"] = flown["success"].map(lambda v: str(v).strip().lower() == "true")
+    return flown
+
+
+def _metric(rows, metric: str) -> float:
+    """Success rate, or mean IoU detection accuracy (a fraction), of ``rows``; nan without rows."""
+    if not len(rows):
+        return math.nan
+    if metric == "success":
+        return float(rows["success"].mean())
+    return float(rows["detection_accuracy"].astype(float).mean())
+
+
+def _k_of_n(rows) -> str:
+    return f"{int(rows['success'].sum())}/{len(rows)}"
+
+
+def judge_target(flown, target: GenTarget) -> tuple[str, str]:
+    """(what the run measured for ``target``, verdict): verdict is 'met', 'NOT met' or
+    'not measured by this run: ...' where its condition holds for no episode (or, per cell, for some cells)."""
+    sel = flown[flown["site"].isin(GEN_TARGET_SITES) & (flown["wind_speed_mps"] <= target.wind_max_mps)
+                & (flown["occlusion"] <= target.occlusion_max)]
+    what = "success" if target.metric == "success" else "detection accuracy"
+    if not len(sel):
+        return "no episode", (f"not measured by this run: no L1-L5 episode with wind <= {target.wind_max_mps:g} m/s"
+                              + (f" and occlusion <= {target.occlusion_max:g}" if math.isfinite(target.occlusion_max)
+                                 else ""))
+    pooled = _metric(sel, target.metric)
+    counts = f", {_k_of_n(sel)}" if target.metric == "success" else ""
+    if not target.per_cell:
+        lo, hi = _wilson(int(sel["success"].sum()), len(sel)) if target.metric == "success" else (math.nan, math.nan)
+        ci = f", 95 % interval {_pct(lo)}-{_pct(hi)}" if target.metric == "success" else ""
+        measured = f"{what} {_pct(pooled)} over {len(sel)} episodes{counts}{ci}"
+        return measured, "met" if pooled >= target.minimum else "NOT met"
+    cells = {(s, i): _metric(g, target.metric) for (s, i), g in sel.groupby(["site", "illumination"])}
+    wanted = [(s, i) for s in GEN_TARGET_SITES for i in GEN_ILLUMINATIONS]
+    below = sorted(c for c, v in cells.items() if not v >= target.minimum)
+    unmeasured = [c for c in wanted if c not in cells]
+    measured = (f"{what} {_pct(pooled)} over {len(sel)} episodes{counts} in {len(cells)} of {len(wanted)} "
+                f"site x illumination cells; {len(below)} cell{'s' if len(below) != 1 else ''} below "
+                f"{100 * target.minimum:g} %" + (": " + ", ".join(f"{s} at {i:g}" for s, i in below) if below else "")
+                + (f"; {len(unmeasured)} cells without an episode" if unmeasured else ""))
+    if below:
+        return measured, "NOT met"
+    if unmeasured:
+        return measured, (f"not measured by this run: {len(unmeasured)} of {len(wanted)} cells have no episode "
+                          f"with wind <= {target.wind_max_mps:g} m/s")
+    return measured, "met"
+
+
+def _wilson(k: int, n: int) -> tuple[float, float]:
+    from harness.report.metrics import wilson_interval
+
+    return wilson_interval(k, n)
+
+
+def _outcome_counts(rows) -> dict:
+    """Failures by kind: off the pad, crashed (a tip-over at rest is a crash), target lost, other."""
+    from harness.types import Outcome
+
+    fail = rows[~rows["success"]]
+    kinds = {"off pad": (Outcome.LANDED_OFF_PAD,), "crashed/tipped": (Outcome.CRASHED,),
+             "target lost": (Outcome.TARGET_LOST,)}
+    out = {k: int(fail["outcome"].isin(v).sum()) for k, v in kinds.items()}
+    out["other failure"] = len(fail) - sum(out.values())
+    return out
+
+
+def render_generalisation(rows, measured: dict) -> str:
+    """The generalisation block: provenance, overall success with its Wilson interval, per site, per
+    illumination, and each of issue 15's targets judged from the rows."""
+    flown = _flown(rows)
+    errors = len(rows) - len(flown)
+    k, n = int(flown["success"].sum()), len(flown)
+    lo, hi = _wilson(k, n)
+    lines = [
+        f"The generalisation campaign (`{measured.get('spec', 'scenes/campaigns/generalisation.toml')}`: "
+        f"{len(rows)} episodes{', ' + measured['conditions'] if measured.get('conditions') else ''}). "
+        f"{_provenance(measured, 'generalisation/measured.json')}. A success is at rest on the pad within the "
+        f"success criteria; detection accuracy is the IoU definition over frames with the pad in view. "
+        f"Overall: {k}/{n} successes ({_pct(k / n if n else math.nan)}, 95 % Wilson interval "
+        f"{_pct(lo)}-{_pct(hi)})" + (f"; {errors} harness error{'s' if errors != 1 else ''} in no rate" if errors
+                                     else "") + ".",
+        "",
+        "| site | episodes | success | off pad | crashed/tipped | target lost | other failure | detection accuracy (%) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for site, g in flown.groupby("site", sort=True):
+        c = _outcome_counts(g)
+        lines.append(f"| {site} | {len(g)} | {_k_of_n(g)} ({_pct(_metric(g, 'success'), 0)}) | {c['off pad']} | "
+                     f"{c['crashed/tipped']} | {c['target lost']} | {c['other failure']} | "
+                     f"{_num(100 * _metric(g, 'detection'), '.1f')} |")
+    levels = sorted(flown["illumination"].unique())
+    lines += ["", "By illumination, all sites:", "",
+              "| illumination | " + " | ".join(f"{v:g}" for v in levels) + " |",
+              "|---|" + "---|" * len(levels)]
+    by = {v: flown[flown["illumination"] == v] for v in levels}
+    lines.append("| success | " + " | ".join(_k_of_n(by[v]) for v in levels) + " |")
+    lines.append("| detection accuracy (%) | " + " | ".join(_num(100 * _metric(by[v], "detection"), ".1f")
+                                                         for v in levels) + " |")
+    lines += ["", "Issue 15's targets, judged from these rows:", ""]
+    for target in GEN_TARGETS:
+        what, verdict = judge_target(flown, target)
+        lines.append(f"- {target.text}: measured {what}: **{verdict}**")
+    return "\n".join(lines) + "\n"
+
+
 # -- README blocks -------------------------------------------------------------------------------------------
 
 def render_constants(_sources=None) -> str:
@@ -440,6 +625,7 @@ RENDERERS = {
     "constants": render_constants,
     "bench": lambda s: render_bench(load_bench(s.bench_json)),
     "paper": lambda s: render_paper(*load_paper(s.paper_dir)),
+    "generalisation": lambda s: render_generalisation(*load_generalisation(s.generalisation_dir)),
     "detector": lambda s: render_detector(load_heldout(s.models)),
 }
 
@@ -531,16 +717,11 @@ def _spec_path(source: str) -> str:
     return str(candidate) if "/" not in source and (REPO / candidate).is_file() else source
 
 
-def record_paper(run_dir: Path, paper_dir: Path, command: str | None = None) -> Path:
-    """Copy a finished paper run's summary and tables into ``paper_dir`` and write measured.json
-    (the run's date, the command that made it, the commit, the version); returns measured.json's path."""
-    import pandas as pd
-
+def _run_measured(manifest: dict, command: str | None) -> dict:
+    """measured.json's content for a finished run: the run's own start date, the command that made it
+    (``harness campaign SPEC`` unless given), its version, host, campaign and commit from its manifest."""
     from harness.bench_all import measurement_metadata
 
-    run_dir = Path(run_dir)
-    manifest = _finished_run(run_dir)
-    require_paper_columns(pd.read_csv(run_dir / "summary.csv"), run_dir / "summary.csv")
     source = _spec_path(manifest.get("campaign_source") or "SPEC")
     created = manifest.get("created_unix_s")
     date = datetime.datetime.fromtimestamp(created, datetime.UTC).date().isoformat() if created else None
@@ -555,13 +736,52 @@ def record_paper(run_dir: Path, paper_dir: Path, command: str | None = None) -> 
     if manifest.get("git_commit"):
         measured["git_commit"] = manifest["git_commit"]
         measured["git_dirty"] = manifest.get("git_dirty")
+    return measured
+
+
+def _write_measured(out_dir: Path, measured: dict) -> Path:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    out = out_dir / "measured.json"
+    out.write_text(json.dumps(measured, indent=1) + "\n")
+    return out
+
+
+def record_paper(run_dir: Path, paper_dir: Path, command: str | None = None) -> Path:
+    """Copy a finished paper run's summary and tables into ``paper_dir`` and write measured.json
+    (the run's date, the command that made it, the commit, the version); returns measured.json's path."""
+    import pandas as pd
+
+    run_dir = Path(run_dir)
+    manifest = _finished_run(run_dir)
+    require_paper_columns(pd.read_csv(run_dir / "summary.csv"), run_dir / "summary.csv")
+    measured = _run_measured(manifest, command)
     paper_dir.mkdir(parents=True, exist_ok=True)
     for name in PAPER_FILES:
         if (run_dir / name).is_file():
             shutil.copyfile(run_dir / name, paper_dir / name)
-    out = paper_dir / "measured.json"
-    out.write_text(json.dumps(measured, indent=1) + "\n")
-    return out
+    return _write_measured(paper_dir, measured)
+
+
+def record_generalisation(run_dir: Path, out_dir: Path, command: str | None = None) -> Path:
+    """Copy a finished generalisation run's rows, reduced to GEN_COLUMNS, into ``out_dir``/episodes.csv
+    and write measured.json beside them; returns measured.json's path. A run of another campaign,
+    an unfinished run or rows without a needed column are refused before anything is written."""
+    import pandas as pd
+
+    run_dir = Path(run_dir)
+    manifest = _finished_run(run_dir)
+    if manifest.get("campaign") != GEN_CAMPAIGN:
+        raise HarnessError(f"{run_dir}: a run of campaign {manifest.get('campaign')!r}, not {GEN_CAMPAIGN!r} "
+                           f"(scenes/campaigns/{GEN_CAMPAIGN}.toml)")
+    path = run_dir / "episodes.csv"
+    if not path.is_file():
+        raise HarnessError(f"{path}: missing; write it with `harness report {run_dir}`")
+    rows = pd.read_csv(path)
+    require_gen_columns(rows, path)
+    measured = _run_measured(manifest, command)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows[list(GEN_COLUMNS)].to_csv(out_dir / "episodes.csv", index=False)
+    return _write_measured(out_dir, measured)
 
 
 # -- the command ---------------------------------------------------------------------------------------------
@@ -572,18 +792,23 @@ def record_paper(run_dir: Path, paper_dir: Path, command: str | None = None) -> 
 @click.option("--write", is_flag=True, help="Regenerate the README's blocks and models/MODEL_CARD.md in place.")
 @click.option("--record-paper", "record_run", type=click.Path(file_okay=False, exists=True), default=None,
               metavar="RUN_DIR", help="Record a finished paper campaign run under BASELINES/paper/.")
+@click.option("--record-generalisation", "record_gen", type=click.Path(file_okay=False, exists=True), default=None,
+              metavar="RUN_DIR", help="Record a finished generalisation campaign run under BASELINES/generalisation/.")
 @click.option("--command", "run_command", default=None,
-              help="With --record-paper: the command that made the run [default: harness campaign SPEC].")
+              help="With --record-paper or --record-generalisation: the command that made the run "
+                   "[default: harness campaign SPEC].")
 @click.option("--readme", type=click.Path(dir_okay=False), default=str(Sources.readme), show_default=True)
 @click.option("--baselines", type=click.Path(file_okay=False), default=str(Sources.baselines), show_default=True)
 @click.option("--models", type=click.Path(file_okay=False), default=str(Sources.models), show_default=True)
-def docs_cmd(check, write, record_run, run_command, readme, baselines, models):
+def docs_cmd(check, write, record_run, record_gen, run_command, readme, baselines, models):
     """The README's figures and the model card, generated from committed measurements."""
-    if sum(map(bool, (check, write, record_run))) > 1:
-        raise click.UsageError("give one of --check, --write, --record-paper")
+    if sum(map(bool, (check, write, record_run, record_gen))) > 1:
+        raise click.UsageError("give one of --check, --write, --record-paper, --record-generalisation")
     sources = Sources(Path(readme), Path(baselines), Path(models))
     if record_run:
         click.echo(f"wrote {record_paper(Path(record_run), sources.paper_dir, run_command)}")
+    elif record_gen:
+        click.echo(f"wrote {record_generalisation(Path(record_gen), sources.generalisation_dir, run_command)}")
     elif write:
         changed = write_documents(sources)
         click.echo("regenerated: " + (", ".join(changed) if changed else "nothing (all up to date)"))

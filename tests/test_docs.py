@@ -21,7 +21,7 @@ from harness.cli import main
 from harness.errors import HarnessError
 
 REPO = Path(__file__).resolve().parents[1]
-ALL_BLOCKS = {"bench", "constants", "paper", "detector"}
+ALL_BLOCKS = {"bench", "constants", "paper", "detector", "generalisation"}
 
 
 # -- the committed documents ---------------------------------------------------------------------------------
@@ -336,3 +336,117 @@ def test_stage_table_appears_only_with_the_stage_figures():
                               "full_real_time_factor_at_detect_10ms": 1.9, "projected_detect_ms": 10.0})
     assert "| preprocess | - | 1.200 |" in lines and "| render | 0.000 | 15.000 |" in lines
     assert any("with a 10 ms detector: 1.90x" in line for line in lines)
+
+
+# -- the generalisation block --------------------------------------------------------------------------------
+
+
+def _gen_run(tmp_path: Path, campaign: str = "generalisation") -> Path:
+    """A finished run of ``campaign`` made of the committed generalisation rows (with an extra column
+    that a recorded run drops)."""
+    rows = pd.read_csv(docs.Sources().generalisation_dir / "episodes.csv")
+    run = tmp_path / "genrun"
+    (run / "rows").mkdir(parents=True)
+    (run / "manifest.json").write_text(json.dumps({
+        "campaign": campaign, "campaign_hash": "abc", "campaign_source": f"{campaign}.toml",
+        "n_episodes": len(rows), "version": "0.1.0", "host": "box", "created_unix_s": 1798761600.0,
+        "git_commit": "0123456789abcdef0123456789abcdef01234567", "git_dirty": False}))
+    for eid in rows["episode_id"]:
+        (run / "rows" / f"{eid}.json").write_text("{}")
+    rows.assign(cpu_percent=50.0).to_csv(run / "episodes.csv", index=False)
+    pd.DataFrame(_summary_rows()).to_csv(run / "summary.csv", index=False)
+    return run
+
+
+def _gen_rows(wind_mps: float = 0.5, occlusion: float = 0.1) -> pd.DataFrame:
+    """Synthetic rows: one episode per L1-L5 site and illumination 1-10, all successes, detection 0.99."""
+    rows = []
+    for site in docs.GEN_TARGET_SITES:
+        for ill in range(1, 11):
+            rows.append({"episode_id": f"1-{len(rows):05d}", "site": site, "detector": "frcnn",
+                         "estimator": "kalman", "controller": "improved", "illumination": float(ill),
+                         "occlusion": occlusion, "wind_speed_mps": wind_mps, "outcome": "LANDED_ON_PAD",
+                         "reason": "at rest", "success": True, "verdict_reason": "", "landing_error_m": 0.05,
+                         "detection_accuracy": 0.99, "detection_accuracy_paper": 0.99, "false_detections": 0})
+    return pd.DataFrame(rows)
+
+
+def _target_lines(text: str) -> list[str]:
+    return [line for line in text.splitlines() if line.startswith("- ")]
+
+
+def test_record_generalisation_keeps_the_needed_columns_and_the_runs_metadata(tmp_path):
+    run = _gen_run(tmp_path)
+    out = tmp_path / "out" / "generalisation"
+    measured = json.loads(docs.record_generalisation(run, out).read_text())
+    rows = pd.read_csv(out / "episodes.csv")
+    assert tuple(rows.columns) == docs.GEN_COLUMNS
+    assert len(rows) == len(pd.read_csv(run / "episodes.csv"))
+    assert measured["date"] == "2027-01-01"
+    assert measured["command"] == "harness campaign scenes/campaigns/generalisation.toml"
+    assert measured["git_commit"].startswith("0123456") and measured["campaign"] == "generalisation"
+    assert "Measured on 2027-01-01" in docs.render_generalisation(*docs.load_generalisation(out))
+
+
+def test_record_generalisation_refuses_another_campaign_and_an_unfinished_run(tmp_path, sources, capsys):
+    paper_run = _gen_run(tmp_path / "a", campaign="paper")
+    with pytest.raises(HarnessError, match="campaign 'paper', not 'generalisation'"):
+        docs.record_generalisation(paper_run, tmp_path / "gen")
+    assert _cli(sources, "--record-generalisation", str(paper_run)) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error:")
+    run = _gen_run(tmp_path / "b")
+    next((run / "rows").glob("*.json")).unlink()
+    with pytest.raises(HarnessError, match="episodes stored"):
+        docs.record_generalisation(run, tmp_path / "gen")
+    assert not (tmp_path / "gen").exists() and not sources.generalisation_dir.exists()
+
+
+def test_generalisation_block_numbers_equal_a_recomputation_from_the_rows():
+    from harness.report.metrics import wilson_interval
+
+    rows, measured = docs.load_generalisation(docs.Sources().generalisation_dir)
+    text = docs.render_generalisation(rows, measured)
+    flown = rows[rows["outcome"] != "HARNESS_ERROR"]
+    ok = flown["success"].astype(str).str.lower() == "true"
+    lo, hi = wilson_interval(int(ok.sum()), len(flown))
+    assert (f"Overall: {int(ok.sum())}/{len(flown)} successes ({100 * ok.mean():.1f} %, 95 % Wilson interval "
+            f"{100 * lo:.1f} %-{100 * hi:.1f} %)") in text
+    for site, g in flown.groupby("site"):
+        s = ok[g.index]
+        off = int((g["outcome"] == "LANDED_OFF_PAD").sum())
+        crashed = int((g["outcome"] == "CRASHED").sum())
+        acc = 100 * g["detection_accuracy"].mean()
+        assert f"| {site} | {len(g)} | {int(s.sum())}/{len(g)} ({100 * s.mean():.0f} %) | {off} | {crashed} |" in text
+        assert re.search(rf"^\| {site} \|.*\| {acc:.1f} \|$", text, re.MULTILINE), site
+    by_ill = list(flown.groupby("illumination"))
+    assert "| illumination | " + " | ".join(f"{ill:g}" for ill, _ in by_ill) + " |" in text
+    assert "| success | " + " | ".join(f"{int(ok[g.index].sum())}/{len(g)}" for _, g in by_ill) + " |" in text
+    assert "| detection accuracy (%) | " + " | ".join(f"{100 * g['detection_accuracy'].mean():.1f}"
+                                                     for _, g in by_ill) + " |" in text
+    assert len(_target_lines(text)) == len(docs.GEN_TARGETS)
+
+
+def test_a_target_line_flips_to_not_met_when_a_row_fails():
+    measured = {**MEASURED, "command": "harness campaign scenes/campaigns/generalisation.toml"}
+    rows = _gen_rows()
+    assert [line.endswith("**met**") for line in _target_lines(docs.render_generalisation(rows, measured))] \
+        == [True, True, True]
+    rows.loc[rows.index[3], ["outcome", "success"]] = ["LANDED_OFF_PAD", False]
+    lines = _target_lines(docs.render_generalisation(rows, measured))
+    assert lines[0].endswith("**NOT met**") and "L1 at 4" in lines[0]
+    assert lines[1].endswith("**met**")
+    rows.loc[rows.index[:10], "detection_accuracy"] = 0.5
+    assert _target_lines(docs.render_generalisation(rows, measured))[1].endswith("**NOT met**")
+
+
+def test_a_target_without_episodes_in_its_condition_says_not_measured():
+    measured = {**MEASURED, "command": "harness campaign scenes/campaigns/generalisation.toml"}
+    windy = _gen_rows(wind_mps=3.0)
+    lines = _target_lines(docs.render_generalisation(windy, measured))
+    assert "not measured by this run: no L1-L5 episode with wind <= 1 m/s" in lines[0]
+    assert lines[2].endswith("**met**")
+    some = _gen_rows()
+    some.loc[some["illumination"] == 10.0, "wind_speed_mps"] = 3.0
+    line = _target_lines(docs.render_generalisation(some, measured))[0]
+    assert "not measured by this run: 5 of 50 cells" in line and "met**" not in line
