@@ -39,7 +39,12 @@ from harness.report.paper import table_ii, table_iii
 from harness.types import Outcome
 
 MAX_FAILED_TRACKS = 8
-MAX_FAILED_STRIPS = 4  # failed episodes whose camera frames are re-rendered into the report
+#: Failed episodes whose camera frames are re-rendered into the report: the
+#: first of each site first, so a run whose failures crowd at one site still
+#: shows every failing site's frames (each strip renders four frames: a
+#: fraction of a second, plus the site's scene once).
+MAX_FAILED_STRIPS_PER_SITE = 2
+MAX_FAILED_STRIPS = 8
 
 
 def _fmt(v, digits: int = 3) -> str:
@@ -65,18 +70,43 @@ def _table_html(df: pd.DataFrame, pct: tuple[str, ...] = ()) -> str:
     return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
 
 
-def grid_columns(manifest: dict, df: pd.DataFrame) -> tuple[str, ...]:
-    """The row columns of the campaign's grid parameters (its conditions: e.g.
-    nav or latency_ms crossed with the stacks), so the summary keeps them apart."""
+def _param_columns(manifest: dict, df: pd.DataFrame, varied_only: bool) -> tuple[str, ...]:
     from harness.episode.result import COLUMN_OF
 
     params = (manifest.get("campaign_spec") or {}).get("params") or {}
     cols = []
     for name, dist in sorted(params.items()):
         col = COLUMN_OF.get(name, name)  # an alias shows in its field's column (distortion: distortion_k1)
-        if isinstance(dist, dict) and dist.get("kind") == "grid" and col in df.columns and col not in cols:
+        kind = dist.get("kind") if isinstance(dist, dict) else None
+        if (kind != "fixed" if varied_only else kind == "grid") and kind and col in df.columns and col not in cols:
             cols.append(col)
     return tuple(cols)
+
+
+def grid_columns(manifest: dict, df: pd.DataFrame) -> tuple[str, ...]:
+    """The row columns of the campaign's grid parameters (its conditions: e.g.
+    nav or latency_ms crossed with the stacks), so the summary keeps them apart."""
+    return _param_columns(manifest, df, varied_only=False)
+
+
+def varied_columns(manifest: dict, df: pd.DataFrame) -> tuple[str, ...]:
+    """The row columns of every parameter the campaign varies (grid or drawn from a
+    distribution): an episode's conditions, as a failed episode's line names them."""
+    return _param_columns(manifest, df, varied_only=True)
+
+
+def conditions_of(row, columns: tuple[str, ...]) -> str:
+    """``illumination 4, occlusion 0.123, ...``: a row's values of ``columns``."""
+    return ", ".join(f"{c} {_fmt(row[c])}" for c in columns)
+
+
+def strip_rows(failed: pd.DataFrame, per_site: int = MAX_FAILED_STRIPS_PER_SITE,
+               total: int = MAX_FAILED_STRIPS) -> pd.DataFrame:
+    """The failed episodes to re-render frames of: the first ``per_site`` of each site, taken
+    round by round (every site's first failure before any site's second), at most ``total``, in run order."""
+    rank = failed.groupby("site", sort=False).cumcount()
+    picked = rank[rank < per_site].sort_values(kind="stable").head(total).index
+    return failed[failed.index.isin(picked)]
 
 
 def _sentence(text: str) -> str:
@@ -183,13 +213,14 @@ Replay: <code>{{ f.replay }}</code></p>
 {% endfor %}
 <h2>Failed episodes</h2>
 {% if img_tracks %}<img alt="failed trajectories" src="data:image/png;base64,{{ img_tracks }}">{% endif %}
-{% for s in strips %}<p><b>{{ s.id }}</b> {{ s.outcome }} ({{ s.reason }}): camera frames re-rendered from its telemetry,
-truth green, detection red, estimate yellow; video: <code>{{ s.cmd }}</code><br>
+{% if strips %}<p>Camera frames of the first {{ per_site }} failed episode(s) of each site (at most {{ max_strips }}),
+re-rendered from their telemetry, truth green, detection red, estimate yellow.</p>{% endif %}
+{% for s in strips %}<p><b>{{ s.id }}</b> at {{ s.site }}{% if s.conditions %} ({{ s.conditions }}){% endif %}: {{ s.outcome }} ({{ s.reason }}); video: <code>{{ s.cmd }}</code><br>
 <img alt="frames of {{ s.id }}" src="data:image/jpeg;base64,{{ s.jpg }}"></p>
 {% endfor %}
 {% if failed %}
-<table><thead><tr><th>episode</th><th>site</th><th>stack</th><th>outcome</th><th>why it failed</th><th>landing error, m</th><th>replay</th></tr></thead><tbody>
-{% for f in failed %}<tr><td>{{ f.id }}</td><td>{{ f.site }}</td><td>{{ f.stack }}</td><td class="bad">{{ f.outcome }}</td><td>{{ f.why }}</td><td>{{ f.error }}</td><td><code>{{ f.cmd }}</code></td></tr>
+<table><thead><tr><th>episode</th><th>site</th><th>stack</th><th>conditions</th><th>outcome</th><th>why it failed</th><th>landing error, m</th><th>replay</th></tr></thead><tbody>
+{% for f in failed %}<tr><td>{{ f.id }}</td><td>{{ f.site }}</td><td>{{ f.stack }}</td><td>{{ f.conditions }}</td><td class="bad">{{ f.outcome }}</td><td>{{ f.why }}</td><td>{{ f.error }}</td><td><code>{{ f.cmd }}</code></td></tr>
 {% endfor %}</tbody></table>
 {% else %}<p>No failed episodes.</p>{% endif %}
 {% if stack_errors %}<h2>Exceptions raised by the stack under test</h2>
@@ -269,12 +300,15 @@ def write_report(run_dir: str | Path) -> Path:
 
     from harness.report.frames import frame_strip
 
+    varied = varied_columns(manifest, df)
     strips = []
-    for row, tel in tracks[:MAX_FAILED_STRIPS]:
-        jpg = frame_strip(store.row_spec(row), tel)
+    for _, r in strip_rows(failed_rows).iterrows():
+        tel = store.telemetry(r["episode_id"])
+        jpg = frame_strip(store.row_spec(r.to_dict()), tel) if tel is not None and len(tel) else None
         if jpg is not None:
-            strips.append({"id": row["episode_id"], "outcome": row["outcome"], "reason": row["reason"], "jpg": b64(jpg),
-                           "cmd": replay_command(run_dir, row["episode_id"])})
+            strips.append({"id": r["episode_id"], "site": r["site"], "outcome": r["outcome"], "reason": r["reason"],
+                           "conditions": conditions_of(r, varied), "jpg": b64(jpg),
+                           "cmd": replay_command(run_dir, r["episode_id"])})
 
     overall = summarize(df)
     show = ["site", "detector", "estimator", "controller", *conditions, "flown", "successes", "errors", "success_rate",
@@ -315,9 +349,10 @@ def write_report(run_dir: str | Path) -> Path:
         site_heats=[{"column": c, "png": b64(png)} for c in ("illumination", "occlusion")
                     if (png := plots.site_condition_heatmaps(df, c)) is not None],
         img_tracks=b64(plots.failed_trajectories(tracks)) if tracks else "",
-        strips=strips,
+        strips=strips, per_site=MAX_FAILED_STRIPS_PER_SITE, max_strips=MAX_FAILED_STRIPS,
         failed=[{"id": r["episode_id"], "site": r["site"], "stack": f"{r['detector']} / {r['estimator']} / {r['controller']}",
-                 "outcome": r["outcome"], "why": r.get("verdict_reason") or r["reason"],
+                 "conditions": conditions_of(r, varied), "outcome": r["outcome"],
+                 "why": r.get("verdict_reason") or r["reason"],
                  "error": _fmt(r["landing_error_m"]), "cmd": replay_command(run_dir, r["episode_id"])}
                 for _, r in failed_rows.iterrows()],
         stack_errors=rows_with_traceback(Outcome.STACK_ERROR),

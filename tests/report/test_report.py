@@ -17,7 +17,7 @@ from harness.campaign.spec import campaign_from_dict
 from harness.campaign.store import RunStore
 from harness.cli import main
 from harness.errors import HarnessError
-from harness.report.build import write_report
+from harness.report.build import MAX_FAILED_STRIPS, _fmt, strip_rows, write_report
 from harness.report.metrics import (
     cep50_m,
     failure_sentence,
@@ -143,8 +143,24 @@ def test_report_files_and_content(run_dir):
     assert f"With {48 - n_ok} failures in 48 episodes, failure probability is below" in page
     summary_ok = summary.set_index(["site", "detector"])["successes"].sum()
     assert summary_ok == n_ok
-    # camera frames of failed episodes, re-rendered from their telemetry
-    assert 1 <= page.count("data:image/jpeg;base64,") <= 4
+    # camera frames of failed episodes, re-rendered from their telemetry: every failing site's first
+    assert 1 <= page.count("data:image/jpeg;base64,") <= MAX_FAILED_STRIPS
+    for site in {r["site"] for r in failed if r["detector"] != "gps"}:
+        assert f"</b> at {site} (" in page, site
+    # each failed episode's line names the conditions the campaign varied
+    for r in failed:
+        assert f"illumination {_fmt(r['illumination'])}, start_east_m {_fmt(r['start_east_m'])}, " \
+               f"wind_speed_mps {_fmt(r['wind_speed_mps'])}" in page
+
+
+def test_strip_rows_take_every_sites_first_failure_before_any_second():
+    failed = pd.DataFrame({"episode_id": [f"e{i}" for i in range(9)],
+                           "site": ["L1", "L1", "L1", "L1", "L2", "L3", "L3", "L3", "N1"]},
+                          index=range(10, 19))
+    assert list(strip_rows(failed, per_site=2, total=8)["episode_id"]) == ["e0", "e1", "e4", "e5", "e6", "e8"]
+    assert list(strip_rows(failed, per_site=2, total=5)["episode_id"]) == ["e0", "e1", "e4", "e5", "e8"]
+    assert list(strip_rows(failed, per_site=1, total=8)["site"]) == ["L1", "L2", "L3", "N1"]
+    assert strip_rows(failed.iloc[:0]).empty
 
 
 def test_report_renders_in_chromium(run_dir, tmp_path):
