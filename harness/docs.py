@@ -446,7 +446,9 @@ GEN_ILLUMINATIONS = tuple(float(i) for i in range(1, 11))
 class GenTarget:
     """One of issue 15's targets: ``metric`` (``success`` or ``detection``) at least ``minimum`` over the
     episodes of the L1-L5 sites within the wind and occlusion limits; ``per_cell``: in every
-    site x illumination 1-10 cell (each cell's own rate), else pooled over the episodes."""
+    site x illumination 1-10 cell (each cell's own rate; a cell without a detection figure counts as
+    below), else pooled over the episodes. Judged on the measured rate; the 95 % interval of a pooled
+    success rate is printed beside it, so a "met" on few episodes reads as what it is."""
 
     text: str
     metric: str
