@@ -140,33 +140,25 @@ def run_campaign(
     run_dir = Path(out_dir) if out_dir is not None else default_run_dir(spec)
     episodes = sample_episodes(spec)
     store = open_run(run_dir, spec, resume, lambda: manifest_for(spec, spec_text, [episode_id(e) for e in episodes]))
-
-    stored = store.rows()
-    done = {r["episode_id"] for r in stored if not (retry_errors and r["outcome"] == Outcome.HARNESS_ERROR)}
-    todo = [e for e in episodes if episode_id(e) not in done]
-    kept = [r for r in stored if r["episode_id"] in done]
+    todo, kept = _pending(episodes, store.rows(), retry_errors)
     finished = len(episodes) - len(todo)
     bar = tqdm(total=len(episodes), initial=finished, desc=spec.name, unit="ep", disable=not progress,
                file=sys.stderr, dynamic_ncols=True, smoothing=0.1)
-    counts = {"ok": sum(bool(r.get("success")) for r in kept),
-              "n": sum(r["outcome"] != Outcome.HARNESS_ERROR for r in kept)}
+    tally = _Tally(kept, until_bound)
 
     def on_result(res: TaskResult) -> None:
         store.put(res.row, res.telemetry)
-        counts["n"] += res.row.get("outcome") != Outcome.HARNESS_ERROR
-        counts["ok"] += bool(res.row.get("success"))
-        if counts["n"]:
-            bar.set_postfix_str(f"success {100.0 * counts['ok'] / counts['n']:.0f}%", refresh=False)
+        tally.add(res.row)
+        if tally.n:
+            bar.set_postfix_str(f"success {100.0 * tally.ok / tally.n:.0f}%", refresh=False)
         bar.update(1)
-        if until_bound is not None and counts["n"] and \
-                failure_upper_bound(counts["n"] - counts["ok"], counts["n"]) < until_bound:
+        if tally.below_bound():
             raise _BoundReached()
 
     t0 = time.perf_counter()
     stopped = False
     try:
-        if until_bound is not None and counts["n"] and \
-                failure_upper_bound(counts["n"] - counts["ok"], counts["n"]) < until_bound:
+        if tally.below_bound():
             todo = []  # a resumed run already below the bound
             stopped = True
         execute(executor, todo, on_result, task=task, workers=workers, scheduler=scheduler)
@@ -177,3 +169,30 @@ def run_campaign(
         table = store.merge()
     n_ran = len(store.done_ids()) - finished if stopped else len(todo)
     return CampaignRun(run_dir, len(episodes), n_ran, time.perf_counter() - t0, table, stopped)
+
+
+def _pending(episodes: list, stored: list[dict], retry_errors: bool) -> tuple[list, list[dict]]:
+    """(the episodes still to run, the stored rows kept): an episode is done when
+    it has a stored row, unless ``retry_errors`` and that row is a HARNESS_ERROR."""
+    done = {r["episode_id"] for r in stored if not (retry_errors and r["outcome"] == Outcome.HARNESS_ERROR)}
+    todo = [e for e in episodes if episode_id(e) not in done]
+    kept = [r for r in stored if r["episode_id"] in done]
+    return todo, kept
+
+
+class _Tally:
+    """Successes ``ok`` over flown episodes ``n`` (HARNESS_ERROR rows left out),
+    and whether the failure bound has fallen below ``until_bound`` (None: never)."""
+
+    def __init__(self, kept: list[dict], until_bound: float | None):
+        self.ok = sum(bool(r.get("success")) for r in kept)
+        self.n = sum(r["outcome"] != Outcome.HARNESS_ERROR for r in kept)
+        self.until_bound = until_bound
+
+    def add(self, row: dict) -> None:
+        self.n += row.get("outcome") != Outcome.HARNESS_ERROR
+        self.ok += bool(row.get("success"))
+
+    def below_bound(self) -> bool:
+        return self.until_bound is not None and bool(self.n) and \
+            failure_upper_bound(self.n - self.ok, self.n) < self.until_bound
