@@ -72,26 +72,19 @@ def _type_name(tp: Any) -> str:
     return getattr(tp, "__name__", str(tp).replace("typing.", ""))
 
 
+def _got(value: Any) -> str:
+    """How an error names the value it was given: its type and repr."""
+    return f"{type(value).__name__} {value!r}"
+
+
 def _coerce(value: Any, tp: Any, source: str, path: str) -> Any:
+    """``value`` checked against (and converted to) type hint ``tp``; a
+    ConfigError at ``path`` if it does not fit."""
     origin = get_origin(tp)
     if tp is Any:
         return value
     if origin in (typing.Union, types.UnionType):
-        args = get_args(tp)
-        if value is None and type(None) in args:
-            return None
-        errors = []
-        for arg in args:
-            if arg is type(None):
-                continue
-            try:
-                return _coerce(value, arg, source, path)
-            except ConfigError as e:
-                errors.append(e)
-        if len(errors) == 1:
-            raise errors[0]
-        names = " or ".join(_type_name(a) for a in args if a is not type(None))
-        raise ConfigError(source, path, f"expected {names}, got {type(value).__name__} {value!r}")
+        return _coerce_union(value, tp, source, path)
     if origin is Literal:
         allowed = get_args(tp)
         if value not in allowed:
@@ -101,7 +94,7 @@ def _coerce(value: Any, tp: Any, source: str, path: str) -> Any:
         if isinstance(value, tp):
             return value
         if not isinstance(value, dict):
-            raise ConfigError(source, path, f"expected a table, got {type(value).__name__} {value!r}")
+            raise ConfigError(source, path, f"expected a table, got {_got(value)}")
         return from_dict(tp, value, source=source, path=path)
     if isinstance(tp, type) and issubclass(tp, enum.Enum):
         try:
@@ -110,43 +103,73 @@ def _coerce(value: Any, tp: Any, source: str, path: str) -> Any:
             allowed = ", ".join(repr(m.value) for m in tp)
             raise ConfigError(source, path, f"must be one of {allowed}, got {value!r}") from None
     if origin in (list, tuple):
-        if not isinstance(value, (list, tuple)):
-            raise ConfigError(source, path, f"expected a list, got {type(value).__name__} {value!r}")
-        args = get_args(tp)
-        if origin is tuple and args and args[-1] is not Ellipsis:
-            if len(value) != len(args):
-                raise ConfigError(source, path, f"expected {len(args)} values, got {len(value)}")
-            return tuple(_coerce(v, a, source, _join(path, i)) for i, (v, a) in enumerate(zip(value, args)))
-        item = args[0] if args else Any
-        items = [_coerce(v, item, source, _join(path, i)) for i, v in enumerate(value)]
-        return tuple(items) if origin is tuple else items
+        return _coerce_sequence(value, tp, source, path)
     if origin is dict:
         if not isinstance(value, dict):
-            raise ConfigError(source, path, f"expected a table, got {type(value).__name__} {value!r}")
+            raise ConfigError(source, path, f"expected a table, got {_got(value)}")
         kt, vt = get_args(tp) or (str, Any)
         return {k: _coerce(v, vt, source, _join(path, k)) for k, v in value.items()}
+    return _coerce_scalar(value, tp, source, path)
+
+
+def _coerce_union(value: Any, tp: Any, source: str, path: str) -> Any:
+    """The first member of union ``tp`` that ``value`` fits (None for an
+    Optional); a lone member's own error, or one naming every member."""
+    args = get_args(tp)
+    if value is None and type(None) in args:
+        return None
+    errors = []
+    for arg in args:
+        if arg is type(None):
+            continue
+        try:
+            return _coerce(value, arg, source, path)
+        except ConfigError as e:
+            errors.append(e)
+    if len(errors) == 1:
+        raise errors[0]
+    names = " or ".join(_type_name(a) for a in args if a is not type(None))
+    raise ConfigError(source, path, f"expected {names}, got {_got(value)}")
+
+
+def _coerce_sequence(value: Any, tp: Any, source: str, path: str) -> Any:
+    """A list or tuple hint: a fixed-length tuple item by item, otherwise every
+    item against the one item type; a TOML array either way."""
+    if not isinstance(value, (list, tuple)):
+        raise ConfigError(source, path, f"expected a list, got {_got(value)}")
+    origin, args = get_origin(tp), get_args(tp)
+    if origin is tuple and args and args[-1] is not Ellipsis:
+        if len(value) != len(args):
+            raise ConfigError(source, path, f"expected {len(args)} values, got {len(value)}")
+        return tuple(_coerce(v, a, source, _join(path, i)) for i, (v, a) in enumerate(zip(value, args)))
+    item = args[0] if args else Any
+    items = [_coerce(v, item, source, _join(path, i)) for i, v in enumerate(value)]
+    return tuple(items) if origin is tuple else items
+
+
+def _coerce_scalar(value: Any, tp: Any, source: str, path: str) -> Any:
+    """float (finite; an int becomes a float), int, bool, str (no bool passes
+    for a number), or any other class by isinstance."""
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(source, path, f"expected a number, got {type(value).__name__} {value!r}")
+            raise ConfigError(source, path, f"expected a number, got {_got(value)}")
         if not math.isfinite(float(value)):
             raise ConfigError(source, path, f"must be finite, got {value!r}")
         return float(value)
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(source, path, f"expected an integer, got {type(value).__name__} {value!r}")
+            raise ConfigError(source, path, f"expected an integer, got {_got(value)}")
         return value
     if tp is bool:
         if not isinstance(value, bool):
-            raise ConfigError(source, path, f"expected true or false, got {type(value).__name__} {value!r}")
+            raise ConfigError(source, path, f"expected true or false, got {_got(value)}")
         return value
     if tp is str:
         if not isinstance(value, str):
-            raise ConfigError(source, path, f"expected a string, got {type(value).__name__} {value!r}")
+            raise ConfigError(source, path, f"expected a string, got {_got(value)}")
         return value
-    if isinstance(tp, type):
-        if not isinstance(value, tp):
-            raise ConfigError(source, path, f"expected {tp.__name__}, got {type(value).__name__} {value!r}")
-        return value
+    if isinstance(tp, type) and not isinstance(value, tp):
+        raise ConfigError(source, path, f"expected {tp.__name__}, got {_got(value)}")
     return value
 
 
