@@ -190,24 +190,12 @@ def render_dataset(spec: DatasetSpec, out_dir: str | Path, progress: bool = True
     streams = Streams.from_seed(spec.seed)
     rng_scene, rng_pose, rng_split = streams.rng("scenario"), streams.rng("sensor"), streams.rng("estimator")
     n_scenes = math.ceil(spec.images / spec.views_per_scene)
-    n_val, n_test = round(spec.split[1] * n_scenes), round(spec.split[2] * n_scenes)
-    split_of = rng_split.permutation(np.repeat(np.arange(3), [n_scenes - n_val - n_test, n_val, n_test]))
+    split_of = _scene_splits(spec, n_scenes, rng_split)
     images, anns = [], []
     bar = tqdm(total=spec.images, desc="render dataset", unit="img", disable=not progress)
     for k in range(n_scenes):
-        site = sites[k % len(sites)]
-        if rng_scene.random() < spec.ground_swap_share:
-            site = dataclasses.replace(site, ground=grounds[int(rng_scene.integers(len(grounds)))])
-        pad = dataclasses.replace(site.pad, yaw_deg=float(rng_scene.uniform(-180.0, 180.0)))
-        if rng_scene.random() < spec.pad_swap_share:
-            pad = dataclasses.replace(pad, kind=pad_kinds[int(rng_scene.integers(len(pad_kinds)))], height_m=None)
-        # shadows off: after a shadowed scene the OSMesa renderer fails on
-        # every later frame (GLError in glReadPixels), seen with box_dirt
-        site = dataclasses.replace(site, pad=pad, shadows=False)
-        illum = float(rng_scene.uniform(spec.illumination_min, spec.illumination_max))
-        occ = float(rng_scene.uniform(0.05, spec.occlusion_max)) if rng_scene.random() < spec.occlusion_share else 0.0
-        scale = float(rng_scene.uniform(spec.pad_scale_min, spec.pad_scale_max))
-        scene = smod.build_scene(site, illumination=illum, occlusion=occ, pad_scale=scale,
+        v = _scene_variant(spec, sites[k % len(sites)], rng_scene, grounds, pad_kinds)
+        scene = smod.build_scene(v.site, illumination=v.illumination, occlusion=v.occlusion, pad_scale=v.pad_scale,
                                  rng=np.random.default_rng(streams.child(f"scene{k}")))
         for _ in range(spec.views_per_scene):
             if len(images) >= spec.images:
@@ -217,20 +205,10 @@ def render_dataset(spec: DatasetSpec, out_dir: str | Path, progress: bool = True
             img_id = len(images)
             fname = f"images/{img_id:06d}.png"
             cv2.imwrite(str(out / fname), cv2.cvtColor(frame.image, cv2.COLOR_RGB2BGR))
-            st = frame.state
-            images.append({
-                "id": img_id, "file_name": fname, "width": camera.width_px, "height": camera.height_px,
-                "split": SPLITS[int(split_of[k])], "site": names[k % len(sites)], "ground": site.ground,
-                "pad_kind": pad.kind, "illumination": round(illum, 3), "occlusion": round(occ, 3),
-                "pad_scale": round(scale, 3), "scene": k, "alt_m": round(float(-st.pos_ned_m[2]), 3),
-                "pos_ned_m": np.round(st.pos_ned_m, 4).tolist(), "euler_rad": np.round(st.euler_rad, 5).tolist(),
-                "truth": truth_record(frame.truth),
-            })
+            images.append(_image_record(img_id, fname, camera, SPLITS[int(split_of[k])], names[k % len(sites)],
+                                        k, v, frame))
             for box, is_target in pad_boxes(scene, frame):
-                x0, y0, x1, y1 = (float(v) for v in box)
-                anns.append({"id": len(anns), "image_id": img_id, "category_id": 1,
-                             "bbox": [round(x0, 3), round(y0, 3), round(x1 - x0, 3), round(y1 - y0, 3)],
-                             "area": round((x1 - x0) * (y1 - y0), 2), "iscrowd": 0, "target": is_target})
+                anns.append(_annotation(len(anns), img_id, box, is_target))
             bar.update(1)
     bar.close()
     counts = {s: sum(1 for im in images if im["split"] == s) for s in SPLITS}
@@ -240,6 +218,63 @@ def render_dataset(spec: DatasetSpec, out_dir: str | Path, progress: bool = True
     doc = {"info": info, "categories": [{"id": 1, "name": "pad"}], "images": images, "annotations": anns}
     (out / "annotations.json").write_text(json.dumps(doc, indent=1))
     return info
+
+
+def _scene_splits(spec: DatasetSpec, n_scenes: int, rng: np.random.Generator) -> np.ndarray:
+    """The split index (0 train, 1 val, 2 test) of every scene: the shares of
+    ``spec.split`` rounded to whole scenes, in a random order."""
+    n_val, n_test = round(spec.split[1] * n_scenes), round(spec.split[2] * n_scenes)
+    return rng.permutation(np.repeat(np.arange(3), [n_scenes - n_val - n_test, n_val, n_test]))
+
+
+@dataclass(frozen=True)
+class _SceneVariant:
+    """One dataset scene's site (ground and pad as drawn) and its look."""
+
+    site: object
+    illumination: float
+    occlusion: float
+    pad_scale: float
+
+
+def _scene_variant(spec: DatasetSpec, site, rng: np.random.Generator, grounds: list, pad_kinds: list) -> _SceneVariant:
+    """Draw one scene from ``site``: maybe another ground, a random pad yaw,
+    maybe another pad kind, the illumination, an occluder and the pad's scale
+    (in this order, from ``rng``)."""
+    if rng.random() < spec.ground_swap_share:
+        site = dataclasses.replace(site, ground=grounds[int(rng.integers(len(grounds)))])
+    pad = dataclasses.replace(site.pad, yaw_deg=float(rng.uniform(-180.0, 180.0)))
+    if rng.random() < spec.pad_swap_share:
+        pad = dataclasses.replace(pad, kind=pad_kinds[int(rng.integers(len(pad_kinds)))], height_m=None)
+    # shadows off: after a shadowed scene the OSMesa renderer fails on
+    # every later frame (GLError in glReadPixels), seen with box_dirt
+    site = dataclasses.replace(site, pad=pad, shadows=False)
+    illum = float(rng.uniform(spec.illumination_min, spec.illumination_max))
+    occ = float(rng.uniform(0.05, spec.occlusion_max)) if rng.random() < spec.occlusion_share else 0.0
+    scale = float(rng.uniform(spec.pad_scale_min, spec.pad_scale_max))
+    return _SceneVariant(site, illum, occ, scale)
+
+
+def _image_record(img_id: int, fname: str, camera: CameraModel, split: str, site_name: str, scene_k: int,
+                  v: _SceneVariant, frame) -> dict:
+    """The annotations.json entry of one rendered view (see the module docstring)."""
+    st = frame.state
+    return {
+        "id": img_id, "file_name": fname, "width": camera.width_px, "height": camera.height_px,
+        "split": split, "site": site_name, "ground": v.site.ground,
+        "pad_kind": v.site.pad.kind, "illumination": round(v.illumination, 3), "occlusion": round(v.occlusion, 3),
+        "pad_scale": round(v.pad_scale, 3), "scene": scene_k, "alt_m": round(float(-st.pos_ned_m[2]), 3),
+        "pos_ned_m": np.round(st.pos_ned_m, 4).tolist(), "euler_rad": np.round(st.euler_rad, 5).tolist(),
+        "truth": truth_record(frame.truth),
+    }
+
+
+def _annotation(ann_id: int, img_id: int, box, is_target: bool) -> dict:
+    """One COCO annotation: pad box ``box`` (x0, y0, x1, y1, px) as (x, y, w, h)."""
+    x0, y0, x1, y1 = (float(v) for v in box)
+    return {"id": ann_id, "image_id": img_id, "category_id": 1,
+            "bbox": [round(x0, 3), round(y0, 3), round(x1 - x0, 3), round(y1 - y0, 3)],
+            "area": round((x1 - x0) * (y1 - y0), 2), "iscrowd": 0, "target": is_target}
 
 
 def load_dataset(data_dir: str | Path) -> dict:
