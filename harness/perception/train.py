@@ -93,18 +93,12 @@ def train(model: torch.nn.Module, samples: list, cfg: TrainConfig, desc: str = "
     total = per_epoch * cfg.max_epochs
     params = [p for p in model.parameters() if p.requires_grad]
     opt = torch.optim.AdamW(params, lr=cfg.lr, weight_decay=cfg.weight_decay)
-
-    def lr_at(it: int) -> float:
-        if it < cfg.warmup_iters:
-            return (it + 1) / cfg.warmup_iters
-        return 0.5 * (1.0 + math.cos(math.pi * min(1.0, (it - cfg.warmup_iters) / max(1, total - cfg.warmup_iters))))
-
-    sched = torch.optim.lr_scheduler.LambdaLR(opt, lr_at)
+    sched = torch.optim.lr_scheduler.LambdaLR(opt, _lr_factor(cfg, total))
+    step = _Step(model, params, opt, sched)
     losses: list[float] = []
     epoch_end_s: list[float] = []
     parts_last: dict = {}
     stop = "max_epochs"
-    it = 0
     t0 = time.perf_counter()
     model.train()
     try:
@@ -113,27 +107,11 @@ def train(model: torch.nn.Module, samples: list, cfg: TrainConfig, desc: str = "
             bar = tqdm(total=total, desc=desc, unit="it", disable=not progress, leave=False)
             for epoch in range(cfg.max_epochs):
                 order = rng.permutation(n)
-                acc, parts = 0.0, {}
-                for k in range(per_epoch):
-                    idx = order[k * cfg.batch_size:(k + 1) * cfg.batch_size]
-                    imgs, targets = _batch(samples, idx, rng, cfg.flips)
-                    out = model(imgs, targets)
-                    loss = sum(out.values())
-                    opt.zero_grad(set_to_none=True)
-                    loss.backward()
-                    torch.nn.utils.clip_grad_norm_(params, 10.0)
-                    opt.step()
-                    sched.step()
-                    it += 1
-                    acc += float(loss.detach())
-                    for name, v in out.items():
-                        parts[name] = parts.get(name, 0.0) + float(v.detach())
-                    bar.update(1)
-                    bar.set_postfix(epoch=epoch + 1, loss=f"{acc / (k + 1):.3f}")
-                mean = acc / per_epoch
+                batches = (_batch(samples, order[k * cfg.batch_size:(k + 1) * cfg.batch_size], rng, cfg.flips)
+                           for k in range(per_epoch))
+                mean, parts_last = step.epoch(batches, per_epoch, bar, epoch)
                 losses.append(mean)
                 epoch_end_s.append(round(time.perf_counter() - t0, 2))
-                parts_last = {name: v / per_epoch for name, v in parts.items()}
                 if epoch + 1 >= cfg.min_epochs and mean <= cfg.target_loss:
                     stop = "target_loss"
                     break
@@ -144,9 +122,56 @@ def train(model: torch.nn.Module, samples: list, cfg: TrainConfig, desc: str = "
     finally:
         torch.set_num_threads(old_threads)
         model.eval()
+    return _history(losses, epoch_end_s, parts_last, cfg, step.iterations, stop, time.perf_counter() - t0, n)
+
+
+def _lr_factor(cfg: TrainConfig, total: int):
+    """The learning-rate factor by iteration: a linear warm-up over
+    ``cfg.warmup_iters``, then a cosine decay to 0 at iteration ``total``."""
+
+    def lr_at(it: int) -> float:
+        if it < cfg.warmup_iters:
+            return (it + 1) / cfg.warmup_iters
+        return 0.5 * (1.0 + math.cos(math.pi * min(1.0, (it - cfg.warmup_iters) / max(1, total - cfg.warmup_iters))))
+
+    return lr_at
+
+
+class _Step:
+    """One optimiser step per batch (loss = the sum of torchvision's parts,
+    gradients clipped at norm 10), counting the iterations."""
+
+    def __init__(self, model, params, opt, sched):
+        self.model, self.params, self.opt, self.sched = model, params, opt, sched
+        self.iterations = 0
+
+    def epoch(self, batches, per_epoch: int, bar, epoch: int) -> tuple[float, dict]:
+        """Train on ``batches`` (``per_epoch`` of them); returns the epoch's
+        mean loss and the mean of each loss part."""
+        acc, parts = 0.0, {}
+        for k, (imgs, targets) in enumerate(batches):
+            out = self.model(imgs, targets)
+            loss = sum(out.values())
+            self.opt.zero_grad(set_to_none=True)
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(self.params, 10.0)
+            self.opt.step()
+            self.sched.step()
+            self.iterations += 1
+            acc += float(loss.detach())
+            for name, v in out.items():
+                parts[name] = parts.get(name, 0.0) + float(v.detach())
+            bar.update(1)
+            bar.set_postfix(epoch=epoch + 1, loss=f"{acc / (k + 1):.3f}")
+        return acc / per_epoch, {name: v / per_epoch for name, v in parts.items()}
+
+
+def _history(losses: list[float], epoch_end_s: list[float], parts_last: dict, cfg: TrainConfig, iterations: int,
+             stop: str, train_s: float, n: int) -> dict:
+    """The training history ``train`` returns (and the checkpoints keep)."""
     return {
         "epochs": len(losses),
-        "iterations": it,
+        "iterations": iterations,
         "epoch_losses": [round(v, 5) for v in losses],
         "final_loss": losses[-1],
         "final_loss_parts": {k: round(v, 5) for k, v in parts_last.items()},
@@ -156,7 +181,7 @@ def train(model: torch.nn.Module, samples: list, cfg: TrainConfig, desc: str = "
         "seconds_to_target": next((epoch_end_s[i] for i, v in enumerate(losses) if v <= cfg.target_loss), None),
         "epoch_end_s": epoch_end_s,
         "stop": stop,
-        "train_s": round(time.perf_counter() - t0, 2),
+        "train_s": round(train_s, 2),
         "images": n,
     }
 
