@@ -258,41 +258,59 @@ def write_report(run_dir: str | Path) -> Path:
     require_verdict(df)
     flown = df["outcome"] != Outcome.HARNESS_ERROR
     failed_rows = df[flown & ~df["success"].fillna(False).astype(bool)]
+    tracks = _failed_tracks(store, failed_rows)
+    strips = _frame_strips(run_dir, store, tracks)
+    overall = summarize(df)
+    search = _search_section(run_dir, store)
+    page = TEMPLATE.render(
+        search=search,
+        **_overview(run_dir, manifest, df, overall),
+        **_summary_context(summary, conditions),
+        t2_html=Markup(_table_html(t2, pct=("success_rate", "failure_rate_upper95"))),
+        t3_html=Markup(_table_html(t3, pct=("success_rate", "failure_rate_upper95"))),
+        **_figures(df, summary, conditions, tracks),
+        strips=strips,
+        **_failure_lists(run_dir, df, failed_rows),
+    )
+    out = run_dir / "report.html"
+    out.write_text(page, encoding="utf-8")
+    return out
+
+
+def _b64(data: bytes) -> str:
+    return base64.b64encode(data).decode("ascii")
+
+
+def _failed_tracks(store: RunStore, failed_rows: pd.DataFrame) -> list[tuple[dict, pd.DataFrame]]:
+    """(row, telemetry) of the first MAX_FAILED_TRACKS failed episodes that have telemetry."""
     tracks = []
     for _, r in failed_rows.head(MAX_FAILED_TRACKS).iterrows():
         tel = store.telemetry(r["episode_id"])
         if tel is not None and len(tel):
             tracks.append((r.to_dict(), tel))
+    return tracks
 
-    def b64(data: bytes) -> str:
-        return base64.b64encode(data).decode("ascii")
 
+def _frame_strips(run_dir: Path, store: RunStore, tracks: list[tuple[dict, pd.DataFrame]]) -> list[dict]:
+    """The camera frames of the first MAX_FAILED_STRIPS failed tracks, re-rendered
+    from their telemetry, each with its replay command."""
     from harness.report.frames import frame_strip
 
     strips = []
     for row, tel in tracks[:MAX_FAILED_STRIPS]:
         jpg = frame_strip(store.row_spec(row), tel)
         if jpg is not None:
-            strips.append({"id": row["episode_id"], "outcome": row["outcome"], "reason": row["reason"], "jpg": b64(jpg),
+            strips.append({"id": row["episode_id"], "outcome": row["outcome"], "reason": row["reason"], "jpg": _b64(jpg),
                            "cmd": replay_command(run_dir, row["episode_id"])})
+    return strips
 
-    overall = summarize(df)
-    show = ["site", "detector", "estimator", "controller", *conditions, "flown", "successes", "errors", "success_rate",
-            "success_lo95", "success_hi95", "failure_rate_upper95", "landed_rate", "landing_error_mean_m",
-            "landing_error_median_m", "landing_error_p95_m", "cep50_m", "touchdown_speed_mean_mps",
-            "landing_time_mean_s", "detection_accuracy_pct", "detection_accuracy_paper_pct", "frame_ms_mean",
-            "cpu_percent_mean"]
+
+def _overview(run_dir: Path, manifest: dict, df: pd.DataFrame, overall: dict) -> dict:
+    """The report's head: the campaign, its counts and outcomes, the overall
+    success rate and failure bound, the criteria and provenance."""
     outcome_text = ", ".join(f"{overall[o.lower()]} {o.lower().replace('_', ' ')}"
                              for o in OUTCOME_COUNTS if overall[o.lower()]) or "no episode flown"
-
-    def rows_with_traceback(outcome: str) -> list[dict]:
-        return [{"id": r["episode_id"], "reason": r["reason"], "traceback": r["traceback"] or "(no traceback)",
-                 "cmd": replay_command(run_dir, r["episode_id"])}
-                for _, r in df[df["outcome"] == outcome].iterrows()]
-
-    search = _search_section(run_dir, store)
-    page = TEMPLATE.render(
-        search=search,
+    return dict(
         name=manifest.get("campaign", run_dir.name), run_dir=str(run_dir), n_rows=len(df),
         n_expected=manifest.get("n_episodes", len(df)),
         successes=overall["successes"], n_failed=overall["failures"], errors=overall["errors"],
@@ -302,20 +320,53 @@ def write_report(run_dir: str | Path) -> Path:
         bound_sentence=_sentence(failure_sentence(overall["failures"], overall["flown"])),
         criteria=_criteria_text(manifest),
         seed=manifest.get("root_seed"), chash=manifest.get("campaign_hash"), version=manifest.get("version"),
+    )
+
+
+SUMMARY_SHOWN = ("site", "detector", "estimator", "controller")
+SUMMARY_FIGURES = ("flown", "successes", "errors", "success_rate",
+                   "success_lo95", "success_hi95", "failure_rate_upper95", "landed_rate", "landing_error_mean_m",
+                   "landing_error_median_m", "landing_error_p95_m", "cep50_m", "touchdown_speed_mean_mps",
+                   "landing_time_mean_s", "detection_accuracy_pct", "detection_accuracy_paper_pct", "frame_ms_mean",
+                   "cpu_percent_mean")
+
+
+def _summary_context(summary: pd.DataFrame, conditions: list[str]) -> dict:
+    """The summary table (stack, grid conditions, then the figures) and one
+    failure-bound sentence per row."""
+    show = [*SUMMARY_SHOWN, *conditions, *SUMMARY_FIGURES]
+    return dict(
         summary_html=Markup(_table_html(summary[show], pct=("success_rate", "success_lo95", "success_hi95",
                                                              "failure_rate_upper95", "landed_rate"))),
         bounds=[f"{r['site']}, {r['detector']} / {r['estimator']} / {r['controller']}"
                 f"{''.join(f', {c} {r[c]}' for c in conditions)}: "
                 f"{failure_sentence(int(r['failures']), int(r['flown']))}" for _, r in summary.iterrows()],
-        t2_html=Markup(_table_html(t2, pct=("success_rate", "failure_rate_upper95"))),
-        t3_html=Markup(_table_html(t3, pct=("success_rate", "failure_rate_upper95"))),
-        img_scatter=b64(plots.touchdown_scatter(df)),
-        img_error=b64(plots.error_against(df)),
-        img_heat=b64(plots.success_heatmap(summary, conditions)),
-        site_heats=[{"column": c, "png": b64(png)} for c in ("illumination", "occlusion")
+    )
+
+
+def _figures(df: pd.DataFrame, summary: pd.DataFrame, conditions: list[str],
+             tracks: list[tuple[dict, pd.DataFrame]]) -> dict:
+    """The report's plots as base64 PNGs."""
+    return dict(
+        img_scatter=_b64(plots.touchdown_scatter(df)),
+        img_error=_b64(plots.error_against(df)),
+        img_heat=_b64(plots.success_heatmap(summary, conditions)),
+        site_heats=[{"column": c, "png": _b64(png)} for c in ("illumination", "occlusion")
                     if (png := plots.site_condition_heatmaps(df, c)) is not None],
-        img_tracks=b64(plots.failed_trajectories(tracks)) if tracks else "",
-        strips=strips,
+        img_tracks=_b64(plots.failed_trajectories(tracks)) if tracks else "",
+    )
+
+
+def _failure_lists(run_dir: Path, df: pd.DataFrame, failed_rows: pd.DataFrame) -> dict:
+    """Every failed episode with its replay command; the stack's exceptions and
+    the harness errors with their tracebacks."""
+
+    def rows_with_traceback(outcome: str) -> list[dict]:
+        return [{"id": r["episode_id"], "reason": r["reason"], "traceback": r["traceback"] or "(no traceback)",
+                 "cmd": replay_command(run_dir, r["episode_id"])}
+                for _, r in df[df["outcome"] == outcome].iterrows()]
+
+    return dict(
         failed=[{"id": r["episode_id"], "site": r["site"], "stack": f"{r['detector']} / {r['estimator']} / {r['controller']}",
                  "outcome": r["outcome"], "why": r.get("verdict_reason") or r["reason"],
                  "error": _fmt(r["landing_error_m"]), "cmd": replay_command(run_dir, r["episode_id"])}
@@ -323,6 +374,3 @@ def write_report(run_dir: str | Path) -> Path:
         stack_errors=rows_with_traceback(Outcome.STACK_ERROR),
         error_rows=rows_with_traceback(Outcome.HARNESS_ERROR),
     )
-    out = run_dir / "report.html"
-    out.write_text(page, encoding="utf-8")
-    return out
