@@ -172,58 +172,23 @@ def run_search(
     the same space and seed, into ``out_dir/random`` (no shrinking), and
     record the ratio of failures found.
     """
-    import optuna
-
     check_settings(budget, sampler, batch, shrink_budget, shrink_steps, executor, workers)
     space = SearchSpace(spec)
-    if batch is None:
-        batch = 1 if executor == "serial" else (workers or 1)
+    batch = batch if batch is not None else (1 if executor == "serial" else (workers or 1))
     seed = search_seed(spec.root_seed)
     settings = _settings(sampler, budget, batch, shrink_budget, shrink_steps, seed)
     run_dir = Path(out_dir) if out_dir is not None else Path("reports") / "runs" / f"{spec.name}-search"
     if compare_random and sampler != "random":
         _check_random_dir(run_dir / "random", resume)
-    store = open_run(
-        run_dir, spec, resume, lambda: manifest_for(spec, spec_text, [], search=settings, n_episodes=budget),
-        same=lambda old: None if old.get("search") == settings else
-        f"holds a search with settings {old.get('search')}, not {settings}; "
-        "--resume needs the same campaign and search settings")
-
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study = optuna.create_study(direction="minimize", sampler=make_sampler(sampler, seed, budget))
-    dists = space.distributions()
+    store = _open_search_run(run_dir, spec, settings, resume, spec_text, budget)
+    study = _study(sampler, seed, budget)
     bar = tqdm(total=budget + shrink_budget, desc=f"{spec.name} {sampler}", unit="ep", disable=not progress,
                file=sys.stderr, dynamic_ncols=True)
-    invalid = 0
-    trial_rows: list[dict] = []
-    shrinkers: list[Shrinker] = []
-    not_started: list[dict] = []
     t0 = time.perf_counter()
     try:
         with open_executor(executor, task=task, workers=workers, scheduler=scheduler) as run_batch:
             flyer = _Flyer(store, run_batch, spec.success, bar)
-            asked = 0
-            while asked < budget:
-                trials = [study.ask(dists) for _ in range(min(batch, budget - asked))]
-                asked += len(trials)
-                items, flown = [], []
-                for t in trials:
-                    try:
-                        ep = space.episode(t.params, t.number)
-                    except (ValueError, TypeError):  # a combination no episode can fly
-                        study.tell(t, state=optuna.trial.TrialState.FAIL)
-                        invalid += 1
-                        bar.update(1)
-                        continue
-                    items.append((ep, _columns("trial", None, t.params)))
-                    flown.append(t)
-                for t, row in zip(flown, flyer.fly(items)):
-                    m = row["robustness_margin"]
-                    if m is None or not math.isfinite(m):
-                        study.tell(t, state=optuna.trial.TrialState.FAIL)
-                    else:
-                        study.tell(t, float(m))
-                    trial_rows.append(row)
+            trial_rows, invalid = _ask_and_fly(study, space, flyer, budget, batch, bar)
             failures = [r for r in trial_rows if _fails(r)]
             distinct = distinct_failures(space, failures)
             spent, shrinkers, not_started = _shrink(space, distinct, flyer, budget, batch, shrink_budget, shrink_steps)
@@ -231,25 +196,93 @@ def run_search(
         bar.close()
     wall_s = time.perf_counter() - t0
 
-    for s in shrinkers:  # the minimal failing episode of each shrink
-        if s.current_row is not s.original and s.current_row.get("search_role") != "shrunk":
-            row = dict(s.current_row, search_role="shrunk")
-            store.put(row)
-            s.current_row = row
-    rows = store.rows()
-    store.create(manifest_for(spec, spec_text, [r["episode_id"] for r in rows], search=settings))
-    store.merge()
+    _finish_store(store, shrinkers, lambda ids: manifest_for(spec, spec_text, ids, search=settings))
     summary = _summary(spec, space, run_dir, settings, trial_rows, failures, distinct, shrinkers, not_started,
                        spent, invalid, wall_s)
     if compare_random and sampler != "random":
         rnd = run_search(spec, run_dir / "random", budget=budget, sampler="random", batch=batch, executor=executor,
                          workers=workers, scheduler=scheduler, shrink_budget=0, shrink_steps=shrink_steps,
                          resume=resume, task=task, spec_text=spec_text, progress=progress)
-        summary["random"] = {k: rnd.summary[k] for k in ("run_dir", "sampler", "episodes", "failures_found",
-                                                          "failures_per_episode", "distinct_failures", "min_margin")}
-        summary.update(_ratio(summary["failures_found"], rnd.summary["failures_found"]))
+        summary.update(_against_random(summary, rnd.summary))
     atomic_write_bytes(run_dir / SEARCH_FILE, json.dumps(summary, indent=1, sort_keys=True).encode())
     return SearchResult(run_dir, summary)
+
+
+def _study(sampler: str, seed: int, budget: int):
+    """A new Optuna study minimising the margin with sampler ``sampler`` (Optuna's
+    own logging down to warnings)."""
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    return optuna.create_study(direction="minimize", sampler=make_sampler(sampler, seed, budget))
+
+
+def _against_random(summary: dict, random_summary: dict) -> dict:
+    """The --compare-random keys: the random run's figures and the ratio of
+    failures found."""
+    return {"random": {k: random_summary[k] for k in ("run_dir", "sampler", "episodes", "failures_found",
+                                                      "failures_per_episode", "distinct_failures", "min_margin")},
+            **_ratio(summary["failures_found"], random_summary["failures_found"])}
+
+
+def _open_search_run(run_dir: Path, spec: CampaignSpec, settings: dict, resume: bool, spec_text: str | None,
+                     budget: int) -> RunStore:
+    """The search's run store: a new run, or on ``resume`` the one of the same
+    campaign and search settings."""
+    return open_run(
+        run_dir, spec, resume, lambda: manifest_for(spec, spec_text, [], search=settings, n_episodes=budget),
+        same=lambda old: None if old.get("search") == settings else
+        f"holds a search with settings {old.get('search')}, not {settings}; "
+        "--resume needs the same campaign and search settings")
+
+
+def _ask_and_fly(study, space: SearchSpace, flyer: _Flyer, budget: int, batch: int, bar) -> tuple[list[dict], int]:
+    """Ask ``budget`` trials in batches of ``batch``, fly each batch and tell the
+    margins in trial order; returns (the trials' rows, the trials no episode
+    can fly, told as failed)."""
+    import optuna
+
+    dists = space.distributions()
+    invalid = 0
+    trial_rows: list[dict] = []
+    asked = 0
+    while asked < budget:
+        trials = [study.ask(dists) for _ in range(min(batch, budget - asked))]
+        asked += len(trials)
+        items, flown = [], []
+        for t in trials:
+            try:
+                ep = space.episode(t.params, t.number)
+            except (ValueError, TypeError):  # a combination no episode can fly
+                study.tell(t, state=optuna.trial.TrialState.FAIL)
+                invalid += 1
+                bar.update(1)
+                continue
+            items.append((ep, _columns("trial", None, t.params)))
+            flown.append(t)
+        for t, row in zip(flown, flyer.fly(items)):
+            m = row["robustness_margin"]
+            if m is None or not math.isfinite(m):
+                study.tell(t, state=optuna.trial.TrialState.FAIL)
+            else:
+                study.tell(t, float(m))
+            trial_rows.append(row)
+    return trial_rows, invalid
+
+
+def _finish_store(store: RunStore, shrinkers: list[Shrinker], manifest: Callable[[list[str]], dict]) -> None:
+    """Mark the minimal failing episode of each shrink ``search_role = shrunk``
+    in the store (a shrink that found nothing smaller keeps its trial's row),
+    rewrite the manifest (``manifest(episode_ids)``) with every stored
+    episode's id and merge the rows."""
+    for s in shrinkers:
+        if s.current_row is not s.original and s.current_row.get("search_role") != "shrunk":
+            row = dict(s.current_row, search_role="shrunk")
+            store.put(row)
+            s.current_row = row
+    rows = store.rows()
+    store.create(manifest([r["episode_id"] for r in rows]))
+    store.merge()
 
 
 def _check_random_dir(run_dir: Path, resume: bool) -> None:
