@@ -8,7 +8,7 @@ velocities in m/s, angles in rad, times in s.
     flight = Flight("f450", physics_hz=240, control_hz=20, init_pos_ned_m=np.array([0, 0, -10.0]),
                     wind=WindSpec(speed_mps=3.0), streams=Streams.from_seed(1))
     state = flight.step(Setpoint(np.array([0.5, 0.0, 0.0])))   # 1/20 s, 12 physics steps
-    flight.status.phase    # "flying" | "landed" | "crashed"
+    flight.status.phase    # a FlightPhase: FLYING | LANDED | CRASHED ("flying" | "landed" | "crashed")
     flight.nav_state       # what the autopilot believes (harness/dynamics/navigation.py)
 
 Navigation (``navigation=Navigation(...)``): before each step the navigation's
@@ -59,7 +59,7 @@ from harness.dynamics.vehicle import N_SKIDS, JSBSimVehicle, crash_contact, skid
 from harness.dynamics.wind import WindSpec
 from harness.errors import HarnessError
 from harness.seeding import Streams
-from harness.types import NavState, Setpoint, VehicleState
+from harness.types import FlightPhase, NavState, Setpoint, VehicleState
 
 DEFAULT_LAND_DESCENT_MPS = 0.3
 LAND_DWELL_S = 0.5
@@ -130,11 +130,11 @@ class Touchdown:
 
 @dataclass(frozen=True)
 class FlightStatus:
-    """phase: "flying", "landed" (at rest on its skids, disarmed or spooling
-    down) or "crashed"; reason: why, in words; touchdown: the first skid
+    """phase: FlightPhase.FLYING, LANDED (at rest on its skids, disarmed or
+    spooling down) or CRASHED (harness.types); reason: why, in words; touchdown: the first skid
     contact, or None before it."""
 
-    phase: str
+    phase: FlightPhase
     reason: str = ""
     touchdown: Touchdown | None = None
 
@@ -185,7 +185,7 @@ class Flight:
             max(1, round(self.wind.gust_start_s * self.physics_hz)) if self.wind.gust_mps > 0.0 else -1
         )
         self._k = 0  # physics steps taken
-        self._phase = "flying"
+        self._phase = FlightPhase.FLYING
         self._reason = ""
         self._touchdown: Touchdown | None = None
         self._crash_contact = False
@@ -254,9 +254,9 @@ class Flight:
             if self.surfaces:  # the skids stand on what is below the CG (the module docstring)
                 self._set_ground(self.ground_height_m(pn, pe))
         self._run_physics(descending)
-        if self._phase == "flying":
+        if self._phase == FlightPhase.FLYING:
             self._update_phase(descending)
-        elif self._phase == "landed" and not self._disarmed and v.spool <= 0.0:
+        elif self._phase == FlightPhase.LANDED and not self._disarmed and v.spool <= 0.0:
             v.set_armed(False)
             self._disarmed = True
         state = v.state()
@@ -285,7 +285,7 @@ class Flight:
         if nav is not None:  # the velocity loop closes on the estimate of the last step
             en, ee, ed = nav.velocity_error_ned_mps
             v.set_velocity_error(float(en), float(ee), float(ed))
-        if self._phase == "flying":
+        if self._phase == FlightPhase.FLYING:
             if not self._ground_mode and descending and self._touchdown is not None:
                 self._enter_ground_mode()
             elif self._ground_mode and not setpoint.land and vd < 0.0:
@@ -329,7 +329,7 @@ class Flight:
         self.vehicle.set_spool_target(GROUND_CONTACT_SPOOL)
 
     def _crash(self, reason: str) -> None:
-        self._phase = "crashed"
+        self._phase = FlightPhase.CRASHED
         self._reason = reason
         self.vehicle.set_armed(False)
         self._disarmed = True
@@ -387,7 +387,7 @@ class Flight:
                 if tipped:
                     self._crash(tipped)
                     return
-                self._phase = "landed"
+                self._phase = FlightPhase.LANDED
                 self._reason = (
                     f"at rest on {skids} of {N_SKIDS} skids for {LAND_DWELL_S:.1f} s; spooling down and disarming"
                 )
@@ -416,9 +416,9 @@ def flight_end(
     truncation) when ``timeout_s`` of simulated time is reached.
     """
     st = flight.status
-    if st.phase == "landed":
+    if st.phase == FlightPhase.LANDED:
         return FlightEnd.LANDED, st.reason
-    if st.phase == "crashed":
+    if st.phase == FlightPhase.CRASHED:
         return FlightEnd.CRASHED, st.reason
     n, e, d = flight.vehicle.pos_ned_m()
     dist = math.hypot(n, e)

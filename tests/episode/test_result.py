@@ -112,9 +112,11 @@ def test_outcome_and_phase_are_the_strings_rows_and_flights_hold():
                                           "FLEW_AWAY", "STACK_ERROR", "HARNESS_ERROR"]
     assert Outcome.CRASHED == "CRASHED" and json.dumps([Outcome.TIMEOUT]) == '["TIMEOUT"]'
     assert Outcome("LANDED_OFF_PAD").landed and not Outcome.HARNESS_ERROR.flown
-    # every phase the flight sets is a FlightPhase (read from its source, which sets plain strings)
+    # the flight sets its phase only as FlightPhase members, every member somewhere (read from its source)
     tree = ast.parse((ROOT / "harness" / "dynamics" / "flight.py").read_text())
-    set_phases = {n.value.value for n in ast.walk(tree) if isinstance(n, ast.Assign)
-                  and any(isinstance(t, ast.Attribute) and t.attr == "_phase" for t in n.targets)
-                  and isinstance(n.value, ast.Constant)}
-    assert set_phases == {p.value for p in FlightPhase} == {"flying", "landed", "crashed"}
+    assigned = [n.value for n in ast.walk(tree) if isinstance(n, ast.Assign)
+                and any(isinstance(t, ast.Attribute) and t.attr == "_phase" for t in n.targets)]
+    assert assigned and all(isinstance(v, ast.Attribute) and isinstance(v.value, ast.Name)
+                            and v.value.id == "FlightPhase" for v in assigned), [ast.unparse(v) for v in assigned]
+    assert {v.attr for v in assigned} == {p.name for p in FlightPhase}
+    assert {p.value for p in FlightPhase} == {"flying", "landed", "crashed"} and FlightPhase.LANDED == "landed"
