@@ -6,12 +6,23 @@ MAX_FUNCTION_LINES lines, from its ``def`` line to its last line (decorators
 not counted). A longer one is a sign that one function does several things;
 split it into named parts. The modules are parsed with ``ast``, never
 imported.
+
+The README's "## Layout" block matches the tree: it has one entry (a line
+that starts in the first column with a folder, ``scenes/``) per top-level
+folder git tracks; the harness/ entry names every subpackage (``camera/``)
+and every top-level module (``cli.py``); and every path it names (a word
+ending in ``/`` or in a file suffix such as ``.py``) exists, relative to the
+checkout, to its entry's folder or to a folder named before it in that entry.
 """
 
 from __future__ import annotations
 
 import ast
+import re
+import subprocess
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = ROOT / "harness"
@@ -70,3 +81,95 @@ def test_no_function_in_the_harness_passes_the_length_limit():
     assert not too_long, (f"functions longer than {MAX_FUNCTION_LINES} lines (split them into named parts):\n  "
                           + "\n  ".join(too_long))
 
+
+# -- the README's layout block ------------------------------------------------------------------------------
+
+PATH_SUFFIXES = (".py", ".md", ".pt", ".toml")
+
+
+def layout_block(readme: str) -> str:
+    """The fenced block under the README's "## Layout" heading."""
+    m = re.search(r"^## Layout\n+```\n(.*?)^```", readme, re.S | re.M)
+    assert m, 'README.md has no "## Layout" section with a fenced block'
+    return m.group(1)
+
+
+def layout_entries(block: str) -> dict[str, list[str]]:
+    """{entry folder: the paths named in its lines}, the entry's own first."""
+    entries: dict[str, list[str]] = {}
+    current = None
+    for line in block.splitlines():
+        if line and not line[0].isspace():
+            current = line.split()[0]
+            entries[current] = []
+        if current is None:
+            continue
+        for word in line.split():
+            token = word.strip("()[],;:\"'")
+            if token.endswith("/") or token.endswith(PATH_SUFFIXES):
+                entries[current].append(token)
+    return entries
+
+
+def tracked_top_folders(root: Path) -> set[str]:
+    """The top-level folders of the checkout that hold a file git tracks."""
+    try:
+        out = subprocess.run(["git", "-C", str(root), "ls-files"], capture_output=True, text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError) as e:
+        pytest.skip(f"{root} is not a git checkout ({e})")
+    return {f.split("/")[0] for f in out.splitlines() if "/" in f}
+
+
+def layout_problems(block: str, root: Path, tracked: set[str]) -> list[str]:
+    """What the layout block gets wrong about the tree under ``root`` (empty: nothing)."""
+    entries = layout_entries(block)
+    problems = []
+    named: dict[str, set[Path]] = {}
+    for entry, tokens in entries.items():
+        if not entry.endswith("/"):
+            problems.append(f"entry {entry!r} is not a folder (end it with '/')")
+        bases = [root, root / entry.split("/")[0]]
+        found = named.setdefault(entry.split("/")[0], set())
+        for token in tokens:
+            hit = next((b / token for b in bases if (b / token).exists()), None)
+            if hit is None:
+                problems.append(f"{entry} names {token}, which is not in the tree")
+            else:
+                found.add(hit.resolve())
+                if hit.is_dir():
+                    bases.append(hit)
+    for folder in sorted(tracked - set(named)):
+        problems.append(f"no entry for the tracked top-level folder {folder}/")
+    package = root / "harness"
+    in_harness = named.get("harness", set())
+    for path in sorted(package.iterdir()):
+        is_subpackage = path.is_dir() and (path / "__init__.py").is_file()
+        is_module = path.suffix == ".py" and path.name != "__init__.py"
+        if (is_subpackage or is_module) and not any(p == path.resolve() or path.resolve() in p.parents
+                                                    for p in in_harness):
+            problems.append(f"the harness/ entry does not name {path.name}{'/' if is_subpackage else ''}")
+    return problems
+
+
+def test_the_layout_check_finds_missing_entries_modules_and_stale_paths(tmp_path):
+    for f in ("harness/__init__.py", "harness/cli.py", "harness/old.py", "harness/camera/__init__.py",
+              "harness/search/__init__.py", "docs/a.md", "tests/x.py"):
+        (tmp_path / f).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / f).write_text("")
+    block = ("harness/   the package: cli.py, camera/ (and gone.py)\n"
+             "  search/  the failure search\n"
+             "docs/      a.md, gone/\n")
+    assert layout_problems(block, tmp_path, {"harness", "docs", "tests"}) == [
+        "harness/ names gone.py, which is not in the tree",
+        "docs/ names gone/, which is not in the tree",
+        "no entry for the tracked top-level folder tests/",
+        "the harness/ entry does not name old.py",
+    ]
+    good = "harness/ cli.py old.py camera/ search/\ndocs/ a.md\ntests/\n"
+    assert layout_problems(good, tmp_path, {"harness", "docs", "tests"}) == []
+
+
+def test_the_readme_layout_block_matches_the_tree():
+    block = layout_block((ROOT / "README.md").read_text(encoding="utf-8"))
+    problems = layout_problems(block, ROOT, tracked_top_folders(ROOT))
+    assert not problems, "README.md's Layout block is out of date:\n  " + "\n  ".join(problems)
