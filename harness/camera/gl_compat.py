@@ -42,6 +42,16 @@ Call ``apply(backend)`` before importing pyrender (the renderer does). It:
    triton's import (seen with torch 2.14.1 + Mesa 22.3). The harness never
    uses triton (no torch.compile, CPU inference); torch treats it as absent.
 
+8. Uploads textures with tightly packed rows (``install_packed_textures``).
+   pyrender hands ``glTexImage2D`` a packed (h, w, 3) uint8 array but leaves
+   ``GL_UNPACK_ALIGNMENT`` at GL's default of 4, so GL takes every row as
+   ``w * 3`` bytes rounded up to a multiple of 4. For a texture whose
+   ``w * 3`` is not (a 71-texel-wide plank occluder, say) each row starts a
+   few bytes later than it should, the texture is sheared, and the last
+   rows are read from past the end of the array: heap bytes that differ from
+   process to process. The same episode then rendered different frames in
+   two runs (generalisation campaign: 37 of 70 rows differed on replay).
+
 tests/camera/test_camera_gl.py fails if any workaround stops working.
 """
 
@@ -239,6 +249,25 @@ def install_draw_order(pyrender_renderer) -> None:
         return sorted(scene.mesh_nodes, key=key)
 
     pyrender_renderer._sorted_mesh_nodes = sorted_mesh_nodes
+
+
+def install_packed_textures() -> None:
+    """Make pyrender's texture upload read rows packed (``GL_UNPACK_ALIGNMENT``
+    1, what its arrays are) instead of 4-byte aligned (item 8). Idempotent."""
+    from OpenGL import GL
+
+    from harness._vendor.pyrender.texture import Texture
+
+    stock = Texture._add_to_context
+    if getattr(stock, "harness_packed", False):
+        return
+
+    def add_to_context(self):
+        GL.glPixelStorei(GL.GL_UNPACK_ALIGNMENT, 1)
+        stock(self)
+
+    add_to_context.harness_packed = True
+    Texture._add_to_context = add_to_context
 
 
 def block_triton() -> None:

@@ -111,6 +111,7 @@ class Renderer:
         self._shadow_focus = gl_compat.ShadowFocus()
         gl_compat.install_tight_shadows(self._osr._renderer, self._shadow_focus)
         gl_compat.install_draw_order(self._osr._renderer)
+        gl_compat.install_packed_textures()
         K = self.camera.K
         self._pcam = pyrender.IntrinsicsCamera(K[0, 0], K[1, 1], K[0, 2] + 0.5, K[1, 2] + 0.5,
                                                znear=ZNEAR_M, zfar=ZFAR_M)

@@ -52,6 +52,28 @@ def test_shader_cache_compiles_once_and_uses_lambert(renderer):
     assert any(s.endswith("lambert.vert") for s in shaders)
 
 
+def test_textures_upload_as_they_are_whatever_their_width(renderer):
+    """A texture whose rows are not a multiple of 4 bytes (7 texels: 21 bytes)
+    reaches GL unsheared; GL's default row alignment read it skewed and past
+    the array's end (gl_compat item 8)."""
+    from OpenGL import GL
+
+    sc = build_scene(load_site("L2"), rng=np.random.default_rng(0))
+    odd = np.random.default_rng(1).integers(0, 256, (13, 7, 3), dtype=np.uint8)
+    sc.meshes[0].texture = odd
+    renderer.render(sc, state_at(alt_m=5.0))
+    node = next(n for n in renderer._pscene.mesh_nodes if n.harness_order == 0)
+    tex = node.mesh.primitives[0].material.baseColorTexture
+    GL.glBindTexture(GL.GL_TEXTURE_2D, tex._texid)
+    try:
+        GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
+        got = np.frombuffer(bytes(GL.glGetTexImage(GL.GL_TEXTURE_2D, 0, GL.GL_RGB, GL.GL_UNSIGNED_BYTE)), np.uint8)
+    finally:
+        GL.glBindTexture(GL.GL_TEXTURE_2D, 0)
+    # pyrender uploads the rows bottom to top
+    assert np.array_equal(got.reshape(odd.shape), odd[::-1])
+
+
 def test_one_backend_per_process(renderer):
     with pytest.raises(HarnessError, match="osmesa"):
         gl_compat.apply("egl")
