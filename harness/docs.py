@@ -237,17 +237,24 @@ def stage_table(ep: dict) -> list[str]:
 # -- the paper block -----------------------------------------------------------------------------------------
 
 
-def load_paper(paper_dir: Path):
-    """(summary DataFrame, measured dict) of the recorded paper campaign, checked for the columns needed."""
+def _load_recorded(folder: Path, table: str, hint: str, require) -> tuple:
+    """(table DataFrame, measured dict) of a run recorded into ``folder`` by a
+    ``harness docs --record-*`` command; ``require(df, path)`` checks its columns."""
     import pandas as pd
 
-    measured = _read_json(paper_dir / "measured.json", "record a finished paper run with `harness docs --record-paper RUN_DIR`")
-    path = paper_dir / "summary.csv"
+    measured = _read_json(folder / "measured.json", hint)
+    path = folder / table
     if not path.is_file():
-        raise HarnessError(f"{path}: missing (record a finished paper run with `harness docs --record-paper RUN_DIR`)")
-    summary = pd.read_csv(path)
-    require_paper_columns(summary, path)
-    return summary, measured
+        raise HarnessError(f"{path}: missing ({hint})")
+    df = pd.read_csv(path)
+    require(df, path)
+    return df, measured
+
+
+def load_paper(paper_dir: Path):
+    """(summary DataFrame, measured dict) of the recorded paper campaign, checked for the columns needed."""
+    return _load_recorded(paper_dir, "summary.csv", "record a finished paper run with `harness docs --record-paper RUN_DIR`",
+                          require_paper_columns)
 
 
 def require_paper_columns(summary, path) -> None:
@@ -477,16 +484,9 @@ def require_gen_columns(rows, path) -> None:
 
 def load_generalisation(gen_dir: Path):
     """(rows DataFrame, measured dict) of the recorded generalisation run, checked for the columns needed."""
-    import pandas as pd
-
-    hint = "record a finished generalisation run with `harness docs --record-generalisation RUN_DIR`"
-    measured = _read_json(gen_dir / "measured.json", hint)
-    path = gen_dir / "episodes.csv"
-    if not path.is_file():
-        raise HarnessError(f"{path}: missing ({hint})")
-    rows = pd.read_csv(path)
-    require_gen_columns(rows, path)
-    return rows, measured
+    return _load_recorded(gen_dir, "episodes.csv",
+                          "record a finished generalisation run with `harness docs --record-generalisation RUN_DIR`",
+                          require_gen_columns)
 
 
 def _flown(rows):
