@@ -27,6 +27,7 @@ from harness.campaign.store import RunStore
 from harness.config import to_dict
 from harness.episode.result import episode_id
 from harness.errors import HarnessError
+from harness.numerics import numeric_platform
 from harness.report.metrics import failure_upper_bound
 from harness.types import Outcome
 
@@ -68,6 +69,7 @@ def manifest_for(spec: CampaignSpec, spec_text: str | None = None, episode_ids: 
         **git_provenance(),
         "python": sys.version.split()[0],
         "host": platform.node(),
+        "numeric_platform": numeric_platform(),
         "created_unix_s": time.time(),
         **extra,
     }

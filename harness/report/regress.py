@@ -58,7 +58,7 @@ from __future__ import annotations
 import math
 import time
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
@@ -89,6 +89,12 @@ MEANS = {
 # step for times, a millimetre for positions).
 ROW_METRICS = {"landing_error_m": 0.001, "landing_error_north_m": 0.001, "landing_error_east_m": 0.001,
                "touchdown_speed_mps": 0.001, "landing_time_s": 0.05, "detection_accuracy": 0.001}
+#: Chosen here: on another numeric platform (harness.numerics) a row or group
+#: tolerance is this many times the largest change the replay on other numerics
+#: made (never below the same-platform tolerance): one replay shows the size of
+#: a platform's effect, not its worst case, and a 3x margin stays far below
+#: what a real regression moves (the CI gate's test moves a landing by 0.1 m).
+PLATFORM_FACTOR = 3.0
 #: The largest row tolerance a metric may have: beyond it a row check is too
 #: loose to mean anything (a whole unit of accuracy, a metre of error).
 ROW_TOL_MAX = {"detection_accuracy": 1.0}
@@ -116,7 +122,7 @@ class Check:
     now: float
     delta: float
     threshold: str
-    verdict: str  # ok | REGRESSED | CHANGED | improved | moved (n.s.) | missing
+    verdict: str  # ok | REGRESSED | CHANGED | improved | moved (n.s.) | missing | skipped | other platform
     replay: str = ""
 
     @property
@@ -131,6 +137,12 @@ class Baseline:
     row_tolerances: dict[str, dict[str, float]]
     groups: dict[str, dict]
     episodes: dict[str, dict]
+    platform_row_tolerances: dict[str, dict[str, float]] = field(default_factory=dict)
+
+    @property
+    def platform(self) -> str | None:
+        """The numeric platform the baseline was flown on (None: not recorded)."""
+        return self.identity.get("numeric_platform")
 
 
 def stack_label(detector: str, estimator: str, controller: str) -> str:
@@ -167,21 +179,97 @@ def _mean_tolerance(metric: str, m: dict) -> tuple[float | None, str]:
     return tol, ""
 
 
-def baseline_toml(df: pd.DataFrame, manifest: dict) -> str:
-    """A baseline file (TOML text) from a run's rows and manifest; refuses a gate that cannot fail."""
-    campaign = manifest.get("campaign", "?")
-    flown_df = df[df["outcome"] != Outcome.HARNESS_ERROR]
-    if len(flown_df) < len(df):
-        raise HarnessError(f"the run has {len(df) - len(flown_df)} harness error(s): a baseline needs a clean run")
-    groups = group_metrics(df)
-    lines = [f"# Regression baseline of campaign {campaign!r}, written {time.strftime('%Y-%m-%d')}",
-             "# by `harness regress RUN_DIR --write-baseline FILE`; tolerances come from this run's own spread",
-             "# (harness/report/regress.py), never by hand.", "",
-             "[baseline]", f"campaign = {campaign!r}", f"campaign_hash = {manifest.get('campaign_hash', '')!r}",
-             f"root_seed = {int(manifest.get('root_seed', 0))}", f"episodes = {len(df)}", ""]
-    tol_lines, notes = [], []
-    tol_lines.append(f"success_rate = {{alpha = {SUCCESS_ALPHA!r}}}")
+def _row_tolerances(flown_df: pd.DataFrame) -> dict[str, dict[str, float]]:
+    """Stack group -> row metric -> tolerance: ROW_TOL_SPREAD_FRACTION of the
+    metric's spread over the group's episodes, floored at its resolution."""
+    row_tols: dict[str, dict[str, float]] = {}
+    for (d, e, c), gdf in flown_df.groupby(["detector", "estimator", "controller"], sort=True):
+        tols = row_tols[stack_label(d, e, c)] = {}
+        for col, floor in ROW_METRICS.items():
+            x = pd.to_numeric(gdf[col], errors="coerce").dropna()
+            spread = float(x.std(ddof=1)) if len(x) >= 2 else 0.0
+            tols[col] = max(floor, ROW_TOL_SPREAD_FRACTION * spread)
+    return row_tols
+
+
+@dataclass
+class PlatformSpread:
+    """What a replay of the baseline's episodes on other numerics
+    (harness.numerics.other_numerics_env) changed: the other-platform row
+    tolerances per stack group, the group means' other-platform tolerances,
+    the episodes whose outcome or verdict changed (not comparable across
+    platforms), and the environment of the replay."""
+
+    row_tolerances: dict[str, dict[str, float]]
+    group_tolerances: dict[str, dict[str, float]]
+    sensitive: list[str]
+    env: dict[str, str]
+
+
+def platform_spread(df: pd.DataFrame, other: pd.DataFrame, row_tols: dict, group_tols: dict,
+                    env: dict[str, str]) -> PlatformSpread:
+    """The PlatformSpread of ``other`` (the same episodes replayed on other
+    numerics) against ``df``: each tolerance PLATFORM_FACTOR times the largest
+    change, never below the same-platform one."""
+    o = other.set_index("episode_id")
+    sensitive, deltas = [], {}
+    for _, r in df.iterrows():
+        eid = r["episode_id"]
+        if eid not in o.index:
+            raise HarnessError(f"the replay on other numerics has no episode {eid}")
+        q = o.loc[eid]
+        if q["outcome"] != r["outcome"] or bool(q["success"]) != bool(r["success"]):
+            sensitive.append(eid)
+            continue
+        g = deltas.setdefault(stack_label(r["detector"], r["estimator"], r["controller"]), {})
+        for col in ROW_METRICS:
+            a, b = _float(r[col]), _float(q[col])
+            if math.isfinite(a) and math.isfinite(b):
+                g[col] = max(g.get(col, 0.0), abs(a - b))
+    prow = {g: {col: max(t, PLATFORM_FACTOR * deltas.get(g, {}).get(col, 0.0)) for col, t in tols.items()}
+            for g, tols in row_tols.items()}
+    now, then = group_metrics(other), group_metrics(df)
+    pgroup = {g: {m: max(t, PLATFORM_FACTOR * abs(_float(now.get(g, {}).get(m)) - _float(then[g][m])))
+                  for m, t in tols.items() if math.isfinite(_float(now.get(g, {}).get(m)))}
+              for g, tols in group_tols.items()}
+    return PlatformSpread(prow, pgroup, sorted(sensitive), dict(env))
+
+
+def replay_on_other_numerics(store, workers: int | None = None) -> tuple[pd.DataFrame, dict[str, str]]:
+    """(rows, env): every stored episode of ``store`` (a RunStore) flown again
+    on this machine under harness.numerics.other_numerics_env, on a process
+    pool whose workers start in that environment. A harness error in the
+    replay is an error: its spread would say nothing."""
+    import os
+
+    from harness.campaign.executors import default_workers, run_pool
+    from harness.numerics import other_numerics_env
+
+    env = other_numerics_env()
+    specs = [store.row_spec(r) for r in store.rows()]
+    saved = {k: os.environ.get(k) for k in env}
+    rows: list[dict] = []
+    os.environ.update(env)  # the spawned workers take the environment they start in
+    try:
+        run_pool(specs, lambda res: rows.append(res.row), workers=workers or default_workers())
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    bad = [r["episode_id"] for r in rows if r["outcome"] == Outcome.HARNESS_ERROR]
+    if bad:
+        raise HarnessError(f"the replay on other numerics had harness errors in {', '.join(bad)}")
+    from harness.campaign.store import rows_frame
+
+    return rows_frame(rows), env
+
+
+def _group_tolerances(groups: dict) -> tuple[dict[str, dict[str, float]], list[str]]:
+    """(group -> gated mean -> tolerance, comment lines for what is not gated)."""
     group_tols: dict[str, dict[str, float]] = {}
+    notes = []
     for g, m in groups.items():
         if not success_can_fail(m["successes"], m["flown"]):
             notes.append(f"# {g}: success_rate not gated statistically: {m['successes']} successes in {m['flown']} "
@@ -194,17 +282,16 @@ def baseline_toml(df: pd.DataFrame, manifest: dict) -> str:
                 notes.append(f"# {g}: {metric} not gated: {why}")
                 continue
             group_tols.setdefault(g, {})[metric] = tol
-    row_tols: dict[str, dict[str, float]] = {}  # stack group -> column -> tolerance
-    for (d, e, c), gdf in flown_df.groupby(["detector", "estimator", "controller"], sort=True):
-        tols = row_tols[stack_label(d, e, c)] = {}
-        for col, floor in ROW_METRICS.items():
-            x = pd.to_numeric(gdf[col], errors="coerce").dropna()
-            spread = float(x.std(ddof=1)) if len(x) >= 2 else 0.0
-            tols[col] = max(floor, ROW_TOL_SPREAD_FRACTION * spread)
-    lines += ["[tolerances]", *tol_lines, ""]
-    for g, tols in row_tols.items():
-        lines += [f'[row_tolerances."{g}"]', *(f"{k} = {v!r}" for k, v in tols.items()), ""]
-    lines += notes + ([""] if notes else [])
+    return group_tols, notes
+
+
+def _tol_line(prefix: str, metric: str, tol: float) -> str:
+    key = "max_decrease" if MEANS[metric][3] == "decrease" else "max_increase"
+    return f"{prefix}.{metric} = {{{key} = {tol!r}}}"
+
+
+def _group_lines(groups: dict, group_tols: dict, spread: PlatformSpread | None) -> list[str]:
+    lines = []
     for g, m in groups.items():
         lines.append(f'[groups."{g}"]')
         keys = ("flown", "successes", "landed", "success_rate") if g == ALL else STORED_METRICS
@@ -213,10 +300,16 @@ def baseline_toml(df: pd.DataFrame, manifest: dict) -> str:
             if isinstance(v, float) and not math.isfinite(v):
                 continue
             lines.append(f"{k} = {v!r}")
-        for metric, tol in group_tols.get(g, {}).items():
-            key = "max_decrease" if MEANS[metric][3] == "decrease" else "max_increase"
-            lines.append(f"tolerance.{metric} = {{{key} = {tol!r}}}")
+        lines += [_tol_line("tolerance", metric, tol) for metric, tol in group_tols.get(g, {}).items()]
+        if spread is not None:
+            lines += [_tol_line("platform_tolerance", metric, tol)
+                      for metric, tol in spread.group_tolerances.get(g, {}).items()]
         lines.append("")
+    return lines
+
+
+def _episode_lines(df: pd.DataFrame) -> list[str]:
+    lines = []
     for _, r in df.sort_values("episode_id").iterrows():
         lines.append(f'[episodes."{r["episode_id"]}"]')
         lines.append(f"outcome = {r['outcome']!r}")
@@ -226,7 +319,43 @@ def baseline_toml(df: pd.DataFrame, manifest: dict) -> str:
             if not math.isnan(v):
                 lines.append(f"{col} = {v!r}")
         lines.append("")
-    return "\n".join(lines)
+    return lines
+
+
+def baseline_toml(df: pd.DataFrame, manifest: dict, other: pd.DataFrame | None = None,
+                  other_env: dict[str, str] | None = None) -> str:
+    """A baseline file (TOML text) from a run's rows and manifest; refuses a
+    gate that cannot fail. ``other``: the same episodes replayed on other
+    numerics (under ``other_env``), which gives the tolerances for a run on
+    another numeric platform (PlatformSpread); without it such a run is
+    compared with the same-platform tolerances."""
+    campaign = manifest.get("campaign", "?")
+    flown_df = df[df["outcome"] != Outcome.HARNESS_ERROR]
+    if len(flown_df) < len(df):
+        raise HarnessError(f"the run has {len(df) - len(flown_df)} harness error(s): a baseline needs a clean run")
+    groups = group_metrics(df)
+    group_tols, notes = _group_tolerances(groups)
+    row_tols = _row_tolerances(flown_df)
+    spread = platform_spread(df, other, row_tols, group_tols, other_env or {}) if other is not None else None
+    lines = [f"# Regression baseline of campaign {campaign!r}, written {time.strftime('%Y-%m-%d')}",
+             "# by `harness regress RUN_DIR --write-baseline FILE`; tolerances come from this run's own spread",
+             "# and, for a run on another numeric platform, from a replay on other numerics",
+             "# (harness/report/regress.py, harness/numerics.py), never by hand.", "",
+             "[baseline]", f"campaign = {campaign!r}", f"campaign_hash = {manifest.get('campaign_hash', '')!r}",
+             f"root_seed = {int(manifest.get('root_seed', 0))}", f"episodes = {len(df)}"]
+    if manifest.get("numeric_platform"):
+        lines.append(f"numeric_platform = {manifest['numeric_platform']!r}")
+    if spread is not None:
+        env = " ".join(f"{k}={v}" for k, v in sorted(spread.env.items()))
+        lines += [f"other_numerics = {env!r}",
+                  "platform_sensitive = [" + ", ".join(repr(e) for e in spread.sensitive) + "]"]
+    lines += ["", "[tolerances]", f"success_rate = {{alpha = {SUCCESS_ALPHA!r}}}", ""]
+    for g, tols in row_tols.items():
+        lines += [f'[row_tolerances."{g}"]', *(f"{k} = {v!r}" for k, v in tols.items()), ""]
+    for g, tols in (spread.row_tolerances if spread is not None else {}).items():
+        lines += [f'[platform_row_tolerances."{g}"]', *(f"{k} = {v!r}" for k, v in tols.items()), ""]
+    lines += notes + ([""] if notes else [])
+    return "\n".join(lines + _group_lines(groups, group_tols, spread) + _episode_lines(df))
 
 
 # --- reading -----------------------------------------------------------------------------
@@ -235,7 +364,7 @@ def load_baseline(path: str | Path) -> Baseline:
     p = Path(path)
     data = read_toml(p)
     src = p.name
-    known = ("baseline", "tolerances", "row_tolerances", "groups", "episodes")
+    known = ("baseline", "tolerances", "row_tolerances", "platform_row_tolerances", "groups", "episodes")
     for k in data:
         if k not in known:
             raise ConfigError(src, k, f"unknown key (expected {', '.join(known)})")
@@ -247,26 +376,15 @@ def load_baseline(path: str | Path) -> Baseline:
         tol[metric] = from_dict(Tolerance, t, source=src, path=f"tolerances.{metric}")
         if tol[metric].alpha is None:
             raise ConfigError(src, "tolerances.success_rate", "needs alpha")
-    row_tols: dict[str, dict[str, float]] = {}
-    for g, table in data.get("row_tolerances", {}).items():
-        if not isinstance(table, dict):
-            raise ConfigError(src, f"row_tolerances.{g}", "expected a table per stack group")
-        for k, v in table.items():
-            path = f"row_tolerances.{g}.{k}"
-            if k not in ROW_METRICS:
-                raise ConfigError(src, path, f"unknown metric; use one of {', '.join(ROW_METRICS)}")
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= 0:
-                raise ConfigError(src, path, f"expected a number >= 0, got {v!r}")
-            if k in ROW_TOL_MAX and v >= ROW_TOL_MAX[k]:
-                raise ConfigError(src, path, f"a gate that cannot fail: {v:g} spans the metric's whole range")
-            row_tols.setdefault(g, {})[k] = float(v)
+    row_tols = _row_tolerance_tables(src, data, "row_tolerances")
+    platform_row_tols = _row_tolerance_tables(src, data, "platform_row_tolerances")
     groups = data.get("groups", {})
     if not groups:
         raise ConfigError(src, "groups", "missing required table")
     for g, m in groups.items():
         for k, v in m.items():
-            if k == "tolerance":
-                _check_group_tolerances(src, g, m, v)
+            if k in ("tolerance", "platform_tolerance"):
+                _check_group_tolerances(src, g, m, v, k)
                 continue
             if k not in STORED_METRICS:
                 raise ConfigError(src, f"groups.{g}.{k}", "unknown metric")
@@ -277,14 +395,32 @@ def load_baseline(path: str | Path) -> Baseline:
                                          for m in groups.values()):
         raise ConfigError(src, "tolerances.success_rate", f"a gate that cannot fail: at alpha {alpha:g} no group "
                                                           "is large enough for Fisher's test to show a drop")
-    return Baseline(data.get("baseline", {}), tol, row_tols, groups, data.get("episodes", {}))
+    return Baseline(data.get("baseline", {}), tol, row_tols, groups, data.get("episodes", {}), platform_row_tols)
 
 
-def _check_group_tolerances(src: str, group: str, m: dict, raw) -> None:
+def _row_tolerance_tables(src: str, data: dict, key: str) -> dict[str, dict[str, float]]:
+    """The ``key`` tables (row_tolerances, platform_row_tolerances): stack group -> row metric -> tolerance."""
+    out: dict[str, dict[str, float]] = {}
+    for g, table in data.get(key, {}).items():
+        if not isinstance(table, dict):
+            raise ConfigError(src, f"{key}.{g}", "expected a table per stack group")
+        for k, v in table.items():
+            path = f"{key}.{g}.{k}"
+            if k not in ROW_METRICS:
+                raise ConfigError(src, path, f"unknown metric; use one of {', '.join(ROW_METRICS)}")
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= 0:
+                raise ConfigError(src, path, f"expected a number >= 0, got {v!r}")
+            if k in ROW_TOL_MAX and v >= ROW_TOL_MAX[k]:
+                raise ConfigError(src, path, f"a gate that cannot fail: {v:g} spans the metric's whole range")
+            out.setdefault(g, {})[k] = float(v)
+    return out
+
+
+def _check_group_tolerances(src: str, group: str, m: dict, raw, key: str = "tolerance") -> None:
     if not isinstance(raw, dict):
-        raise ConfigError(src, f"groups.{group}.tolerance", "expected a table")
+        raise ConfigError(src, f"groups.{group}.{key}", "expected a table")
     for metric, t in raw.items():
-        path = f"groups.{group}.tolerance.{metric}"
+        path = f"groups.{group}.{key}.{metric}"
         if metric not in MEANS:
             raise ConfigError(src, path, f"unknown metric; use one of {', '.join(MEANS)}")
         tol = from_dict(Tolerance, t, source=src, path=path)
@@ -312,26 +448,49 @@ def compare(df: pd.DataFrame, baseline: str | Path, manifest: dict | None = None
         checks.append(Check(ALL, "harness_errors", 0.0, float(n_err), float(n_err), "0", "REGRESSED"))
     same = bool(manifest) and base.identity.get("campaign_hash") and \
         manifest.get("campaign_hash") == base.identity.get("campaign_hash")
+    cross = other_platform(base, manifest or {})
+    if cross:
+        checks.append(Check(ALL, "numeric platform: not the baseline's (other-platform tolerances)", math.nan,
+                            math.nan, math.nan, "-", "other platform"))
     if same:
-        checks += _compare_rows(df, base, replay)
-    checks += _compare_groups(df, base)
+        checks += _compare_rows(df, base, replay, cross)
+    checks += _compare_groups(df, base, cross)
     return checks
 
 
-def _compare_rows(df: pd.DataFrame, base: Baseline, replay) -> list[Check]:
+def other_platform(base: Baseline, manifest: dict) -> bool:
+    """Whether the run was flown on another numeric platform than the
+    baseline (harness.numerics); a baseline or run that does not say is
+    compared as on the same one only when neither says."""
+    if base.platform is None:
+        return False
+    return manifest.get("numeric_platform") != base.platform
+
+
+def _compare_rows(df: pd.DataFrame, base: Baseline, replay, cross: bool = False) -> list[Check]:
+    """One check per baseline episode: the same outcome and verdict, metrics
+    within the row tolerances (the other-platform ones when ``cross``)."""
     rows = {r["episode_id"]: r for _, r in df.iterrows()}
+    sensitive = set(base.identity.get("platform_sensitive", [])) if cross else set()
     out = []
     for eid, b in sorted(base.episodes.items()):
         r = rows.get(eid)
         if r is None:
             out.append(Check(eid, "episode", math.nan, math.nan, math.nan, "-", "missing", replay(eid)))
             continue
+        if eid in sensitive:
+            out.append(Check(eid, "not compared on another platform: its replay on other numerics changed its "
+                                  "outcome", math.nan, math.nan, math.nan, "-", "skipped"))
+            continue
         changes = []
         if r["outcome"] != b.get("outcome"):
             changes.append(f"outcome {b.get('outcome')} -> {r['outcome']}")
         if bool(r["success"]) != bool(b.get("success")):
             changes.append(f"success {b.get('success')} -> {bool(r['success'])}")
-        tols = base.row_tolerances.get(stack_label(r["detector"], r["estimator"], r["controller"]), {})
+        label = stack_label(r["detector"], r["estimator"], r["controller"])
+        tols = base.row_tolerances.get(label, {})
+        if cross and label in base.platform_row_tolerances:
+            tols = base.platform_row_tolerances[label]
         if not tols:
             changes.append("no row tolerances for its stack in the baseline")
         for col, tol in tols.items():
@@ -341,7 +500,7 @@ def _compare_rows(df: pd.DataFrame, base: Baseline, replay) -> list[Check]:
             if bv is None or math.isnan(nv) or abs(nv - float(bv)) > tol:
                 changes.append(f"{col} {_num(_float(bv))} -> {_num(nv)} (tolerance {tol:.3g})")
         bv, nv = _float(b.get("landing_error_m")), _float(r["landing_error_m"])
-        thr = f"row tol {tols.get('landing_error_m', math.nan):.3g} m"
+        thr = f"row tol {tols.get('landing_error_m', math.nan):.3g} m" + (" (other platform)" if cross else "")
         if changes:
             out.append(Check(eid, "; ".join(changes), bv, nv, nv - bv, thr, "CHANGED", replay(eid)))
         else:
@@ -355,7 +514,7 @@ def _float(v) -> float:
     return float(x) if pd.notna(x) else math.nan
 
 
-def _compare_groups(df: pd.DataFrame, base: Baseline) -> list[Check]:
+def _compare_groups(df: pd.DataFrame, base: Baseline, cross: bool = False) -> list[Check]:
     now = group_metrics(df)
     checks = []
     alpha = base.tolerances.get("success_rate", Tolerance(alpha=SUCCESS_ALPHA)).alpha
@@ -371,7 +530,10 @@ def _compare_groups(df: pd.DataFrame, base: Baseline) -> list[Check]:
             verdict = "REGRESSED" if (math.isfinite(p) and p < alpha) else ("improved" if delta > 0 else "ok")
             checks.append(Check(group, "success_rate", float(b["success_rate"]), cur["success_rate"], delta,
                                 f"alpha {alpha:g} (p={p:.3g})", verdict))
-        for metric, traw in (b.get("tolerance") or {}).items():
+        tols = dict(b.get("tolerance") or {})
+        if cross:
+            tols.update(b.get("platform_tolerance") or {})
+        for metric, traw in tols.items():
             t = from_dict(Tolerance, traw)
             checks.append(_check_mean(group, metric, t, b, cur))
     return checks
@@ -438,6 +600,8 @@ def junit_xml(checks: list[Check], path: str | Path, name: str = "harness.regres
     suite = ET.SubElement(root, "testsuite", name=name, tests=str(len(checks)), failures=str(failures), errors="0")
     for c in checks:
         case = ET.SubElement(suite, "testcase", classname=f"{name}.{c.group}", name=c.metric)
+        if c.verdict == "skipped":
+            ET.SubElement(case, "skipped", message=c.metric)
         if c.failed:
             f = ET.SubElement(case, "failure", message=f"{c.metric} {c.verdict}: baseline {_num(c.baseline)}, "
                                                         f"now {_num(c.now)}, delta {_num(c.delta, '+.4g')}, "

@@ -191,7 +191,7 @@ def _verdicts(out: str) -> dict:
 def test_regress_row_by_row(run_dir, tmp_path, capsys):
     """Same spec and seeds: every episode is compared; one landing moved by 0.1 m fails the gate by its id."""
     base = tmp_path / "base.toml"
-    assert main(["regress", str(run_dir), "--write-baseline", str(base)]) == 0
+    assert main(["regress", str(run_dir), "--write-baseline", str(base), "--no-platform-replay"]) == 0
     import tomllib
     data = tomllib.loads(base.read_text())
     assert len(data["episodes"]) == 48 and data["baseline"]["campaign_hash"]
@@ -227,7 +227,7 @@ def test_regress_row_by_row(run_dir, tmp_path, capsys):
 def test_regress_statistical(run_dir, tmp_path, capsys):
     """Other seeds: only the statistical comparison, against a better baseline."""
     base = tmp_path / "base.toml"
-    assert main(["regress", str(run_dir), "--write-baseline", str(base)]) == 0
+    assert main(["regress", str(run_dir), "--write-baseline", str(base), "--no-platform-replay"]) == 0
     import tomllib
     text = base.read_text()
     data = tomllib.loads(text)
@@ -252,7 +252,7 @@ def test_regress_statistical(run_dir, tmp_path, capsys):
 
 def test_regress_refuses_a_gate_that_cannot_fail(run_dir, tmp_path, capsys):
     base = tmp_path / "base.toml"
-    assert main(["regress", str(run_dir), "--write-baseline", str(base)]) == 0
+    assert main(["regress", str(run_dir), "--write-baseline", str(base), "--no-platform-replay"]) == 0
     import tomllib
     data = tomllib.loads(base.read_text())
     acc = data["groups"]["gps / kalman / paper"]["tolerance"]["detection_accuracy_pct"]["max_decrease"]
@@ -271,7 +271,7 @@ def test_regress_refuses_a_gate_that_cannot_fail(run_dir, tmp_path, capsys):
                                              "detectors": ["oracle"], "controllers": ["paper"]}})
     run_campaign(small, tmp_path / "small", executor="serial", task=seeded_task, progress=False)
     sb = tmp_path / "small.toml"
-    assert main(["regress", str(tmp_path / "small"), "--write-baseline", str(sb)]) == 0
+    assert main(["regress", str(tmp_path / "small"), "--write-baseline", str(sb), "--no-platform-replay"]) == 0
     assert "success_rate not gated statistically:" in sb.read_text()
     assert "in 3 episodes cannot show a drop" in sb.read_text()
 
@@ -310,3 +310,73 @@ def test_site_condition_bins():
     assert condition_bins(df.assign(occlusion=0.0), "occlusion") is None
     png = site_condition_heatmaps(df, "illumination")
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_regress_across_numeric_platforms(run_dir, tmp_path):
+    """A run on another numeric platform is compared with the tolerances of the
+    replay on other numerics: the replay's own change passes there and not on
+    the baseline's platform; a 0.1 m move fails on both; an episode whose
+    outcome the replay changed is not compared across platforms."""
+    from harness.report.regress import PLATFORM_FACTOR, baseline_toml, compare
+
+    store = RunStore(run_dir)
+    df, manifest = store.merge(), store.manifest()
+    assert manifest["numeric_platform"]
+    frcnn = df[(df["detector"] == "frcnn") & df["landing_error_m"].notna()]
+    a, b = frcnn["episode_id"].iloc[0], frcnn["episode_id"].iloc[1]
+    other = df.copy()
+    other.loc[other["episode_id"] == a, "landing_error_m"] += 0.004  # the replay moved one landing by 4 mm
+    flip = other["episode_id"] == b
+    other.loc[flip, "outcome"] = "CRASHED" if df.loc[flip, "outcome"].iloc[0] != "CRASHED" else "LANDED_ON_PAD"
+    base = tmp_path / "base.toml"
+    base.write_text(baseline_toml(df, manifest, other, {"GALLIUM_OVERRIDE_CPU_CAPS": "sse4.1"}))
+    import tomllib
+    data = tomllib.loads(base.read_text())
+    assert data["baseline"]["platform_sensitive"] == [b]
+    g = "frcnn / kalman / paper"
+    assert data["platform_row_tolerances"][g]["landing_error_m"] == pytest.approx(PLATFORM_FACTOR * 0.004)
+    assert data["platform_row_tolerances"][g]["landing_error_north_m"] == data["row_tolerances"][g]["landing_error_north_m"]
+
+    def verdicts(run: pd.DataFrame, platform: str) -> dict:
+        return {(c.group, c.metric.split(" ")[0]): c.verdict
+                for c in compare(run, base, dict(manifest, numeric_platform=platform))}
+
+    now = df.copy()
+    now.loc[now["episode_id"] == a, "landing_error_m"] += 0.008  # within 3 x 4 mm
+    now.loc[now["episode_id"] == b, "landing_error_m"] += 0.5
+    same, cross = verdicts(now, manifest["numeric_platform"]), verdicts(now, "another cpu")
+    assert same[(a, "landing_error_m")] == "CHANGED" and same[(b, "landing_error_m")] == "CHANGED"
+    assert cross[(a, "episode")] == "ok" and cross[(b, "not")] == "skipped"
+    assert cross[("all", "numeric")] == "other platform"
+    now.loc[now["episode_id"] == a, "landing_error_m"] += 0.1
+    assert verdicts(now, "another cpu")[(a, "landing_error_m")] == "CHANGED"
+
+
+def test_other_numerics_render_other_pixels(tmp_path):
+    """The replay's environment (harness.numerics.other_numerics_env) really
+    runs other machine code: the same frames, rendered in a fresh process
+    with and without it, differ in a few pixels (and only a few)."""
+    import json
+    import os
+    import sys
+
+    from harness.numerics import other_numerics_env
+
+    code = ("import sys, numpy as np\n"
+            "from harness.camera.renderer import get_renderer\n"
+            "from harness.camera.scene import build_scene\n"
+            "from harness.camera.site import load_site\n"
+            "from harness.camera.bench import _bench_poses\n"
+            "r = get_renderer('osmesa'); s = build_scene(load_site('L4'), rng=np.random.default_rng(0))\n"
+            "np.save(sys.argv[1], np.stack([r.render(s, st).image for st in _bench_poses(4)]))\n")
+    frames = []
+    for name, extra in (("base", {}), ("other", other_numerics_env())):
+        env = {k: v for k, v in os.environ.items() if k not in other_numerics_env()}
+        env.update(PYOPENGL_PLATFORM="osmesa", **extra)
+        out = tmp_path / f"{name}.npy"
+        res = subprocess.run([sys.executable, "-c", code, str(out)], env=env, capture_output=True, text=True,
+                             timeout=300)
+        assert res.returncode == 0, res.stderr
+        frames.append(np.load(out).astype(int))
+    differ = np.abs(frames[0] - frames[1]).max(axis=-1) > 0
+    assert 0 < differ.mean() < 0.01, json.dumps({"share": float(differ.mean())})
