@@ -63,9 +63,11 @@ def mask_area_fraction(mask: np.ndarray, camera: CameraModel, R_WC: np.ndarray, 
     t + h A p / (A p)_z (h = plane_z - t_z); the area per pixel is
     |det G| / |a . p|^3 with a the last row of A and G that map's homography.
     """
-    ys, xs = np.nonzero(mask)
-    if len(xs) == 0:
+    pts = cv2.findNonZero(mask.view(np.uint8))  # x, y in row order, as np.nonzero gives them; some times faster
+    if pts is None:
         return 0.0
+    pts = pts.reshape(-1, 2)
+    xs, ys = pts[:, 0].astype(np.float64), pts[:, 1].astype(np.float64)
     A = R_WC @ np.linalg.inv(camera.K)
     h = plane_z_m - t_WC[2]
     G = np.vstack([h * A[0] + t_WC[0] * A[2], h * A[1] + t_WC[1] * A[2], A[2]])

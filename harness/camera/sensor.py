@@ -45,6 +45,7 @@ exposure blurs more than it helps), AE target 0.18 (middle grey), AE rate
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -118,9 +119,11 @@ def _normal_bank() -> np.ndarray:
     return _bank
 
 
+@functools.lru_cache(maxsize=16)
 def _gamma_tables(spec: CameraSpec, gain: float) -> tuple[np.ndarray, np.ndarray]:
     """Per linear 8-bit level: mean and standard deviation of the 8-bit gamma
-    output (before rounding) under this gain's noise."""
+    output (before rounding) under this gain's noise. Cached (read-only
+    tables): at gain 1, in good light, every frame has the same ones."""
     x = np.arange(256, dtype=np.float64) / 255.0
     var = (spec.noise ** 2) * (x * gain / spec.full_well_e + (spec.read_noise_e * gain / spec.full_well_e) ** 2)
     var = var + (1.0 / 255.0) ** 2 / 12.0  # the render's own 8-bit quantisation
@@ -129,7 +132,9 @@ def _gamma_tables(spec: CameraSpec, gain: float) -> tuple[np.ndarray, np.ndarray
     samples = np.clip(x[:, None] + np.sqrt(var)[:, None] * z[None, :], 0.0, 1.0) ** (1.0 / spec.gamma) * 255.0
     mean = samples @ w
     sd = np.sqrt(np.maximum(((samples - mean[:, None]) ** 2) @ w, 0.0))
-    return (mean + 0.5).astype(np.float32), sd.astype(np.float32)  # +0.5: round on the cast
+    mean_t, sd_t = (mean + 0.5).astype(np.float32), sd.astype(np.float32)  # +0.5: round on the cast
+    mean_t.flags.writeable = sd_t.flags.writeable = False
+    return mean_t, sd_t
 
 
 def blur_kernel(blur_px: np.ndarray) -> np.ndarray | None:
@@ -242,7 +247,9 @@ class Sensor:
             off = int(self.rng.integers(0, bank.size - n))
             z = bank[off:off + n].reshape(img.shape)
             out = cv2.LUT(img, mean_lut)
-            out += cv2.LUT(img, sd_lut) * z
+            sd = cv2.LUT(img, sd_lut)
+            np.multiply(sd, z, out=sd)  # in place: the same sums as out + sd * z, without two frame-sized temporaries
+            np.add(out, sd, out=out)
             np.clip(out, 0.0, 255.0, out=out)
             out = out.astype(np.uint8)
         if s.exposure == "auto" or not self.settled:

@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import math
 from dataclasses import dataclass
 
@@ -88,15 +89,34 @@ class Surface:
     top_m: float
 
     def contains(self, north_m: float, east_m: float) -> bool:
-        return _inside_convex(self.outline_ne_m, np.array([north_m, east_m]))
+        return _inside_convex_xy(self._outline, float(north_m), float(east_m))
+
+    @functools.cached_property
+    def _outline(self) -> tuple[tuple[float, float], ...]:
+        # plain floats: checked every control step, where numpy's per-call cost was most of the check
+        return tuple((float(n), float(e)) for n, e in np.asarray(self.outline_ne_m, float))
+
+
+def _inside_convex_xy(poly: tuple[tuple[float, float], ...], x: float, y: float) -> bool:
+    """Whether (x, y) lies inside (or on) the convex polygon ``poly`` (its
+    vertices as float pairs), in either winding: the sign of each edge's cross
+    product, the same float operations as on arrays."""
+    n = len(poly)
+    pos = neg = True
+    for i in range(n):
+        ax, ay = poly[i][0] - x, poly[i][1] - y
+        bx, by = poly[(i + 1) % n][0] - x, poly[(i + 1) % n][1] - y
+        c = ax * by - ay * bx
+        pos = pos and c >= -1e-12
+        neg = neg and c <= 1e-12
+    return pos or neg
 
 
 def _inside_convex(poly: np.ndarray, p: np.ndarray) -> bool:
     """Whether ``p`` lies inside (or on) the convex polygon ``poly`` (N, 2),
     in either winding."""
-    d = poly - p
-    cross = d[:, 0] * np.roll(d[:, 1], -1) - d[:, 1] * np.roll(d[:, 0], -1)
-    return bool(np.all(cross >= -1e-12) or np.all(cross <= 1e-12))
+    pts = tuple((float(a), float(b)) for a, b in np.asarray(poly, float))
+    return _inside_convex_xy(pts, float(p[0]), float(p[1]))
 
 
 def _convex_hull(points: np.ndarray) -> np.ndarray:

@@ -1,5 +1,6 @@
 """``harness bench episode``: the real-time factor of one oracle and one
-full-perception (render + Faster R-CNN) episode on one core, with the wall time
+full-perception (render + Faster R-CNN) episode on one core (the process and
+the renderer's threads pinned to it), with the wall time
 per control step of each stage of the loop (harness.episode.loop.STAGES) and the
 full loop's projected real-time factor with a detector of PROJECTED_DETECT_MS.
 """
@@ -72,12 +73,27 @@ def clock_read_s(n: int = 200_000) -> float:
     return (time.perf_counter() - t0) / n
 
 
+def one_core() -> int | None:
+    """Pin this process, and the threads it starts later (llvmpipe's), to its
+    last allowed core; the core, or None where affinity cannot be set. Why:
+    "one core" must mean one core, not a renderer whose threads spread out."""
+    import os
+
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+        os.sched_setaffinity(0, {cpus[-1]})
+    except (AttributeError, OSError):
+        return None
+    return cpus[-1]
+
+
 def episode_bench(site: str = "L3", seed: int = 0, repeat: int = 1) -> dict:
     """The --json object of ``harness bench episode`` (see its help)."""
     import torch
 
     from harness.episode.loop import STAGES, run_episode
 
+    core = one_core()  # before the renderer starts its threads
     torch.set_num_threads(1)
     res = {}
     read_s = clock_read_s()
@@ -119,6 +135,7 @@ def episode_bench(site: str = "L3", seed: int = 0, repeat: int = 1) -> dict:
             res["projected_detect_ms"] = PROJECTED_DETECT_MS
     res["clock_read_us"] = read_s * 1e6
     res["repeat"] = repeat
+    res["pinned_core"] = core
     # the baseline of this bench is the image-free loop: what perception costs
     res["perception_slowdown"] = res["oracle_real_time_factor"] / res["full_real_time_factor"]
     return res
