@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import enum
+import functools
 import hashlib
 import json
 import math
@@ -197,9 +198,16 @@ def _check_limits(value: Any, meta: typing.Mapping, source: str, path: str) -> N
             raise ConfigError(source, path, f"out of range: {v!r} (must be {op} {hi})")
 
 
+@functools.cache
+def _type_hints(cls: type) -> dict[str, Any]:
+    """``typing.get_type_hints(cls)``, once per class (read only): it evaluates
+    every annotation string anew, a millisecond per episode's specs."""
+    return typing.get_type_hints(cls)
+
+
 def check_value(cls: type, name: str, value: Any, source: str = "<spec>", path: str | None = None) -> Any:
     """Coerce and range-check one field value of dataclass ``cls``."""
-    hints = typing.get_type_hints(cls)
+    hints = _type_hints(cls)
     f = {f.name: f for f in dataclasses.fields(cls)}[name]
     p = path or name
     v = _coerce(value, hints[name], source, p)
@@ -216,7 +224,7 @@ def from_dict(cls: type[T], data: typing.Mapping[str, Any], source: str = "<spec
     if not isinstance(data, typing.Mapping):
         raise ConfigError(source, path, f"expected a table, got {type(data).__name__}")
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
-    hints = typing.get_type_hints(cls)
+    hints = _type_hints(cls)
     kwargs = {}
     for key, value in data.items():
         if key not in fields:

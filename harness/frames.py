@@ -100,7 +100,8 @@ def rot_z(a: float) -> np.ndarray:
 
 def R_WB_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """Body (FRD) to world (NED) rotation from ZYX Euler angles in radians."""
-    return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)
+    # np.dot: the same BLAS product as ``@`` (bit for bit), at 60 % of its call cost (20 Hz, several per step)
+    return np.dot(np.dot(rot_z(yaw), rot_y(pitch)), rot_x(roll))
 
 
 def euler_from_R_WB(R: np.ndarray) -> np.ndarray:
@@ -141,26 +142,38 @@ def camera_pose_world(
     again, read-only, for the same inputs: within one control step the truth,
     the renderer and the estimator ask for the camera pose of the same state
     (with ideal navigation, the same numbers) up to four times."""
-    # the inputs' bytes: exact equality, signed zeros told apart
-    key = (np.asarray(pos_ned_m, float).tobytes(), np.asarray(euler_rad, float).tobytes(),
-           np.asarray(R_BC, float).tobytes(), np.asarray(t_BC_m, float).tobytes())
+    # the inputs' bytes: exact equality, signed zeros told apart; a read-only mount (R_BC, t_BC_m:
+    # the same arrays call after call) is compared by identity, any other by its bytes
+    key = (np.asarray(pos_ned_m, float).tobytes(), np.asarray(euler_rad, float).tobytes())
     if _POSE_MEMO and _POSE_MEMO[0] == key:
-        return _POSE_MEMO[1]
+        mount = _POSE_MEMO[2]
+        if (mount[0] is R_BC and mount[1] is t_BC_m and _read_only(R_BC) and _read_only(t_BC_m)) \
+                or mount[2] == _mount_bytes(R_BC, t_BC_m):
+            return _POSE_MEMO[1]
     R_WB = R_WB_from_euler(*euler_rad)
-    R_WC = R_WB @ R_BC
-    t_WC = np.asarray(pos_ned_m, float) + R_WB @ np.asarray(t_BC_m, float)
+    R_WC = np.dot(R_WB, R_BC)
+    t_WC = np.asarray(pos_ned_m, float) + np.dot(R_WB, np.asarray(t_BC_m, float))
     R_WC.setflags(write=False)
     t_WC.setflags(write=False)
-    _POSE_MEMO[:] = [key, (R_WC, t_WC)]
+    _POSE_MEMO[:] = [key, (R_WC, t_WC), (R_BC, t_BC_m, _mount_bytes(R_BC, t_BC_m))]
     return R_WC, t_WC
 
 
-_POSE_MEMO: list = []  # [key, (R_WC, t_WC)] of the last camera_pose_world call
+def _read_only(a) -> bool:
+    return isinstance(a, np.ndarray) and not a.flags.writeable
+
+
+def _mount_bytes(R_BC, t_BC_m) -> bytes:
+    return np.asarray(R_BC, float).tobytes() + np.asarray(t_BC_m, float).tobytes()
+
+
+#: [key, (R_WC, t_WC), (R_BC, t_BC_m, their bytes)] of the last camera_pose_world call
+_POSE_MEMO: list = []
 
 
 def world_to_camera(points_w: np.ndarray, R_WC: np.ndarray, t_WC: np.ndarray) -> np.ndarray:
     """Points (N,3) in NED world to (N,3) in the OpenCV camera frame."""
-    return (np.asarray(points_w, float) - t_WC) @ R_WC
+    return np.dot(np.asarray(points_w, float) - t_WC, R_WC)
 
 
 def project(points_c: np.ndarray, K: np.ndarray) -> np.ndarray:

@@ -75,16 +75,17 @@ class NavState:
         return float(self.euler_rad[2])
 
     @staticmethod
-    def from_truth(state: VehicleState) -> NavState:
+    def from_truth(state: VehicleState, alt_m: float | None = None) -> NavState:
         """A perfect navigation: the truth, in copies (so a stack that writes
-        into its arrays cannot change the truth)."""
+        into its arrays cannot change the truth); ``alt_m``: the height above
+        what is below, where that is not the ground (default: the truth's)."""
         return NavState(
             t_s=state.t_s,
             pos_ned_m=np.array(state.pos_ned_m, dtype=float),
             vel_ned_mps=np.array(state.vel_ned_mps, dtype=float),
             euler_rad=np.array(state.euler_rad, dtype=float),
             rates_frd_rps=np.array(state.rates_frd_rps, dtype=float),
-            alt_m=state.alt_m,
+            alt_m=state.alt_m if alt_m is None else alt_m,
             on_ground=state.on_ground,
         )
 

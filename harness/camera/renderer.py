@@ -50,7 +50,9 @@ def default_camera(width_px: int = 640, height_px: int = 480, hfov_deg: float = 
     if not 0.0 < hfov_deg < 180.0:
         raise HarnessError(f"horizontal field of view must be in (0, 180) deg, got {hfov_deg!r}")
     K = frames.intrinsics(width_px, height_px, math.radians(hfov_deg))
-    return CameraModel(width_px, height_px, K, frames.R_BC_DOWN.copy(), np.zeros(3), 20.0)
+    R_BC, t_BC = frames.R_BC_DOWN.copy(), np.zeros(3)
+    R_BC.flags.writeable = t_BC.flags.writeable = False  # a fixed mount (frames.camera_pose_world relies on it)
+    return CameraModel(width_px, height_px, K, R_BC, t_BC, 20.0)
 
 
 def mask_area_fraction(mask: np.ndarray, camera: CameraModel, R_WC: np.ndarray, t_WC: np.ndarray,

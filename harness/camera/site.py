@@ -14,6 +14,7 @@ HARNESS_PATH first, then the shipped sites.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -160,6 +161,16 @@ def load_site(name_or_path: str) -> SiteSpec:
             raise HarnessError(f"unknown site {s!r}; known sites: {', '.join(list_sites())}")
     elif not p.is_file():
         raise HarnessError(f"site file not found: {s!r}")
+    st = p.stat()
+    return _parsed_site(str(p.resolve()), st.st_mtime_ns, st.st_size)
+
+
+@functools.lru_cache(maxsize=64)
+def _parsed_site(path: str, mtime_ns: int, size: int) -> SiteSpec:
+    """The site of a file, parsed once per version of it (a SiteSpec is
+    frozen; keyed by the file's mtime and size, so an edited file is read
+    again): a campaign builds every episode's scene from its site."""
+    p = Path(path)
     data = read_toml(p)
     data.setdefault("name", p.stem)
     return from_dict(SiteSpec, data, source=p.name)

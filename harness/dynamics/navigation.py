@@ -396,8 +396,8 @@ class Navigation:
                 else:  # gnss_jump
                     d_north += m
         if not self._random and not self._bias.any() and d_alt == d_yaw == d_north == 0.0 and not fig["rangefinder"]:
-            truth = NavState.from_truth(state)  # exactly the truth: the height above what is below
-            return truth if ground_height_m == 0.0 else dataclasses.replace(truth, alt_m=state.alt_m - ground_height_m)
+            # exactly the truth: the height above what is below
+            return NavState.from_truth(state, None if ground_height_m == 0.0 else state.alt_m - ground_height_m)
         pos = np.array(state.pos_ned_m, dtype=float)
         pos[:2] += p["pos_h"].value
         pos[0] += d_north

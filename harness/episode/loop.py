@@ -167,10 +167,13 @@ def _contract_error(role: str, what: str) -> StackFault:
 
 
 def _finite(a, shape: tuple[int, ...]) -> bool:
-    try:
-        x = np.asarray(a, dtype=float)
-    except (TypeError, ValueError):
-        return False
+    if type(a) is np.ndarray and a.dtype == np.float64:  # the usual case: no conversion to try
+        x = a
+    else:
+        try:
+            x = np.asarray(a, dtype=float)
+        except (TypeError, ValueError):
+            return False
     # a few values (corners, a box, a velocity) at 20 Hz: plain floats are several times faster than a ufunc
     return x.shape == shape and all(map(math.isfinite, x.ravel().tolist()))
 
@@ -522,13 +525,17 @@ def _estimate_quality(tel: pd.DataFrame) -> dict:
     out = {"est_age_p95_s": None, "est_age_max_s": None, "est_error_p95_px": None}
     if tel.empty:
         return out
-    tracking = tel[tel["est_valid"] & ~tel["on_ground"]]
-    if tracking.empty:
+    # on the columns' arrays (the same numbers as the Series, without pandas' per-operation cost)
+    tracking = tel["est_valid"].to_numpy(bool) & ~tel["on_ground"].to_numpy(bool)
+    if not tracking.any():
         return out
-    age = tracking["est_age_s"].to_numpy(float)
+
+    def col(name: str) -> np.ndarray:
+        return tel[name].to_numpy(float)[tracking]
+
+    age = col("est_age_s")
     age = age[np.isfinite(age)]
-    err = np.hypot(tracking["est_xc_px"] - tracking["truth_xc_px"], tracking["est_yc_px"] - tracking["truth_yc_px"])
-    err = err.to_numpy(float)
+    err = np.hypot(col("est_xc_px") - col("truth_xc_px"), col("est_yc_px") - col("truth_yc_px"))
     err = err[np.isfinite(err)]
     if len(age):
         out.update(est_age_p95_s=float(np.percentile(age, 95)), est_age_max_s=float(age.max()))

@@ -120,10 +120,12 @@ class KalmanEstimator:
         """(xc, yc, theta) of an image point and direction seen from camera
         orientation R_from, as seen from R_to (a pure rotation); None when the
         point leaves the half-space in front of the camera."""
-        H = self.camera.K @ R_to.T @ R_from @ self.K_inv  # pixel homography of a pure rotation
-        c, d = np.array([xc, yc, 1.0]), np.array([np.cos(theta), np.sin(theta), 0.0])
-        pts = H @ np.column_stack([c, c + 10.0 * d])
-        if np.any(pts[2] <= 1e-6):
+        dot = np.dot  # the same products as ``@``, bit for bit, with less call overhead
+        H = dot(dot(dot(self.camera.K, R_to.T), R_from), self.K_inv)  # pixel homography of a pure rotation
+        ct, st = np.cos(theta), np.sin(theta)
+        # the point and one 10 px along theta, as columns (c, c + 10 d): the same float operations
+        pts = dot(H, np.array([[xc, xc + 10.0 * ct], [yc, yc + 10.0 * st], [1.0, 1.0 + 10.0 * 0.0]]))
+        if pts[2, 0] <= 1e-6 or pts[2, 1] <= 1e-6:
             return None
         pts = pts[:2] / pts[2]
         e = pts[:, 1] - pts[:, 0]
@@ -152,6 +154,7 @@ class KalmanEstimator:
         kf.F = np.eye(2 * N_STATES)
         kf.F[:N_STATES, N_STATES:] = dt * np.eye(N_STATES)
         kf.H = np.hstack([np.eye(N_STATES), np.zeros((N_STATES, N_STATES))])
+        kf.harness_selects = N_STATES  # H picks the first N_STATES states: _update's products with H are slices
         meas = np.array([o.meas_sigma_xy_px, o.meas_sigma_xy_px, o.meas_sigma_theta_rad,
                          o.meas_sigma_size_px, o.meas_sigma_size_px])
         kf.R = np.diag(meas**2)
@@ -224,9 +227,10 @@ class KalmanEstimator:
         late = detection.capture_t_s is not None and detection.capture_t_s < t_s - 1e-9
         if late and self.opt.latency_compensation:
             z = self._bring_up_to_now(z, detection.capture_t_s, R_WC)
-        y = z - self.kf.H @ self.kf.x
+        kf = self.kf
+        y = z - _h_x(kf)
         y[2] = fold_quarter(y[2])
-        S = self.kf.H @ self.kf.P @ self.kf.H.T + self.kf.R
+        S = _h_p_ht(kf) + kf.R
         d2 = float(y @ np.linalg.solve(S, y))
         if d2 > self.opt.gate_chi2:
             if t_s - self.last_accept_t_s >= self.opt.reacquire_s:
@@ -235,7 +239,7 @@ class KalmanEstimator:
                 return self._estimate(True)
             return self._estimate(False)
         # feed the folded innovation through filterpy's update
-        _update(self.kf, self.kf.H @ self.kf.x + y)
+        _update(self.kf, _h_x(self.kf) + y)
         self.kf.x[2] = fold_quarter(self.kf.x[2])
         self.last_accept_t_s = t_s
         return self._estimate(True)
@@ -272,20 +276,41 @@ def _predict(kf: KalmanFilter) -> None:
     kf.P = np.dot(np.dot(F, kf.P), F.T) + kf.Q  # filterpy: 1.0 * (F P F') + Q; times 1.0 is exact
 
 
+def _h_x(kf: KalmanFilter) -> np.ndarray:
+    """H x. For this filter's H, which picks the first N states, the slice:
+    a product whose other terms are exact zeros is that state exactly, so
+    the slice is bit for bit what the product gives, without the product."""
+    n = getattr(kf, "harness_selects", None)
+    return kf.x[:n] if n is not None else kf.H @ kf.x  # a view: both callers compute a new array from it
+
+
+def _h_p_ht(kf: KalmanFilter) -> np.ndarray:
+    """H P H^T: for a picking H, P's top-left block exactly (see _h_x)."""
+    n = getattr(kf, "harness_selects", None)
+    return kf.P[:n, :n] if n is not None else kf.H @ kf.P @ kf.H.T  # a view, as _h_x
+
+
 def _update(kf: KalmanFilter, z: np.ndarray) -> None:
     """filterpy's ``KalmanFilter.update(z)`` for a 1-D state and measurement,
     the same numpy operations in the same order (Joseph form), without its
-    copies of z, x_post and P_post, which this filter never reads."""
+    copies of z, x_post and P_post, which this filter never reads; with this
+    filter's picking H, its products with H are slices (_h_x), exactly."""
     if kf.x.ndim != 1 or kf.inv is not np.linalg.inv:
         kf.update(z)
         return
     kf._log_likelihood = kf._likelihood = kf._mahalanobis = None
     R, H, dot = kf.R, kf.H, np.dot
-    kf.y = z - dot(H, kf.x)
-    PHT = dot(kf.P, H.T)
-    kf.S = dot(H, PHT) + R
+    n = getattr(kf, "harness_selects", None)
+    kf.y = z - _h_x(kf)
+    PHT = kf.P[:, :n].copy() if n is not None else dot(kf.P, H.T)  # contiguous, as the product was, for dot
+    kf.S = (PHT[:n] if n is not None else dot(H, PHT)) + R
     kf.SI = np.linalg.inv(kf.S)
     kf.K = dot(PHT, kf.SI)
     kf.x = kf.x + dot(kf.K, kf.y)
-    I_KH = kf._I - dot(kf.K, H)
+    if n is not None:
+        KH = np.zeros_like(kf._I)
+        KH[:, :n] = kf.K
+    else:
+        KH = dot(kf.K, H)
+    I_KH = kf._I - KH
     kf.P = dot(dot(I_KH, kf.P), I_KH.T) + dot(dot(kf.K, R), kf.K.T)

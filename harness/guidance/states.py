@@ -32,9 +32,11 @@ def fold_quarter(angle_rad: float) -> float:
 
 def states_from_corners(corners_px: np.ndarray) -> ImageStates:
     c = np.asarray(corners_px, dtype=float)
-    if c.shape != (4, 2) or not np.all(np.isfinite(c)):
+    if c.shape != (4, 2):
         raise ValueError(f"corners must be a finite (4, 2) array, got shape {c.shape}")
-    (x0, y0), (x1, y1), (x2, y2), (x3, y3) = c.tolist()  # scalar math: called at 20 Hz per role
+    (x0, y0), (x1, y1), (x2, y2), (x3, y3) = v = c.tolist()  # scalar math: called at 20 Hz per role
+    if not all(math.isfinite(a) and math.isfinite(b) for a, b in v):
+        raise ValueError(f"corners must be a finite (4, 2) array, got shape {c.shape}")
     theta = fold_quarter(math.atan2(y1 - y0, x1 - x0))
     w = 0.5 * (math.hypot(x1 - x0, y1 - y0) + math.hypot(x2 - x3, y2 - y3))
     h = 0.5 * (math.hypot(x2 - x1, y2 - y1) + math.hypot(x3 - x0, y3 - y0))

@@ -259,7 +259,7 @@ class DetectionPipeline:
         self.n_lost += int(lost)
         self.n_released += int(released is not None)
         return StepResult(t, tuple(acc.runs), released, lost, acc.dropped, bool(captured),
-                          tuple(k for k in CAMERA_FAULTS if k in active))
+                          tuple(k for k in CAMERA_FAULTS if k in active) if active else ())
 
     # -- the detector's own timeline --------------------------------------
 
