@@ -123,6 +123,8 @@ def _worker_init(threads: int, parent_pid: int | None = None, pdeathsig: bool = 
     for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[var] = str(threads)
     os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+    if threads == 1:  # llvmpipe rasterises in the worker's own thread (the same pixels), not a thread per core
+        os.environ.setdefault("LP_NUM_THREADS", "0")
     if parent_pid is not None:
         _exit_with_parent(parent_pid, pdeathsig)
 

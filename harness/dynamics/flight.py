@@ -210,6 +210,7 @@ class Flight:
         self._touchdown: Touchdown | None = None
         self._crash_contact = False
         self._ground_mode = False
+        self._vel_error_set = None  # the read-only velocity error last written (set again only when another)
         self._land_dwell_s = 0.0
         self._disarmed = False
         self.surfaces = tuple(surfaces)
@@ -303,8 +304,11 @@ class Flight:
         v.set_velocity_setpoint(float(vel[0]), float(vel[1]), vd, float(setpoint.yaw_rate_rps))
         nav = self.navigation
         if nav is not None:  # the velocity loop closes on the estimate of the last step
-            en, ee, ed = nav.velocity_error_ned_mps
-            v.set_velocity_error(float(en), float(ee), float(ed))
+            err = nav.velocity_error_ned_mps
+            if err is not self._vel_error_set:  # a constant error (the same read-only array) is set once
+                en, ee, ed = err
+                v.set_velocity_error(float(en), float(ee), float(ed))
+                self._vel_error_set = err if not err.flags.writeable else None
         if self._phase == FlightPhase.FLYING:
             if not self._ground_mode and descending and self._touchdown is not None:
                 self._enter_ground_mode()

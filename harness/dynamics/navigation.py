@@ -337,6 +337,12 @@ class Navigation:
         }
         self._random = random
         self._bias = np.array([self.spec.vel_bias_n_mps, self.spec.vel_bias_e_mps, self.spec.vel_bias_d_mps])
+        # without random processes the velocity error is the bias, every step (read-only: shared)
+        self._constant_vel_error = None
+        if not random and not self._p["vel_h"].on and not self._p["vel_v"].on:
+            vh, vv = self._p["vel_h"].value, self._p["vel_v"].value
+            self._constant_vel_error = np.array([vh[0], vh[1], vv[0]]) + self._bias
+            self._constant_vel_error.flags.writeable = False
         for fs in faults:
             if not isinstance(fs, FaultSpec):
                 raise HarnessError(f"Navigation faults must be FaultSpec objects, got {type(fs).__name__}")
@@ -348,6 +354,8 @@ class Navigation:
     def velocity_error_ned_mps(self) -> np.ndarray:
         """The current velocity error (estimate minus truth), NED, m/s: what
         the autopilot's velocity loop adds to the truth."""
+        if self._constant_vel_error is not None:
+            return self._constant_vel_error
         vh, vv = self._p["vel_h"].value, self._p["vel_v"].value
         return np.array([vh[0], vh[1], vv[0]]) + self._bias
 
@@ -363,8 +371,9 @@ class Navigation:
                 raise HarnessError(f"navigation estimates must go forward in time: t={t} after {self._t_prev}")
             if dt == 0.0 and self._last is not None:
                 return self._last
-            for p in self._p.values():
-                p.advance(dt)
+            if self._random:  # an ideal navigation's processes are all off: advancing them changes nothing
+                for p in self._p.values():
+                    p.advance(dt)
         self._t_prev = t
         self._last = self._estimate(state, float(ground_height_m))
         return self._last

@@ -94,6 +94,9 @@ def episode_bench(site: str = "L3", seed: int = 0, repeat: int = 1) -> dict:
     from harness.episode.loop import STAGES, run_episode
 
     core = one_core()  # before the renderer starts its threads
+    import os
+
+    os.environ.setdefault("LP_NUM_THREADS", "0")  # as in a campaign's one-core worker (campaign.executors)
     torch.set_num_threads(1)
     res = {}
     read_s = clock_read_s()

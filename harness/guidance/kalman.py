@@ -231,7 +231,7 @@ class KalmanEstimator:
         y = z - _h_x(kf)
         y[2] = fold_quarter(y[2])
         S = _h_p_ht(kf) + kf.R
-        d2 = float(y @ np.linalg.solve(S, y))
+        d2 = float(np.dot(y, np.linalg.solve(S, y)))
         if d2 > self.opt.gate_chi2:
             if t_s - self.last_accept_t_s >= self.opt.reacquire_s:
                 self.kf = self._make_filter(z)
