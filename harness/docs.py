@@ -212,8 +212,33 @@ def render_bench(doc: dict) -> str:
         "|---|---|---|",
     ]
     lines += [f"| {a} | {b} | {c} |" for a, b, c in bench_rows(doc["benches"])]
+    lines += ["", "Speed targets (issue #16, one core): " + "; ".join(
+        f"{what} {value} ({'met' if ok else 'NOT met'}, target {target})"
+        for what, value, target, ok in speed_targets(doc["benches"])) + "."]
     lines += stage_table(doc["benches"]["episode"])
     return "\n".join(lines) + "\n"
+
+
+#: The speed targets of issue #16: (bench, key, "min" or "max", the target, its name in the README).
+SPEED_TARGETS = (
+    ("episode", "full_real_time_factor", "min", 2.0, "full perception"),
+    ("episode", "oracle_real_time_factor", "min", 200.0, "oracle loop"),
+    ("detector", "ms_per_frame", "max", 10.0, "detector"),
+    ("render", "ms_per_frame", "max", 10.0, "render"),
+)
+
+
+def speed_targets(b: dict) -> list[tuple[str, str, str, bool]]:
+    """(name, measured value, target, met) of each of SPEED_TARGETS, from bench.json's benches."""
+    out = []
+    for bench, key, kind, target, name in SPEED_TARGETS:
+        v = float(b[bench][key])
+        unit = "x real time" if key.endswith("real_time_factor") else " ms per frame"
+        fmt = ".0f" if target >= 100 else ".2f" if unit.startswith("x") else ".1f"
+        ok = v >= target if kind == "min" else v <= target
+        sign = ">=" if kind == "min" else "<="
+        out.append((name, f"{v:{fmt}}{unit}", f"{sign} {target:g}{unit}", ok))
+    return out
 
 
 def stage_table(ep: dict) -> list[str]:

@@ -177,6 +177,20 @@ def test_bench_block_names_both_detector_runtimes_when_measured():
         assert figure in text, figure
 
 
+def test_bench_block_judges_the_speed_targets_from_the_file():
+    """Each speed target of issue #16 is met or NOT met by the measured figure, on its side of the target."""
+    doc = _bench_doc()  # 1.34x full, 139x oracle, 17.8 ms detector, 14.4 ms render: none met
+    text = docs.render_bench(doc)
+    assert "full perception 1.34x real time (NOT met, target >= 2x real time)" in text
+    assert "oracle loop 139x real time (NOT met" in text and "render 14.4 ms per frame (NOT met" in text
+    ep, det = doc["benches"]["episode"], doc["benches"]["detector"]
+    ep["full_real_time_factor"], ep["oracle_real_time_factor"], det["ms_per_frame"] = 2.0, 200.0, 10.0
+    text = docs.render_bench(doc)
+    assert "full perception 2.00x real time (met" in text and "oracle loop 200x real time (met" in text
+    assert "detector 10.0 ms per frame (met, target <= 10 ms per frame)" in text
+    assert "render 14.4 ms per frame (NOT met" in text
+
+
 def test_bench_file_missing_a_bench_is_a_clear_error(tmp_path):
     doc = _bench_doc()
     del doc["benches"]["episode"]

@@ -125,6 +125,7 @@ class Renderer:
         self._pad_nodes: list = []
         self.last_mask: np.ndarray | None = None
         self._distorted_cameras: dict = {}
+        self._readback: tuple[np.ndarray, np.ndarray] | None = None  # _draw's read-back buffers (raw, flipped)
         self.scenes_built = 0
         _LIVE.add(self)
 
@@ -191,9 +192,16 @@ class Renderer:
         # the shadow pass leaves its own framebuffer bound for reading
         GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, 0)
         GL.glReadBuffer(GL.GL_FRONT)
-        buf = GL.glReadPixels(0, 0, W, H, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE)
-        rgba = np.frombuffer(buf, np.uint8).reshape(H, W, 4)
-        return cv2.flip(rgba, 0) if self.fast_readback else rgba[::-1]  # the same bytes, copied faster
+        if not self.fast_readback:  # the previous path: a new buffer, numpy's flipped view
+            buf = GL.glReadPixels(0, 0, W, H, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE)
+            return np.frombuffer(buf, np.uint8).reshape(H, W, 4)[::-1]
+        # into this renderer's own buffers (the caller copies out what it keeps): a new frame-sized
+        # array per frame costs its page faults; the same bytes as the previous path
+        if self._readback is None or self._readback[0].shape != (H, W, 4):
+            self._readback = (np.empty((H, W, 4), np.uint8), np.empty((H, W, 4), np.uint8))
+        raw, flipped = self._readback
+        GL.glReadPixels(0, 0, W, H, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE, raw)
+        return cv2.flip(raw, 0, dst=flipped)
 
     def _set_exposure(self, scene: Scene, scale: float) -> None:
         """Scale the scene's relative light by the camera's exposure (the

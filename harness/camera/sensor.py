@@ -229,6 +229,14 @@ class Sensor:
         self.settled = True
 
     # --- the frame ------------------------------------------------------------
+    def _work_buffers(self, shape: tuple) -> tuple[np.ndarray, np.ndarray]:
+        """Two float32 frames kept across frames for develop's arithmetic (a new
+        frame-sized array each frame costs its page faults)."""
+        buf = getattr(self, "_work", None)
+        if buf is None or buf[0].shape != shape:
+            buf = self._work = (np.empty(shape, np.float32), np.empty(shape, np.float32))
+        return buf
+
     def develop(self, linear_u8: np.ndarray, exposure: Exposure, flow_px_s: np.ndarray | None = None) -> np.ndarray:
         """The camera's 8-bit output frame from the linear render taken at
         ``exposure``; then auto-exposure meters it for the next frame."""
@@ -246,9 +254,10 @@ class Sensor:
             bank = _normal_bank()
             off = int(self.rng.integers(0, bank.size - n))
             z = bank[off:off + n].reshape(img.shape)
-            out = cv2.LUT(img, mean_lut)
-            sd = cv2.LUT(img, sd_lut)
-            np.multiply(sd, z, out=sd)  # in place: the same sums as out + sd * z, without two frame-sized temporaries
+            out, sd = self._work_buffers(img.shape)
+            cv2.LUT(img, mean_lut, dst=out)
+            cv2.LUT(img, sd_lut, dst=sd)
+            np.multiply(sd, z, out=sd)  # in place: the same sums as out + sd * z, without frame-sized temporaries
             np.add(out, sd, out=out)
             np.clip(out, 0.0, 255.0, out=out)
             out = out.astype(np.uint8)
