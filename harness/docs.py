@@ -81,6 +81,14 @@ class Sources:
     def generalisation_dir(self) -> Path:
         return self.baselines / "generalisation"
 
+    @property
+    def generalisation_calm_dir(self) -> Path:
+        return self.baselines / "generalisation_calm"
+
+    def recorded_dir(self, campaign: str) -> Path:
+        """Where ``--record-generalisation`` keeps a run of ``campaign`` (GEN_RECORDED)."""
+        return self.baselines / GEN_RECORDED[campaign]
+
 
 # -- small formatting helpers --------------------------------------------------------------------------------
 
@@ -458,6 +466,10 @@ def _unseen_sentence(heldout: list[dict]) -> str:
 # -- the generalisation block -------------------------------------------------------------------------------
 
 GEN_CAMPAIGN = "generalisation"
+#: The calm-air campaign (scenes/campaigns/generalisation_calm.toml): the per-cell targets on every cell.
+GEN_CALM_CAMPAIGN = "generalisation-calm"
+#: The generalisation campaigns ``--record-generalisation`` records, and the folder under the baselines of each.
+GEN_RECORDED = {GEN_CAMPAIGN: "generalisation", GEN_CALM_CAMPAIGN: "generalisation_calm"}
 #: Columns of the run's episodes.csv that the block is rendered from (and that
 #: a recorded run keeps: the conditions, the verdict, the outcome and why, the
 #: landing error and both detection accuracies).
@@ -587,17 +599,38 @@ def _outcome_counts(rows) -> dict:
     return out
 
 
-def render_generalisation(rows, measured: dict) -> str:
+def render_generalisation_calm(rows, measured: dict) -> str:
+    """The calm-air block: as the generalisation block, judging only the per-cell calm-air targets
+    (the calm run flies no wind above 1 m/s, so the windy target is not its to judge), with every
+    site x illumination cell's successes."""
+    text = render_generalisation(rows, measured, tuple(t for t in GEN_TARGETS if t.per_cell),
+                                 "scenes/campaigns/generalisation_calm.toml", "generalisation_calm/measured.json")
+    flown = _flown(rows)
+    sites = [s for s in GEN_TARGET_SITES if s in set(flown["site"])]
+    lines = ["", "Successes per cell (site x illumination):", "",
+             "| site | " + " | ".join(f"{i:g}" for i in GEN_ILLUMINATIONS) + " |",
+             "|---|" + "---|" * len(GEN_ILLUMINATIONS)]
+    for site in sites:
+        g = flown[flown["site"] == site]
+        lines.append(f"| {site} | " + " | ".join(_k_of_n(g[g["illumination"] == i]) for i in GEN_ILLUMINATIONS)
+                     + " |")
+    return text + "\n".join(lines) + "\n"
+
+
+def render_generalisation(rows, measured: dict, targets: tuple = GEN_TARGETS,
+                          spec: str = "scenes/campaigns/generalisation.toml",
+                          measured_name: str = "generalisation/measured.json") -> str:
     """The generalisation block: provenance, overall success with its Wilson interval, per site, per
-    illumination, and each of issue 15's targets judged from the rows."""
+    illumination, and each of issue 15's ``targets`` judged from the rows."""
     flown = _flown(rows)
     errors = len(rows) - len(flown)
     k, n = int(flown["success"].sum()), len(flown)
     lo, hi = _wilson(k, n)
     lines = [
-        f"The generalisation campaign (`{measured.get('spec', 'scenes/campaigns/generalisation.toml')}`: "
+        f"The {'calm-air ' if targets is not GEN_TARGETS else ''}generalisation campaign "
+        f"(`{measured.get('spec', spec)}`: "
         f"{len(rows)} episodes{', ' + measured['conditions'] if measured.get('conditions') else ''}). "
-        f"{_provenance(measured, 'generalisation/measured.json')}. A success is at rest on the pad within the "
+        f"{_provenance(measured, measured_name)}. A success is at rest on the pad within the "
         f"success criteria; detection accuracy is the IoU definition over frames with the pad in view. "
         f"Overall: {k}/{n} successes ({_pct(k / n if n else math.nan)}, 95 % Wilson interval "
         f"{_pct(lo)}-{_pct(hi)})" + (f"; {errors} harness error{'s' if errors != 1 else ''} in no rate" if errors
@@ -620,7 +653,7 @@ def render_generalisation(rows, measured: dict) -> str:
     lines.append("| detection accuracy (%) | " + " | ".join(_num(100 * _metric(by[v], "detection"), ".1f")
                                                          for v in levels) + " |")
     lines += ["", "Issue 15's targets, judged from these rows:", ""]
-    for target in GEN_TARGETS:
+    for target in targets:
         what, verdict = judge_target(flown, target)
         lines.append(f"- {target.text}: measured {what}: **{verdict}**")
     return "\n".join(lines) + "\n"
@@ -653,6 +686,7 @@ RENDERERS = {
     "bench": lambda s: render_bench(load_bench(s.bench_json)),
     "paper": lambda s: render_paper(*load_paper(s.paper_dir)),
     "generalisation": lambda s: render_generalisation(*load_generalisation(s.generalisation_dir)),
+    "generalisation-calm": lambda s: render_generalisation_calm(*load_generalisation(s.generalisation_calm_dir)),
     "detector": lambda s: render_detector(load_heldout(s.models)),
 }
 
@@ -797,9 +831,10 @@ def record_generalisation(run_dir: Path, out_dir: Path, command: str | None = No
 
     run_dir = Path(run_dir)
     manifest = _finished_run(run_dir)
-    if manifest.get("campaign") != GEN_CAMPAIGN:
-        raise HarnessError(f"{run_dir}: a run of campaign {manifest.get('campaign')!r}, not {GEN_CAMPAIGN!r} "
-                           f"(scenes/campaigns/{GEN_CAMPAIGN}.toml)")
+    if manifest.get("campaign") not in GEN_RECORDED:
+        raise HarnessError(f"{run_dir}: a run of campaign {manifest.get('campaign')!r}, not "
+                           + " or ".join(repr(c) for c in GEN_RECORDED)
+                           + " (scenes/campaigns/generalisation.toml, generalisation_calm.toml)")
     path = run_dir / "episodes.csv"
     if not path.is_file():
         raise HarnessError(f"{path}: missing; write it with `harness report {run_dir}`")
@@ -820,7 +855,8 @@ def record_generalisation(run_dir: Path, out_dir: Path, command: str | None = No
 @click.option("--record-paper", "record_run", type=click.Path(file_okay=False, exists=True), default=None,
               metavar="RUN_DIR", help="Record a finished paper campaign run under BASELINES/paper/.")
 @click.option("--record-generalisation", "record_gen", type=click.Path(file_okay=False, exists=True), default=None,
-              metavar="RUN_DIR", help="Record a finished generalisation campaign run under BASELINES/generalisation/.")
+              metavar="RUN_DIR", help="Record a finished generalisation (or generalisation-calm) campaign run under "
+              "BASELINES/generalisation/ (generalisation_calm/).")
 @click.option("--command", "run_command", default=None,
               help="With --record-paper or --record-generalisation: the command that made the run "
                    "[default: harness campaign SPEC].")
@@ -835,7 +871,9 @@ def docs_cmd(check, write, record_run, record_gen, run_command, readme, baseline
     if record_run:
         click.echo(f"wrote {record_paper(Path(record_run), sources.paper_dir, run_command)}")
     elif record_gen:
-        click.echo(f"wrote {record_generalisation(Path(record_gen), sources.generalisation_dir, run_command)}")
+        campaign = _finished_run(Path(record_gen)).get("campaign")
+        out = sources.recorded_dir(campaign) if campaign in GEN_RECORDED else sources.generalisation_dir
+        click.echo(f"wrote {record_generalisation(Path(record_gen), out, run_command)}")
     elif write:
         changed = write_documents(sources)
         click.echo("regenerated: " + (", ".join(changed) if changed else "nothing (all up to date)"))

@@ -21,7 +21,7 @@ from harness.cli import main
 from harness.errors import HarnessError
 
 REPO = Path(__file__).resolve().parents[1]
-ALL_BLOCKS = {"bench", "constants", "paper", "detector", "generalisation"}
+ALL_BLOCKS = {"bench", "constants", "paper", "detector", "generalisation", "generalisation-calm"}
 
 
 # -- the committed documents ---------------------------------------------------------------------------------
@@ -464,3 +464,26 @@ def test_a_target_without_episodes_in_its_condition_says_not_measured():
     some.loc[some["illumination"] == 10.0, "wind_speed_mps"] = 3.0
     line = _target_lines(docs.render_generalisation(some, measured))[0]
     assert "not measured by this run: 5 of 50 cells" in line and "met**" not in line
+
+
+def test_calm_block_judges_only_the_per_cell_targets_and_shows_every_cell():
+    """The calm-air run judges the two per-cell calm-air targets on its own rows (the windy target is not
+    its to judge) and lists each site x illumination cell's successes; a failed cell flips its target."""
+    measured = {**MEASURED, "command": "harness campaign scenes/campaigns/generalisation_calm.toml"}
+    rows = _gen_rows()
+    text = docs.render_generalisation_calm(rows, measured)
+    assert text.startswith("The calm-air generalisation campaign (`scenes/campaigns/generalisation_calm.toml`")
+    lines = _target_lines(text)
+    assert len(lines) == 2 and all(line.endswith("**met**") for line in lines)
+    assert "| L3 | " + " | ".join(["1/1"] * 10) + " |" in text
+    rows.loc[(rows["site"] == "L2") & (rows["illumination"] == 7.0), ["outcome", "success"]] = ["CRASHED", False]
+    text = docs.render_generalisation_calm(rows, measured)
+    assert _target_lines(text)[0].endswith("**NOT met**") and "L2 at 7" in _target_lines(text)[0]
+    assert "| L2 | " + " | ".join(["1/1"] * 6 + ["0/1"] + ["1/1"] * 3) + " |" in text
+
+
+def test_record_generalisation_puts_a_calm_run_in_its_own_folder(tmp_path, sources):
+    run = _gen_run(tmp_path, campaign="generalisation-calm")
+    assert _cli(sources, "--record-generalisation", str(run)) == 0
+    assert (sources.baselines / "generalisation_calm" / "episodes.csv").is_file()
+    assert not sources.generalisation_dir.exists()
