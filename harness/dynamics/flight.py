@@ -264,6 +264,11 @@ class Flight:
     def status(self) -> FlightStatus:
         return FlightStatus(self._phase, self._reason, self._touchdown)
 
+    @property
+    def phase(self) -> FlightPhase:
+        """The flight's phase (``status.phase``, without building a FlightStatus: read every control step)."""
+        return self._phase
+
     def step(self, setpoint: Setpoint) -> VehicleState:
         """Advance one control period (physics_hz / control_hz physics steps)."""
         v = self.vehicle
@@ -439,11 +444,11 @@ def flight_end(
     pad is unless the site offsets it) horizontally or in height; TIMEOUT (a
     truncation) when ``timeout_s`` of simulated time is reached.
     """
-    st = flight.status
-    if st.phase == FlightPhase.LANDED:
-        return FlightEnd.LANDED, st.reason
-    if st.phase == FlightPhase.CRASHED:
-        return FlightEnd.CRASHED, st.reason
+    phase = flight.phase
+    if phase is FlightPhase.LANDED:
+        return FlightEnd.LANDED, flight.status.reason
+    if phase is FlightPhase.CRASHED:
+        return FlightEnd.CRASHED, flight.status.reason
     n, e, d = flight.vehicle.pos_ned_m()
     dist = math.hypot(n, e)
     if dist > fly_away_m or -d > fly_away_m:

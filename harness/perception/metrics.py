@@ -35,8 +35,9 @@ MIN_VISIBLE_FRACTION = 0.3
 
 def iou_xyxy(a, b) -> float:
     """Intersection over union of two (x0, y0, x1, y1) boxes; 0 for empty boxes."""
-    ax0, ay0, ax1, ay1 = (float(v) for v in a)
-    bx0, by0, bx1, by1 = (float(v) for v in b)
+    # plain floats (an array's tolist, at 20 Hz): the same values as float() of each element
+    ax0, ay0, ax1, ay1 = map(float, a.tolist() if isinstance(a, np.ndarray) else a)
+    bx0, by0, bx1, by1 = map(float, b.tolist() if isinstance(b, np.ndarray) else b)
     iw = min(ax1, bx1) - max(ax0, bx0)
     ih = min(ay1, by1) - max(ay0, by0)
     if iw <= 0.0 or ih <= 0.0:
