@@ -19,6 +19,8 @@ environment under which the same episodes run through other machine code on
 this machine -- llvmpipe limited to SSE4.1 (no AVX: other rasteriser and
 texture-filter code) and numpy with its AVX-512 loops switched off -- so the
 spread between the two replays stands in for the spread between two CPUs.
+The platform recorded for a run is that of the process that started it; a
+Dask cluster of unlike machines flies its episodes on mixed numerics.
 ONNX Runtime has no such switch; its per-ISA differences are some 1e-6 of a
 box (``harness bench detector``: runtime_box_iou_min), far below what one
 changed edge pixel does to a box, so the rendered frames carry the larger part.

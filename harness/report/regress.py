@@ -376,6 +376,9 @@ def load_baseline(path: str | Path) -> Baseline:
         tol[metric] = from_dict(Tolerance, t, source=src, path=f"tolerances.{metric}")
         if tol[metric].alpha is None:
             raise ConfigError(src, "tolerances.success_rate", "needs alpha")
+    sens = data.get("baseline", {}).get("platform_sensitive", [])
+    if not (isinstance(sens, list) and all(isinstance(e, str) for e in sens)):
+        raise ConfigError(src, "baseline.platform_sensitive", f"expected a list of episode ids, got {sens!r}")
     row_tols = _row_tolerance_tables(src, data, "row_tolerances")
     platform_row_tols = _row_tolerance_tables(src, data, "platform_row_tolerances")
     groups = data.get("groups", {})

@@ -350,6 +350,11 @@ def test_regress_across_numeric_platforms(run_dir, tmp_path):
     assert cross[("all", "numeric")] == "other platform"
     now.loc[now["episode_id"] == a, "landing_error_m"] += 0.1
     assert verdicts(now, "another cpu")[(a, "landing_error_m")] == "CHANGED"
+    bad = tmp_path / "bad.toml"
+    bad.write_text(base.read_text().replace(f"platform_sensitive = ['{b}']", "platform_sensitive = 'x'"))
+    from harness.config import ConfigError
+    with pytest.raises(ConfigError, match="baseline.platform_sensitive: expected a list of episode ids"):
+        compare(now, bad, manifest)
 
 
 def test_other_numerics_render_other_pixels(tmp_path):
