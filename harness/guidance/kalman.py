@@ -278,7 +278,7 @@ def _predict(kf: KalmanFilter) -> None:
 
 def _h_x(kf: KalmanFilter) -> np.ndarray:
     """H x. For this filter's H, which picks the first N states, the slice:
-    a product whose other terms are exact zeros is that state exactly, so
+    a product whose other terms are exact zeros is that state exactly (for finite states), so
     the slice is bit for bit what the product gives, without the product."""
     n = getattr(kf, "harness_selects", None)
     return kf.x[:n] if n is not None else kf.H @ kf.x  # a view: both callers compute a new array from it
