@@ -792,6 +792,7 @@ def _run_measured(manifest: dict, command: str | None) -> dict:
         "host": manifest.get("host", measured["host"]),
         "campaign": manifest.get("campaign"), "campaign_hash": manifest.get("campaign_hash"),
         "spec": source, "n_episodes": manifest.get("n_episodes"), "conditions": conditions_text(manifest),
+        "numeric_platform": manifest.get("numeric_platform"),  # harness.numerics; None for runs before it
         "recorded": datetime.date.today().isoformat(),
     })
     if manifest.get("git_commit"):
