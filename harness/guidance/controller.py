@@ -285,6 +285,10 @@ class ImprovedController:
                                            "than this factor off the navigation's is not fused. Chosen here: wide of a "
                                            "0.5 m baro error at 0.5 m, narrow enough to drop the small false boxes a "
                                            "detector finds on a pad that fills the view")
+        freeze_vel_error_landing: bool = spec_field(True, doc="from the landing commit on, detections move the "
+                                                    "tracked pad only, not the learned velocity error "
+                                                    "(PadTracker.freeze_vel_error). Ours; judged on development "
+                                                    "seeds, never on the reported runs")
         feed_forward: bool = spec_field(True, doc="command the tracked navigation velocity error on top (the "
                                         "velocity loop flies the command minus it). Ours (class docstring)")
 
@@ -357,6 +361,8 @@ class ImprovedController:
 
     def _landing(self, estimate: Estimate, state: NavState, h_cam_m: float) -> Setpoint:
         o = self.opt
+        if o.freeze_vel_error_landing:
+            self.tracker.freeze_vel_error()
         self._measure(estimate, state, h_cam_m)
         v = self._command(state, o.land_max_speed_mps)
         return Setpoint(np.array([v[0], v[1], o.land_speed_mps]), 0.0, land=True)

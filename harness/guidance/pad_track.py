@@ -73,6 +73,7 @@ class PadTracker:
         self.dt_s = dt_s
         self.kf: KalmanFilter | None = None
         self.rejected = 0
+        self.vel_error_frozen = False
 
     @property
     def ready(self) -> bool:
@@ -107,6 +108,25 @@ class PadTracker:
 
     def reset(self) -> None:
         self.kf, self.rejected = None, 0
+        self.vel_error_frozen = False
+
+    def freeze_vel_error(self) -> None:
+        """From now on measurements move r only; b keeps the value learned so far
+        (a consider update: b's gain is zero, the covariance updated in Joseph
+        form for that gain). Why: near the ground a detector's boxes on a pad
+        that fills the view can drift across it, which the filter would read as
+        velocity error and then steer by through the blind descent."""
+        self.vel_error_frozen = True
+
+    def _consider_update(self, H: np.ndarray, y: np.ndarray, R: np.ndarray) -> None:
+        """The Kalman update of r alone (b's gain rows zero), Joseph form."""
+        kf = self.kf
+        S = H @ kf.P @ H.T + R
+        K = kf.P @ H.T @ np.linalg.inv(S)
+        K[2:] = 0.0
+        kf.x = kf.x + K @ y
+        I_KH = np.eye(4) - K @ H
+        kf.P = I_KH @ kf.P @ I_KH.T + K @ R @ K.T
 
     def predict(self, vel_nav_ne_mps: np.ndarray) -> None:
         """Advance one control step with the navigation's (north, east) velocity, m/s."""
@@ -126,7 +146,10 @@ class PadTracker:
         if float(y @ np.linalg.solve(S, y)) > self.opt.gate_chi2:
             return self._rejected(z, sigma_m)
         self.rejected = 0
-        self.kf.update(z, R=R)
+        if self.vel_error_frozen:
+            self._consider_update(self.kf.H, y, R)
+        else:
+            self.kf.update(z, R=R)
         return True
 
     def update_along(self, z_m: float, u: np.ndarray, sigma_m: float) -> bool:
@@ -144,6 +167,9 @@ class PadTracker:
             self.rejected += 1
             return False
         self.rejected = 0
+        if self.vel_error_frozen:
+            self._consider_update(H, np.array([y]), np.array([[sigma_m**2]]))
+            return True
         kf = self.kf  # a scalar measurement: the Kalman update by hand (Joseph form, as filterpy's)
         K = (kf.P @ H.T) / s
         kf.x = kf.x + K[:, 0] * y

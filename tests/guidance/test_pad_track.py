@@ -70,3 +70,27 @@ def test_one_component_moves_only_along_its_direction():
     assert t.offset_m[1] == pytest.approx(0.4, abs=0.02) and abs(t.offset_m[0]) < 0.01
     t.predict(np.zeros(2))
     assert not t.update_along(5.0, np.array([0.0, 1.0]), 0.02)  # gated
+
+
+def test_a_frozen_velocity_error_is_kept_while_the_offset_still_follows_measurements():
+    """After freeze_vel_error, measurements that drift across the pad (a detector's boxes on part of a pad
+    that fills the view) move r only: the learned b stays; unfrozen, the same drift moves b."""
+    rng = np.random.default_rng(5)
+    bias = np.array([0.12, -0.08])
+    runs = []
+    for freeze in (False, True):
+        t = PadTracker(dt_s=DT)
+        pos = _fly(t, bias, 200, np.random.default_rng(3))
+        b0 = t.vel_error_mps
+        if freeze:
+            t.freeze_vel_error()
+        for k in range(40):  # 2 s of measurements drifting 0.3 m/s north of the truth
+            pos = pos + np.array([0.2, -0.1]) * DT
+            t.predict(np.array([0.2, -0.1]) + bias)
+            t.update(-pos + np.array([0.3 * k * DT, 0.0]) + rng.normal(0.0, 0.03, 2), 0.03)
+            t.update_along(float(-pos[1]), np.array([0.0, 1.0]), 0.03)
+        runs.append((b0, t.vel_error_mps, t.offset_m, -pos))
+    (b0, b_free, *_), (b0f, b_frozen, r_frozen, truth) = runs
+    assert np.abs(b_free - b0).max() > 0.1  # unfrozen, the drift is learned as velocity error
+    assert b_frozen == pytest.approx(b0f, abs=1e-12)  # frozen, b does not move at all
+    assert r_frozen[0] - truth[0] == pytest.approx(0.3 * 39 * DT, abs=0.2)  # r follows what it is shown
