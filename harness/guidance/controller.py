@@ -232,7 +232,12 @@ class ImprovedController:
       pad's top, or blind from below ``blind_commit_alt_m`` when the pad
       outgrows the view right after a centred step (as in PaperController).
     - During the final landing and while the estimate is lost it steers
-      towards the tracked pad, the velocity error fed forward.
+      towards the tracked pad, the velocity error fed forward. From the
+      landing commit on, detections move the tracked pad only and the
+      learned velocity error is kept (``freeze_vel_error_landing``): near the
+      ground a detector may box only part of a pad that fills the view (L1's
+      long pad, biased to the image top), which the tracker would otherwise
+      learn as velocity error and fly through the final descent.
     """
 
     @dataclass(frozen=True)
