@@ -43,6 +43,19 @@ def bench_names() -> list[str]:
     return [name for name in BENCH_COMMANDS if name != "all"]
 
 
+def pin_one_core() -> int | None:
+    """Pin this process, and the threads it starts later (llvmpipe's), to its
+    last allowed core; the core, or None where affinity cannot be set. Why:
+    "one core" must mean one core, not a renderer whose threads spread out
+    (``bench render``'s and ``bench episode``'s processes)."""
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+        os.sched_setaffinity(0, {cpus[-1]})
+    except (AttributeError, OSError):
+        return None
+    return cpus[-1]
+
+
 def git_state(repo: Path = REPO) -> tuple[str | None, bool | None]:
     """(HEAD commit, whether tracked files differ from it); (None, None) outside a git checkout."""
     try:

@@ -79,11 +79,11 @@ class Sources:
 
     @property
     def generalisation_dir(self) -> Path:
-        return self.baselines / "generalisation"
+        return self.recorded_dir(GEN_CAMPAIGN)
 
     @property
     def generalisation_calm_dir(self) -> Path:
-        return self.baselines / "generalisation_calm"
+        return self.recorded_dir(GEN_CALM_CAMPAIGN)
 
     def recorded_dir(self, campaign: str) -> Path:
         """Where ``--record-generalisation`` keeps a run of ``campaign`` (GEN_RECORDED)."""

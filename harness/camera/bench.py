@@ -97,11 +97,9 @@ def _bench_worker(backend: str, shader: str, site: str, frames: int, warmup: int
     """One configuration, in its own process: the figures of the module docstring."""
     os.environ["LP_NUM_THREADS"] = "0"
     os.environ["PYOPENGL_PLATFORM"] = backend
-    try:
-        cpus = sorted(os.sched_getaffinity(0))
-        os.sched_setaffinity(0, {cpus[-1]})
-    except (AttributeError, OSError):
-        pass
+    from harness.bench_all import pin_one_core
+
+    pin_one_core()
     import numpy as np
 
     from harness.camera.renderer import get_renderer

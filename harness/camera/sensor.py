@@ -189,6 +189,7 @@ class Sensor:
         self.product_ms = 1.0  # exposure x gain, ms: the auto-exposure's state
         self.settled = False
         self.last: Exposure | None = None
+        self._work: tuple[np.ndarray, np.ndarray] | None = None  # develop's float32 frames (_work_buffers)
 
     # --- exposure -----------------------------------------------------------
     def _split(self, product_ms: float) -> tuple[float, float]:
@@ -232,7 +233,7 @@ class Sensor:
     def _work_buffers(self, shape: tuple) -> tuple[np.ndarray, np.ndarray]:
         """Two float32 frames kept across frames for develop's arithmetic (a new
         frame-sized array each frame costs its page faults)."""
-        buf = getattr(self, "_work", None)
+        buf = self._work
         if buf is None or buf[0].shape != shape:
             buf = self._work = (np.empty(shape, np.float32), np.empty(shape, np.float32))
         return buf

@@ -97,13 +97,7 @@ class RunStore:
 
     def rows(self) -> list[dict]:
         """All stored rows, in episode-index order."""
-        out = []
-        for eid in self.done_ids():
-            p = self.row_path(eid)
-            try:
-                out.append(json.loads(p.read_text()))
-            except json.JSONDecodeError as e:  # cannot happen with atomic writes; say so if it does
-                raise HarnessError(f"{p}: corrupt row: {e}") from None
+        out = [_read_row(self.row_path(eid)) for eid in self.done_ids()]
         out.sort(key=lambda r: (r["root_seed"], r["index"]))
         return out
 
@@ -114,10 +108,7 @@ class RunStore:
         if not p.is_file():
             some = ", ".join(sorted(self.done_ids())[:5]) or "none stored"
             raise HarnessError(f"{self.dir}: no episode {str(episode_id)!r} (stored: {some})")
-        try:
-            return json.loads(p.read_text())
-        except json.JSONDecodeError as e:
-            raise HarnessError(f"{p}: corrupt row: {e}") from None
+        return _read_row(p)
 
     def row_spec(self, row: dict) -> EpisodeSpec:
         """The EpisodeSpec a stored row was flown from (its ``spec_json``), to replay or re-render it."""
@@ -138,6 +129,14 @@ class RunStore:
         atomic_write_bytes(self.dir / "episodes.parquet", df.to_parquet(index=False), fsync=False)
         atomic_write_bytes(self.dir / "episodes.csv", df.to_csv(index=False).encode(), fsync=False)
         return df
+
+
+def _read_row(p: Path) -> dict:
+    """One stored row; a corrupt file (which atomic writes cannot leave) is a clear error saying so."""
+    try:
+        return json.loads(p.read_text())
+    except json.JSONDecodeError as e:
+        raise HarnessError(f"{p}: corrupt row: {e}") from None
 
 
 def rows_frame(rows: list[dict]) -> pd.DataFrame:

@@ -340,9 +340,9 @@ class Navigation:
         # without random processes the velocity error is the bias, every step (read-only: shared)
         self._constant_vel_error = None
         if not random and not self._p["vel_h"].on and not self._p["vel_v"].on:
-            vh, vv = self._p["vel_h"].value, self._p["vel_v"].value
-            self._constant_vel_error = np.array([vh[0], vh[1], vv[0]]) + self._bias
-            self._constant_vel_error.flags.writeable = False
+            err = self.velocity_error_ned_mps
+            err.flags.writeable = False
+            self._constant_vel_error = err
         for fs in faults:
             if not isinstance(fs, FaultSpec):
                 raise HarnessError(f"Navigation faults must be FaultSpec objects, got {type(fs).__name__}")

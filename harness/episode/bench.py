@@ -73,29 +73,16 @@ def clock_read_s(n: int = 200_000) -> float:
     return (time.perf_counter() - t0) / n
 
 
-def one_core() -> int | None:
-    """Pin this process, and the threads it starts later (llvmpipe's), to its
-    last allowed core; the core, or None where affinity cannot be set. Why:
-    "one core" must mean one core, not a renderer whose threads spread out."""
-    import os
-
-    try:
-        cpus = sorted(os.sched_getaffinity(0))
-        os.sched_setaffinity(0, {cpus[-1]})
-    except (AttributeError, OSError):
-        return None
-    return cpus[-1]
-
-
 def episode_bench(site: str = "L3", seed: int = 0, repeat: int = 1) -> dict:
     """The --json object of ``harness bench episode`` (see its help)."""
-    import torch
-
-    from harness.episode.loop import STAGES, run_episode
-
-    core = one_core()  # before the renderer starts its threads
     import os
 
+    import torch
+
+    from harness.bench_all import pin_one_core
+    from harness.episode.loop import STAGES, run_episode
+
+    core = pin_one_core()  # before the renderer starts its threads
     os.environ.setdefault("LP_NUM_THREADS", "0")  # as in a campaign's one-core worker (campaign.executors)
     torch.set_num_threads(1)
     res = {}

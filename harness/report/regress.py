@@ -56,6 +56,7 @@ episode's row comparison can fail.
 from __future__ import annotations
 
 import math
+import os
 import time
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -240,9 +241,8 @@ def replay_on_other_numerics(store, workers: int | None = None) -> tuple[pd.Data
     on this machine under harness.numerics.other_numerics_env, on a process
     pool whose workers start in that environment. A harness error in the
     replay is an error: its spread would say nothing."""
-    import os
-
     from harness.campaign.executors import default_workers, run_pool
+    from harness.campaign.store import rows_frame
     from harness.numerics import other_numerics_env
 
     env = other_numerics_env()
@@ -261,8 +261,6 @@ def replay_on_other_numerics(store, workers: int | None = None) -> tuple[pd.Data
     bad = [r["episode_id"] for r in rows if r["outcome"] == Outcome.HARNESS_ERROR]
     if bad:
         raise HarnessError(f"the replay on other numerics had harness errors in {', '.join(bad)}")
-    from harness.campaign.store import rows_frame
-
     return rows_frame(rows), env
 
 
