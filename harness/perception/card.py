@@ -133,8 +133,8 @@ def _stage2_section(metas: list[dict]) -> list[str]:
         "",
         f"Fine-tuned from stage 1 on {_common(metas, lambda m: m.get('images'))} augmented images (shift, rotation, "
         "zoom, brightness: the paper's list; and contrast, gamma, noise and motion blur) made "
-        f"from {_common(metas, lambda m: m.get('base_views'))} renders of the site as it is (altitudes stratified over "
-        f"1-12 m); evaluated on {_common(metas, lambda m: _heldout(m, 'frames'))} held-out renders of the same site "
+        f"from {_common(metas, lambda m: m.get('base_views'))} renders of the site as it is (altitudes "
+        f"{_common(metas, lambda m: m.get('base_altitudes'))}); evaluated on {_common(metas, lambda m: _heldout(m, 'frames'))} held-out renders of the same site "
         "(other poses, altitudes 1-12 m). Accuracy and false detections are those of the oriented path (its box is the same as the "
         "plain path's). ms per frame: CLAHE + inference on one thread, shared machine. "
         + _runtime_text(metas),

@@ -70,7 +70,8 @@ def stage1_cmd(data, out, seed, max_epochs, min_epochs, target_loss, max_time_s,
 @click.option("--stage1", "stage1_path", type=click.Path(dir_okay=False), default=str(STAGE1_PATH), show_default=True)
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
               help="[default: models/stage2/<site>.pt in the first HARNESS_PATH folder, else the shipped models/]")
-@click.option("--images", type=int, default=25, show_default=True, help="augmented images to fine-tune on")
+@click.option("--images", type=click.IntRange(1, 10000), default=None, help="augmented images to fine-tune on "
+              "[default: 50, the paper's 25: harness.perception.stages.STAGE2_IMAGES says why]")
 @click.option("--base-views", type=int, default=5, show_default=True, help="renders of the site they come from")
 @click.option("--eval-frames", type=int, default=100, show_default=True, help="held-out renders to evaluate on (0: none)")
 @click.option("--seed", type=int, default=None, help="[default: 0]")
@@ -83,8 +84,9 @@ def stage2_cmd(site, stage1_path, out, images, base_views, eval_frames, seed, ma
                threads, quiet):
     """Fine-tune the stage-1 detector on augmented images of one site."""
     from harness.camera.site import load_site
-    from harness.perception.stages import run_stage2, stage2_config
+    from harness.perception.stages import STAGE2_IMAGES, run_stage2, stage2_config
 
+    images = STAGE2_IMAGES if images is None else images
     load_site(site)  # an unknown site is one clear error before any work
     out = out or str(paths.writable_root() / "models" / "stage2" / f"{site}.pt")
     cfg = stage2_config(seed=seed, max_epochs=max_epochs, target_loss=target_loss, max_time_s=max_time_s,

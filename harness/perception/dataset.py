@@ -328,8 +328,11 @@ def site_frames(site_name: str, n: int, seed: int, purpose: str, views: SiteView
     textures from the site's fixed stream, as an episode without overrides
     sees it), poses drawn from the ``purpose`` stream of ``seed`` -- so
     "stage2" and "heldout" views never coincide. ``stratify_alt`` draws view
-    i's altitude from the i-th of n equal altitude bins (a few photos of a
-    site taken at a spread of heights)."""
+    i's altitude from the i-th of n altitude bins of equal width in log (a
+    few photos of a site taken at a spread of heights; chosen here, issue
+    #15: bins equal in metres gave one view below 3 m of five, and the long
+    L1 pad's detector then boxed only part of the pad near the ground, as
+    measured on development frames)."""
     rmod, smod, _, _ = _camera_libs()
     from harness.camera.site import load_site
 
@@ -341,8 +344,8 @@ def site_frames(site_name: str, n: int, seed: int, purpose: str, views: SiteView
     for i in tqdm(range(n), desc=f"render {site_name} {purpose}", disable=not progress, leave=False):
         v = views
         if stratify_alt:
-            step = (views.alt_max_m - views.alt_min_m) / n
-            v = dataclasses.replace(views, alt_min_m=views.alt_min_m + i * step,
-                                    alt_max_m=views.alt_min_m + (i + 1) * step)
+            lo, hi = math.log(views.alt_min_m), math.log(views.alt_max_m)
+            step = (hi - lo) / n
+            v = dataclasses.replace(views, alt_min_m=math.exp(lo + i * step), alt_max_m=math.exp(lo + (i + 1) * step))
         frames.append(render_view(renderer, scene, rng, renderer.camera, v))
     return frames, scene

@@ -2,9 +2,9 @@
 
 Stage 1: a fresh model trained on a rendered stage-1 dataset directory,
 evaluated on its val and test splits, saved with its config and history.
-Stage 2: a stage-1 checkpoint fine-tuned on ``images`` (25, the paper's)
+Stage 2: a stage-1 checkpoint fine-tuned on ``images`` (50; the paper's 25)
 augmented views of one site, rendered from ``base_views`` frames of the site
-as it is, at a spread of altitudes (1-12 m in equal bins); then evaluated
+as it is, at a spread of altitudes (1-12 m in bins equal in log); then evaluated
 on ``eval_frames`` held-out renders of that site
 (other poses, the site's own illumination and textures).
 """
@@ -79,7 +79,14 @@ def stage2_samples(site: str, images: int, base_views: int, seed: int, views: Si
     return samples
 
 
-def run_stage2(site: str, stage1: str | Path, out: str | Path, cfg: TrainConfig = STAGE2, images: int = 25,
+#: chosen here (issue #15), on development frames (seed 4711, never a reported
+#: one): 50 augmented images of the same 5 renders, where the paper has 25;
+#: on L1, L2 and L4 the detectors fine-tuned on 50 held across illumination
+#: 1-10 and boxed the long pad whole near the ground, where those on 25 did not
+STAGE2_IMAGES = 50
+
+
+def run_stage2(site: str, stage1: str | Path, out: str | Path, cfg: TrainConfig = STAGE2, images: int = STAGE2_IMAGES,
                base_views: int = 5, eval_frames: int = 100, command: str = "", progress: bool = True) -> dict:
     """Fine-tune ``stage1`` on one site; writes ``out``; returns its meta."""
     model, model_cfg, meta1 = load_checkpoint(stage1)
@@ -91,7 +98,7 @@ def run_stage2(site: str, stage1: str | Path, out: str | Path, cfg: TrainConfig 
     meta = {"stage": "stage2", "site": site, "stage1": {"path": str(stage1), "train": meta1.get("train", {}),
                                                         "dataset_seed": meta1.get("dataset", {}).get("info", {}).get("seed")},
             "train": hist, "train_config": to_dict(cfg), "images": images, "base_views": base_views,
-            "render_augment_s": round(prep_s, 2), "base_altitudes": "stratified 1-12 m", "augment": to_dict(AugmentSpec()),
+            "render_augment_s": round(prep_s, 2), "base_altitudes": "stratified 1-12 m, bins equal in log", "augment": to_dict(AugmentSpec()),
             "parameters": parameter_count(model), **_provenance(command)}
     if eval_frames:
         frames, _ = site_frames(site, eval_frames, cfg.seed, "heldout")

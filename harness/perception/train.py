@@ -1,7 +1,7 @@
 """Two-stage training of the detector (the paper's "Training" section).
 
 Stage 1 trains a fresh model on the rendered stage-1 dataset; stage 2
-fine-tunes a stage-1 checkpoint on 25 augmented images of the one target
+fine-tunes a stage-1 checkpoint on a few augmented images of the one target
 site. Both minimise torchvision's Faster R-CNN loss (the sum of RPN
 objectness, RPN box regression, box classification and box regression) with
 AdamW, a linear warm-up and a cosine decay, and stop at the first epoch whose

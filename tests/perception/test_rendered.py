@@ -54,6 +54,16 @@ def test_dataset_format_splits_and_labels(tmp_path):
     assert samples and samples[0][0].shape == (480, 640) and samples[0][0].dtype == np.uint8
 
 
+def test_stage2_views_are_stratified_in_log_altitude():
+    import math
+
+    frames, _ = site_frames("L3", 5, 0, "unit-test", stratify_alt=True)
+    edges = np.exp(np.linspace(math.log(1.0), math.log(12.0), 6))
+    for i, f in enumerate(frames):
+        alt = -float(f.state.pos_ned_m[2])  # the pad lies on flat ground at 0
+        assert edges[i] - 1e-9 <= alt <= edges[i + 1] + 1e-9, (i, alt, edges)
+
+
 def test_training_on_renders_lowers_the_loss():
     frames, _ = site_frames("L3", 4, 0, "unit-test")
     from harness.perception.preprocess import clahe_gray
