@@ -232,12 +232,18 @@ class ImprovedController:
       pad's top, or blind from below ``blind_commit_alt_m`` when the pad
       outgrows the view right after a centred step (as in PaperController).
     - During the final landing and while the estimate is lost it steers
-      towards the tracked pad, the velocity error fed forward. From the
-      landing commit on, detections move the tracked pad only and the
-      learned velocity error is kept (``freeze_vel_error_landing``): near the
-      ground a detector may box only part of a pad that fills the view (L1's
-      long pad, biased to the image top), which the tracker would otherwise
-      learn as velocity error and fly through the final descent.
+      towards the tracked pad, the velocity error fed forward, and keeps
+      learning that error from the detections. On a long pad
+      (``long_pad_aspect``) those detections are fused, from the landing
+      commit on, only across the pad's long axis (the direction taken from
+      the last whole box before the commit): near the ground a detector may
+      box only one end of a pad that fills the view along its length (L1's
+      1.8 x 0.5 m pad), a box whose centre is still right across the pad.
+      Freezing the learned velocity error instead (``freeze_vel_error_landing``,
+      the previous default) leaves it stale while the navigation's error
+      wanders through a landing of several seconds, and the PD loop, with no
+      integral, then settles that stale error's share off the pad (0.2-0.3 m
+      on the 0.5 m box of L4, where the skids need 0.15 m).
     """
 
     @dataclass(frozen=True)
@@ -290,10 +296,18 @@ class ImprovedController:
                                            "than this factor off the navigation's is not fused. Chosen here: wide of a "
                                            "0.5 m baro error at 0.5 m, narrow enough to drop the small false boxes a "
                                            "detector finds on a pad that fills the view")
-        freeze_vel_error_landing: bool = spec_field(True, doc="from the landing commit on, detections move the "
+        freeze_vel_error_landing: bool = spec_field(False, doc="from the landing commit on, detections move the "
                                                     "tracked pad only, not the learned velocity error "
-                                                    "(PadTracker.freeze_vel_error). Ours; judged on development "
-                                                    "seeds, never on the reported runs")
+                                                    "(PadTracker.freeze_vel_error). Ours; off since the stage-2 "
+                                                    "detectors box a long pad whole nearer the ground: with "
+                                                    "long_pad_aspect instead it landed 16 of 18 development "
+                                                    "episodes on L1, L2 and L4 in calm air where freezing "
+                                                    "landed 13 (seed 8888, never a reported run)")
+        long_pad_aspect: float = spec_field(2.5, lo=0.0, doc="a pad at least this many times longer than wide "
+                                            "is fused, from the landing commit on, only across its long axis (0: "
+                                            "never). Ours (class docstring). Chosen here: such a pad fills the view "
+                                            "along its length while its width is well inside it (L1 is 3.6; every "
+                                            "other shipped pad is under 1.4, its two axes cut about together)")
         feed_forward: bool = spec_field(True, doc="command the tracked navigation velocity error on top (the "
                                         "velocity loop flies the command minus it). Ours (class docstring)")
 
@@ -309,6 +323,9 @@ class ImprovedController:
         length_m, width_m = ctx.priors.pad_size_m  # a prior the site declares (harness.plugins)
         self.pad_area_m2 = float(length_m * width_m)
         self.pad_long_m = float(max(length_m, width_m))
+        self.pad_aspect = float(max(length_m, width_m) / max(min(length_m, width_m), 1e-6))
+        self.short_axis_seen: np.ndarray | None = None  # a long pad's, from the last whole box
+        self.short_axis_ned: np.ndarray | None = None  # that one, kept from the landing commit on
         # the pad's top above the ground where the site declares it (a box), m
         self.pad_top_m = float(ctx.priors.pad_height_m) if "pad_height_m" in ctx.priors else 0.0
         self.f = float(ctx.camera.K[0, 0])
@@ -352,6 +369,14 @@ class ImprovedController:
             return
         err = self.pad_offset_ned_m(s.xc_px, s.yc_px, state, h_cam_m)
         sigma = o.meas_sigma_m + o.meas_sigma_per_m * h_cam_m + o.meas_sigma_rel * float(np.hypot(*err))
+        if self.landing and self.short_axis_ned is not None:
+            R_WC = R_WB_from_euler(*state.euler_rad) @ self.R_BC
+            u = self.short_axis_ned
+            # the image axis nearer to the pad's short axis must not cut the box
+            nearer = 0 if abs(float(u @ R_WC[:2, 0])) >= abs(float(u @ R_WC[:2, 1])) else 1
+            if inside[nearer]:
+                self.tracker.update_along(float(u @ err), u, sigma)
+            return
         if all(inside):
             self.tracker.update(err, sigma)
         elif not self.landing and o.cut_box_sigma >= 0:
@@ -364,8 +389,24 @@ class ImprovedController:
                 if inside[axis] and n > 1e-6:
                     self.tracker.update_along(float(u @ err) / n, u / n, sigma)
 
+    def _long_pad_short_axis(self, s, state: NavState) -> np.ndarray | None:
+        """The pad's short axis on the ground (unit north, east) from a whole
+        box's edges, or None for a pad that is not long (``long_pad_aspect``)."""
+        o = self.opt
+        if o.long_pad_aspect <= 0.0 or self.pad_aspect < o.long_pad_aspect or not all(_axes_in_view(s, self.ctx.camera)):
+            return None
+        R_WC = R_WB_from_euler(*state.euler_rad) @ self.R_BC
+        # the W edge's direction in the image, then on the ground
+        w_dir = math.cos(s.theta_rad) * R_WC[:2, 0] + math.sin(s.theta_rad) * R_WC[:2, 1]
+        h_dir = -math.sin(s.theta_rad) * R_WC[:2, 0] + math.cos(s.theta_rad) * R_WC[:2, 1]
+        short = h_dir if s.w_px >= s.h_px else w_dir
+        n = float(np.hypot(*short))
+        return short / n if n > 1e-6 else None
+
     def _landing(self, estimate: Estimate, state: NavState, h_cam_m: float) -> Setpoint:
         o = self.opt
+        if self.short_axis_ned is None:
+            self.short_axis_ned = self.short_axis_seen
         if o.freeze_vel_error_landing:
             self.tracker.freeze_vel_error()
         self._measure(estimate, state, h_cam_m)
@@ -407,6 +448,8 @@ class ImprovedController:
             if 0.7 * h_cam < h_box < 1.3 * h_cam:
                 h_cam = 0.5 * (h_cam + h_box)
         self._measure(estimate, state, h_cam)
+        axis = self._long_pad_short_axis(s, state)
+        self.short_axis_seen = axis if axis is not None else self.short_axis_seen
         if not self.tracker.ready:  # a valid estimate that was never accepted cannot happen; be safe
             return Setpoint.hold()
         v = self._command(state, o.max_speed_xy_mps, kd=o.kd_pos)

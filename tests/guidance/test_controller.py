@@ -102,3 +102,26 @@ def test_improved_does_not_fuse_a_box_the_wrong_size_for_the_height(ctx):
     assert ctl.tracker.offset_m == pytest.approx(before, abs=1e-9)
     ctl.step(0.1, est(400.0, 239.5, w=side, h=side), state(alt=3.1))  # the right size: fused
     assert ctl.tracker.offset_m[1] > before[1] + 0.1
+
+
+def test_improved_fuses_a_long_pad_only_across_its_long_axis_once_landing(ctx):
+    """A 1.8 x 0.5 m pad from 3 m, its long side along image x (east at yaw
+    0): the whole box commits the landing; then a box on one end of the pad
+    (its centre 100 px along the long axis) moves the tracked pad only across
+    it with long_pad_aspect set, and along it without."""
+    from harness.plugins import EpisodeContext, Priors
+
+    long_pad = EpisodeContext(camera=ctx.camera, control_dt_s=0.05, streams=ctx.streams, cg_height_m=0.1,
+                              priors=Priors("long", {"pad_size_m": (1.8, 0.5)}))
+    f = float(ctx.camera.K[0, 0])
+    w, h = f * 1.8 / 3.0, f * 0.5 / 3.0
+    moved = {}
+    for aspect in (2.5, 0.0):
+        ctl = ImprovedController(ImprovedController.Options(long_pad_aspect=aspect))
+        ctl.reset(long_pad)
+        assert ctl.step(0.0, est(319.5, 239.5, w=w, h=h), state(alt=3.1)).land  # the box spans 0.69 of the view
+        before = np.array(ctl.tracker.offset_m)
+        ctl.step(0.05, est(419.5, 249.5, w=0.6 * w, h=h), state(alt=3.1))  # an end of the pad, a little south
+        moved[aspect] = np.array(ctl.tracker.offset_m) - before
+    assert moved[2.5][1] == pytest.approx(0.0, abs=1e-9) and moved[2.5][0] < -0.005  # across only: north-south
+    assert moved[0.0][1] > 0.05  # the end's centre pulled the tracked pad east, along the pad
