@@ -104,6 +104,12 @@ def main(argv: list[str] | None = None) -> int:
     except click.exceptions.Abort:
         click.echo("aborted", err=True)
         return 130
+    except click.UsageError as e:
+        # bad input is one line, as every other input error: the command's
+        # --help says the rest
+        cmd = f" {e.ctx.command_path}" if e.ctx is not None else ""
+        click.echo(f"error:{cmd}: {e.format_message()}", err=True)
+        return e.exit_code
     except click.ClickException as e:
         e.show()
         return e.exit_code

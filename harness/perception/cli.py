@@ -72,8 +72,10 @@ def stage1_cmd(data, out, seed, max_epochs, min_epochs, target_loss, max_time_s,
               help="[default: models/stage2/<site>.pt in the first HARNESS_PATH folder, else the shipped models/]")
 @click.option("--images", type=click.IntRange(1, 10000), default=None, help="augmented images to fine-tune on "
               "[default: 50, the paper's 25: harness.perception.stages.STAGE2_IMAGES says why]")
-@click.option("--base-views", type=int, default=5, show_default=True, help="renders of the site they come from")
-@click.option("--eval-frames", type=int, default=100, show_default=True, help="held-out renders to evaluate on (0: none)")
+@click.option("--base-views", type=click.IntRange(1, 1000), default=5, show_default=True,
+              help="renders of the site they come from")
+@click.option("--eval-frames", type=click.IntRange(0, 100000), default=100, show_default=True,
+              help="held-out renders to evaluate on (0: none)")
 @click.option("--seed", type=int, default=None, help="[default: 0]")
 @click.option("--max-epochs", type=int, default=None, help="[default: harness.perception.train.STAGE2]")
 @click.option("--target-loss", type=float, default=None)
