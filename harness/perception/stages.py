@@ -80,9 +80,11 @@ def stage2_samples(site: str, images: int, base_views: int, seed: int, views: Si
 
 
 #: chosen here (issue #15), on development frames (seed 4711, never a reported
-#: one): 50 augmented images of the same 5 renders, where the paper has 25;
-#: on L1, L2 and L4 the detectors fine-tuned on 50 held across illumination
-#: 1-10 and boxed the long pad whole near the ground, where those on 25 did not
+#: one): 50 augmented images of the same 5 renders, where the paper has 25.
+#: With the renders in log bins, L1's detector on 50 boxed the long pad whole
+#: near the ground (box-centre error 0.11 m, 0.14 on 25, 0.20 on 25 in bins
+#: equal in metres) and L4's found its box at illumination 1 (unseen accuracy
+#: 96.7 %, 92.2 % before); L3, L5 and N1 held or gained
 STAGE2_IMAGES = 50
 
 
