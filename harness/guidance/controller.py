@@ -323,9 +323,11 @@ class ImprovedController:
         length_m, width_m = ctx.priors.pad_size_m  # a prior the site declares (harness.plugins)
         self.pad_area_m2 = float(length_m * width_m)
         self.pad_long_m = float(max(length_m, width_m))
-        self.pad_aspect = float(max(length_m, width_m) / max(min(length_m, width_m), 1e-6))
-        self.short_axis_seen: np.ndarray | None = None  # a long pad's, from the last whole box
-        self.short_axis_ned: np.ndarray | None = None  # that one, kept from the landing commit on
+        aspect = float(max(length_m, width_m) / max(min(length_m, width_m), 1e-6))
+        self.long_pad = 0.0 < o.long_pad_aspect <= aspect
+        # a long pad's short axis on the ground (unit north, east), from the last
+        # whole box before the landing commit (the approach alone updates it)
+        self.short_axis: np.ndarray | None = None
         # the pad's top above the ground where the site declares it (a box), m
         self.pad_top_m = float(ctx.priors.pad_height_m) if "pad_height_m" in ctx.priors else 0.0
         self.f = float(ctx.camera.K[0, 0])
@@ -369,9 +371,9 @@ class ImprovedController:
             return
         err = self.pad_offset_ned_m(s.xc_px, s.yc_px, state, h_cam_m)
         sigma = o.meas_sigma_m + o.meas_sigma_per_m * h_cam_m + o.meas_sigma_rel * float(np.hypot(*err))
-        if self.landing and self.short_axis_ned is not None:
-            R_WC = R_WB_from_euler(*state.euler_rad) @ self.R_BC
-            u = self.short_axis_ned
+        if self.landing and self.short_axis is not None:
+            R_WC = self._R_WC(state)
+            u = self.short_axis
             # the image axis nearer to the pad's short axis must not cut the box
             nearer = 0 if abs(float(u @ R_WC[:2, 0])) >= abs(float(u @ R_WC[:2, 1])) else 1
             if inside[nearer]:
@@ -382,20 +384,23 @@ class ImprovedController:
         elif not self.landing and o.cut_box_sigma >= 0:
             self.tracker.update(err, sigma + o.cut_box_sigma * self.pad_long_m)  # a cut box's centre is off
         else:
-            R_WC = R_WB_from_euler(*state.euler_rad) @ self.R_BC
+            R_WC = self._R_WC(state)
             for axis in (0, 1):  # image x, image y
                 u = R_WC[:2, axis]  # that image axis on the ground, NED
                 n = float(np.hypot(*u))
                 if inside[axis] and n > 1e-6:
                     self.tracker.update_along(float(u @ err) / n, u / n, sigma)
 
+    def _R_WC(self, state: NavState) -> np.ndarray:
+        """The camera's axes in the world (NED) at the navigation's attitude."""
+        return R_WB_from_euler(*state.euler_rad) @ self.R_BC
+
     def _long_pad_short_axis(self, s, state: NavState) -> np.ndarray | None:
         """The pad's short axis on the ground (unit north, east) from a whole
         box's edges, or None for a pad that is not long (``long_pad_aspect``)."""
-        o = self.opt
-        if o.long_pad_aspect <= 0.0 or self.pad_aspect < o.long_pad_aspect or not all(_axes_in_view(s, self.ctx.camera)):
+        if not self.long_pad or not all(_axes_in_view(s, self.ctx.camera)):
             return None
-        R_WC = R_WB_from_euler(*state.euler_rad) @ self.R_BC
+        R_WC = self._R_WC(state)
         # the W edge's direction in the image, then on the ground
         w_dir = math.cos(s.theta_rad) * R_WC[:2, 0] + math.sin(s.theta_rad) * R_WC[:2, 1]
         h_dir = -math.sin(s.theta_rad) * R_WC[:2, 0] + math.cos(s.theta_rad) * R_WC[:2, 1]
@@ -405,8 +410,6 @@ class ImprovedController:
 
     def _landing(self, estimate: Estimate, state: NavState, h_cam_m: float) -> Setpoint:
         o = self.opt
-        if self.short_axis_ned is None:
-            self.short_axis_ned = self.short_axis_seen
         if o.freeze_vel_error_landing:
             self.tracker.freeze_vel_error()
         self._measure(estimate, state, h_cam_m)
@@ -449,7 +452,7 @@ class ImprovedController:
                 h_cam = 0.5 * (h_cam + h_box)
         self._measure(estimate, state, h_cam)
         axis = self._long_pad_short_axis(s, state)
-        self.short_axis_seen = axis if axis is not None else self.short_axis_seen
+        self.short_axis = axis if axis is not None else self.short_axis
         if not self.tracker.ready:  # a valid estimate that was never accepted cannot happen; be safe
             return Setpoint.hold()
         v = self._command(state, o.max_speed_xy_mps, kd=o.kd_pos)

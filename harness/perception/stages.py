@@ -88,6 +88,11 @@ def stage2_samples(site: str, images: int, base_views: int, seed: int, views: Si
 STAGE2_IMAGES = 50
 
 
+def _stratified_altitudes(v: SiteViews) -> str:
+    """How the stage-2 renders' altitudes are drawn (site_frames, stratify_alt), for the meta."""
+    return f"stratified {v.alt_min_m:g}-{v.alt_max_m:g} m, bins equal in log"
+
+
 def run_stage2(site: str, stage1: str | Path, out: str | Path, cfg: TrainConfig = STAGE2, images: int = STAGE2_IMAGES,
                base_views: int = 5, eval_frames: int = 100, command: str = "", progress: bool = True) -> dict:
     """Fine-tune ``stage1`` on one site; writes ``out``; returns its meta."""
@@ -100,7 +105,7 @@ def run_stage2(site: str, stage1: str | Path, out: str | Path, cfg: TrainConfig 
     meta = {"stage": "stage2", "site": site, "stage1": {"path": str(stage1), "train": meta1.get("train", {}),
                                                         "dataset_seed": meta1.get("dataset", {}).get("info", {}).get("seed")},
             "train": hist, "train_config": to_dict(cfg), "images": images, "base_views": base_views,
-            "render_augment_s": round(prep_s, 2), "base_altitudes": "stratified 1-12 m, bins equal in log", "augment": to_dict(AugmentSpec()),
+            "render_augment_s": round(prep_s, 2), "base_altitudes": _stratified_altitudes(SiteViews()), "augment": to_dict(AugmentSpec()),
             "parameters": parameter_count(model), **_provenance(command)}
     if eval_frames:
         frames, _ = site_frames(site, eval_frames, cfg.seed, "heldout")
