@@ -47,7 +47,9 @@ errors of the baseline's own mean (std / sqrt(n)), floored at the metric's
 resolution; a row tolerance is ROW_TOL_SPREAD_FRACTION of the metric's spread
 over the baseline's episodes of the same stack, floored likewise. A check that cannot fail (a
 success rate whose test cannot reach alpha at the baseline's size, a drop
-tolerance that reaches below the metric's lowest possible value) is refused:
+tolerance that reaches below the metric's lowest possible value, any
+tolerance past its metric's cap in either direction: MEAN_TOL_MAX,
+ROW_TOL_MAX, each with its reason) is refused:
 left out when the baseline is written, with a comment in the file saying
 why, and an error when a hand-edited baseline holding one is read. Every
 episode's row comparison can fail.
@@ -96,9 +98,31 @@ ROW_METRICS = {"landing_error_m": 0.001, "landing_error_north_m": 0.001, "landin
 #: a platform's effect, not its worst case, and a 3x margin stays far below
 #: what a real regression moves (the CI gate's test moves a landing by 0.1 m).
 PLATFORM_FACTOR = 3.0
-#: The largest row tolerance a metric may have: beyond it a row check is too
-#: loose to mean anything (a whole unit of accuracy, a metre of error).
-ROW_TOL_MAX = {"detection_accuracy": 1.0}
+#: Chosen here: the largest tolerance each gated mean may have, in its unit, and
+#: why. A tolerance past it would let through the changes the gate exists to
+#: catch, so a baseline holding one is refused when read, and a group whose own
+#: spread asks for more is written ungated with a comment saying so.
+MEAN_TOL_MAX = {
+    "landing_error_mean_m": (1.0, "the shipped pads are 0.5-1.8 m on a side: a mean that may grow by a metre "
+                                  "cannot tell landings on the pad from landings beside it"),
+    "touchdown_speed_mean_mps": (0.5, "half the 1.0 m/s at which the dynamics call a first contact a crash"),
+    "landing_time_mean_s": (30.0, "the shipped campaigns land in 30-40 s: a mean that may grow by 30 s passes "
+                                  "a stack that takes twice as long"),
+    "detection_accuracy_pct": (10.0, "a drop of ten points is one frame in ten lost; more lets a detector "
+                                     "that fails whole phases of the descent through"),
+}
+#: Chosen here: the largest row tolerance each row metric may have, and why.
+#: Past it a row check no longer catches a changed episode; on the baseline's
+#: platform tolerances sit far below (a few mm), and a replay on other numerics
+#: that would need more marks the episode platform-sensitive instead.
+ROW_TOL_MAX = {
+    "landing_error_m": (0.05, "half the 0.1 m move of one landing that the gate must catch"),
+    "landing_error_north_m": (0.05, "half the 0.1 m move of one landing that the gate must catch"),
+    "landing_error_east_m": (0.05, "half the 0.1 m move of one landing that the gate must catch"),
+    "touchdown_speed_mps": (0.2, "a fifth of the 1.0 m/s crash limit"),
+    "landing_time_s": (1.0, "20 control steps at 20 Hz"),
+    "detection_accuracy": (0.1, "a tenth of the metric's whole range (0-1)"),
+}
 STORED_METRICS = ("flown", "successes", "landed", "success_rate", "landing_error_mean_m", "landing_error_std_m",
                   "landing_error_median_m", "landing_error_p95_m", "cep50_m", "touchdown_speed_mean_mps",
                   "touchdown_speed_std_mps", "descent_speed_mean_mps", "landing_time_mean_s", "landing_time_std_s",
@@ -175,6 +199,9 @@ def _mean_tolerance(metric: str, m: dict) -> tuple[float | None, str]:
     if not (math.isfinite(sd) and n >= 2):
         return None, f"no spread from {n} episode(s)"
     tol = max(floor, TOL_STANDARD_ERRORS * sd / math.sqrt(n))
+    cap = MEAN_TOL_MAX[metric][0]
+    if tol > cap:
+        return None, f"its spread asks for a tolerance of {tol:.3g}, past the cap of {cap:g} ({MEAN_TOL_MAX[metric][1]})"
     if direction == "decrease" and value - tol <= lowest:
         return None, f"a drop of {tol:.3g} from {value:.3g} cannot go below {lowest:g}"
     return tol, ""
@@ -182,14 +209,16 @@ def _mean_tolerance(metric: str, m: dict) -> tuple[float | None, str]:
 
 def _row_tolerances(flown_df: pd.DataFrame) -> dict[str, dict[str, float]]:
     """Stack group -> row metric -> tolerance: ROW_TOL_SPREAD_FRACTION of the
-    metric's spread over the group's episodes, floored at its resolution."""
+    metric's spread over the group's episodes, floored at its resolution and
+    held at its cap (ROW_TOL_MAX: on one platform the rows replay bit for bit,
+    so the cap takes nothing a replay needs)."""
     row_tols: dict[str, dict[str, float]] = {}
     for (d, e, c), gdf in flown_df.groupby(["detector", "estimator", "controller"], sort=True):
         tols = row_tols[stack_label(d, e, c)] = {}
         for col, floor in ROW_METRICS.items():
             x = pd.to_numeric(gdf[col], errors="coerce").dropna()
             spread = float(x.std(ddof=1)) if len(x) >= 2 else 0.0
-            tols[col] = max(floor, ROW_TOL_SPREAD_FRACTION * spread)
+            tols[col] = min(ROW_TOL_MAX[col][0], max(floor, ROW_TOL_SPREAD_FRACTION * spread))
     return row_tols
 
 
@@ -198,20 +227,25 @@ class PlatformSpread:
     """What a replay of the baseline's episodes on other numerics
     (harness.numerics.other_numerics_env) changed: the other-platform row
     tolerances per stack group, the group means' other-platform tolerances,
-    the episodes whose outcome or verdict changed (not comparable across
-    platforms), and the environment of the replay."""
+    the episodes not comparable across platforms (the replay changed their
+    outcome or verdict, or moved a metric so far that its tolerance would pass
+    its cap), the comment lines for group means left ungated across platforms,
+    and the environment of the replay."""
 
     row_tolerances: dict[str, dict[str, float]]
     group_tolerances: dict[str, dict[str, float]]
     sensitive: list[str]
     env: dict[str, str]
+    notes: list[str] = field(default_factory=list)
 
 
 def platform_spread(df: pd.DataFrame, other: pd.DataFrame, row_tols: dict, group_tols: dict,
                     env: dict[str, str]) -> PlatformSpread:
     """The PlatformSpread of ``other`` (the same episodes replayed on other
     numerics) against ``df``: each tolerance PLATFORM_FACTOR times the largest
-    change, never below the same-platform one."""
+    change, never below the same-platform one and never past the metric's
+    cap (ROW_TOL_MAX, MEAN_TOL_MAX): an episode that would need more is
+    platform-sensitive, a group mean that would is not gated across platforms."""
     o = other.set_index("episode_id")
     sensitive, deltas = [], {}
     for _, r in df.iterrows():
@@ -222,18 +256,31 @@ def platform_spread(df: pd.DataFrame, other: pd.DataFrame, row_tols: dict, group
         if q["outcome"] != r["outcome"] or bool(q["success"]) != bool(r["success"]):
             sensitive.append(eid)
             continue
+        moved = {col: abs(a - b) for col in ROW_METRICS
+                 if math.isfinite(a := _float(r[col])) and math.isfinite(b := _float(q[col]))}
+        if any(PLATFORM_FACTOR * d > ROW_TOL_MAX[col][0] for col, d in moved.items()):
+            sensitive.append(eid)
+            continue
         g = deltas.setdefault(stack_label(r["detector"], r["estimator"], r["controller"]), {})
-        for col in ROW_METRICS:
-            a, b = _float(r[col]), _float(q[col])
-            if math.isfinite(a) and math.isfinite(b):
-                g[col] = max(g.get(col, 0.0), abs(a - b))
+        for col, d in moved.items():
+            g[col] = max(g.get(col, 0.0), d)
     prow = {g: {col: max(t, PLATFORM_FACTOR * deltas.get(g, {}).get(col, 0.0)) for col, t in tols.items()}
             for g, tols in row_tols.items()}
     now, then = group_metrics(other), group_metrics(df)
-    pgroup = {g: {m: max(t, PLATFORM_FACTOR * abs(_float(now.get(g, {}).get(m)) - _float(then[g][m])))
-                  for m, t in tols.items() if math.isfinite(_float(now.get(g, {}).get(m)))}
-              for g, tols in group_tols.items()}
-    return PlatformSpread(prow, pgroup, sorted(sensitive), dict(env))
+    pgroup: dict[str, dict[str, float]] = {}
+    notes = []
+    for g, tols in group_tols.items():
+        for m, t in tols.items():
+            v = _float(now.get(g, {}).get(m))
+            if not math.isfinite(v):
+                continue
+            pt = max(t, PLATFORM_FACTOR * abs(v - _float(then[g][m])))
+            if pt > MEAN_TOL_MAX[m][0]:
+                notes.append(f"# {g}: {m} not gated on another platform: the replay on other numerics moved it by "
+                             f"{abs(v - _float(then[g][m])):.3g}, a tolerance past the cap of {MEAN_TOL_MAX[m][0]:g}")
+                continue
+            pgroup.setdefault(g, {})[m] = pt
+    return PlatformSpread(prow, pgroup, sorted(sensitive), dict(env), notes)
 
 
 def replay_on_other_numerics(store, workers: int | None = None) -> tuple[pd.DataFrame, dict[str, str]]:
@@ -352,6 +399,7 @@ def baseline_toml(df: pd.DataFrame, manifest: dict, other: pd.DataFrame | None =
         lines += [f'[row_tolerances."{g}"]', *(f"{k} = {v!r}" for k, v in tols.items()), ""]
     for g, tols in (spread.row_tolerances if spread is not None else {}).items():
         lines += [f'[platform_row_tolerances."{g}"]', *(f"{k} = {v!r}" for k, v in tols.items()), ""]
+    notes = notes + (spread.notes if spread is not None else [])
     lines += notes + ([""] if notes else [])
     return "\n".join(lines + _group_lines(groups, group_tols, spread) + _episode_lines(df))
 
@@ -411,8 +459,10 @@ def _row_tolerance_tables(src: str, data: dict, key: str) -> dict[str, dict[str,
                 raise ConfigError(src, path, f"unknown metric; use one of {', '.join(ROW_METRICS)}")
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= 0:
                 raise ConfigError(src, path, f"expected a number >= 0, got {v!r}")
-            if k in ROW_TOL_MAX and v >= ROW_TOL_MAX[k]:
-                raise ConfigError(src, path, f"a gate that cannot fail: {v:g} spans the metric's whole range")
+            cap, why = ROW_TOL_MAX[k]
+            if v > cap:
+                raise ConfigError(src, path, f"a gate that cannot fail: a row tolerance of {v:g} is past the cap "
+                                             f"of {cap:g} ({why})")
             out.setdefault(g, {})[k] = float(v)
     return out
 
@@ -426,14 +476,22 @@ def _check_group_tolerances(src: str, group: str, m: dict, raw, key: str = "tole
             raise ConfigError(src, path, f"unknown metric; use one of {', '.join(MEANS)}")
         tol = from_dict(Tolerance, t, source=src, path=path)
         _, _, lowest, direction = MEANS[metric]
+        cap, why = MEAN_TOL_MAX[metric]
         if direction == "decrease":
-            if tol.max_decrease is None:
-                raise ConfigError(src, path, "needs max_decrease")
+            if tol.max_decrease is None or tol.max_increase is not None:
+                raise ConfigError(src, path, "needs max_decrease (and no max_increase: the metric is gated on a drop)")
+            if tol.max_decrease > cap:
+                raise ConfigError(src, path, f"a gate that cannot fail: a drop of {tol.max_decrease:g} is past the "
+                                             f"cap of {cap:g} ({why})")
             if metric in m and float(m[metric]) - tol.max_decrease <= lowest:
                 raise ConfigError(src, path, f"a gate that cannot fail: a drop of {tol.max_decrease:g} from "
                                              f"{float(m[metric]):g} cannot go below {lowest:g}")
-        elif tol.max_increase is None:
-            raise ConfigError(src, path, "needs max_increase")
+        else:
+            if tol.max_increase is None or tol.max_decrease is not None:
+                raise ConfigError(src, path, "needs max_increase (and no max_decrease: the metric is gated on a rise)")
+            if tol.max_increase > cap:
+                raise ConfigError(src, path, f"a gate that cannot fail: a rise of {tol.max_increase:g} is past the "
+                                             f"cap of {cap:g} ({why})")
 
 
 # --- comparing ---------------------------------------------------------------------------
@@ -532,8 +590,9 @@ def _compare_groups(df: pd.DataFrame, base: Baseline, cross: bool = False) -> li
             checks.append(Check(group, "success_rate", float(b["success_rate"]), cur["success_rate"], delta,
                                 f"alpha {alpha:g} (p={p:.3g})", verdict))
         tols = dict(b.get("tolerance") or {})
-        if cross:
-            tols.update(b.get("platform_tolerance") or {})
+        ptols = b.get("platform_tolerance") or {}
+        if cross and ptols:  # a mean the replay on other numerics left ungated is not compared across platforms
+            tols = dict(ptols)
         for metric, traw in tols.items():
             t = from_dict(Tolerance, traw)
             checks.append(_check_mean(group, metric, t, b, cur))
