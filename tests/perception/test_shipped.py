@@ -74,3 +74,37 @@ def test_each_paper_site_checkpoint_reaches_95_percent_on_held_out_renders(site)
     assert acc >= 0.95, f"{site}: {acc:.2f}"
     # the renders are deterministic, so the figure in the model card is this one
     assert abs(acc - meta["heldout"]["oriented"]["accuracy"]) <= 0.02
+
+
+def test_a_shipped_checkpoints_unseen_accuracy_re_measured_on_a_sample():
+    """The model card's unseen-conditions figures (read from the checkpoint's
+    metadata, tests/test_docs.py checks the card against it) re-measured for
+    L3 on the first 40 of the card's 100 frames: the same seed and stream, so
+    the sample is a subset of the card's frames, and its visible frames, hits
+    and false detections must lie where drawing 40 of the card's frames puts
+    them (hypergeometric, central 99.9 %). A card whose figure was not
+    measured on these frames, or a detector that changed, falls outside."""
+    from scipy import stats
+
+    from harness.perception.unseen import evaluate_unseen, unseen_frames
+
+    path = MODELS_DIR / "stage2" / "L3.pt"
+    card = read_checkpoint(path)["meta"]["unseen"]
+    total, n = card["overall"]["frames"], 40
+    model, _, _ = load_checkpoint(path)
+    got = evaluate_unseen(model, unseen_frames("L3", n, seed=card["seed"]), score_threshold=card["score_threshold"])
+    got = got["overall"]
+    vis_all, vis = card["overall"]["frames_visible"], got["frames_visible"]
+    hits_all, hits = round(card["overall"]["accuracy"] * vis_all), round(got["accuracy"] * vis)
+
+    def within(k, population, successes, draws):
+        lo, hi = stats.hypergeom.interval(0.999, population, successes, draws)
+        return lo <= k <= hi, (k, lo, hi)
+
+    assert got["frames"] == n
+    ok, why = within(vis, total, vis_all, n)
+    assert ok, f"visible frames {why}"
+    ok, why = within(hits, vis_all, hits_all, vis)
+    assert ok, f"hits on visible frames {why} (card accuracy {card['overall']['accuracy']})"
+    ok, why = within(got["false_detections"], total, card["overall"]["false_detections"], n)
+    assert ok, f"false detections {why}"
