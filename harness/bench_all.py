@@ -30,6 +30,7 @@ import click
 
 from harness import __version__, paths
 from harness.errors import HarnessError
+from harness.numerics import cpu_model, numeric_platform
 
 #: The source checkout (its git state is recorded); the working folder for an installed wheel.
 REPO = paths.CHECKOUT or Path.cwd()
@@ -76,6 +77,8 @@ def measurement_metadata(command: str, date: str | None = None) -> dict:
         "command": command,
         "host": platform.node(),
         "cpus": os.cpu_count(),
+        "cpu_model": cpu_model(),
+        "numeric_platform": numeric_platform(),
         "version": __version__,
         "git_commit": commit,
         "git_dirty": dirty,

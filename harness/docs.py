@@ -127,13 +127,26 @@ def _commit(measured: dict) -> str:
     return sha[:7] + ("+changes" if measured.get("git_dirty") else "")
 
 
+def machine_text(measured: dict) -> str:
+    """The machine a measurement was made on, as its metadata names it: the
+    CPU model, its CPU count and the SIMD part of the numeric platform
+    (harness.numerics: what decides a row's last bits), e.g. ``AMD EPYC, 2
+    CPUs, x86_64 avx2+fma [e23db164]``; what the metadata does not record is said so."""
+    simd = (measured.get("numeric_platform") or "").split(";")[0].strip()
+    parts = [measured.get("cpu_model") or "CPU model not recorded"]
+    if measured.get("cpus"):
+        parts.append(f"{measured['cpus']} CPUs")
+    parts.append(simd or "numeric platform not recorded")
+    return ", ".join(parts)
+
+
 def _provenance(measured: dict, what: str) -> str:
-    """The sentence every block opens with: when, by which command, at which version."""
+    """The sentence every block opens with: when, by which command, at which version, on which machine."""
     for key in ("date", "command"):
         if not measured.get(key):
             raise HarnessError(f"{what}: its metadata has no {key!r}")
     return (f"Measured on {measured['date']} by `{measured['command']}` "
-            f"(harness {measured.get('version', '?')}, commit {_commit(measured)})")
+            f"(harness {measured.get('version', '?')}, commit {_commit(measured)}; machine: {machine_text(measured)})")
 
 
 def _read_json(path: Path, what: str) -> dict:
@@ -221,7 +234,7 @@ def render_bench(doc: dict) -> str:
     """The bench block: provenance, then the table of figures beside their baselines."""
     m = doc["measured"]
     lines = [
-        f"{_provenance(m, 'bench.json')} on {m.get('cpus', '?')} CPUs, each bench in a fresh process "
+        f"{_provenance(m, 'bench.json')}, each bench in a fresh process "
         "on one core (`bench campaign`: one and two worker processes):",
         "",
         "| bench | figure | baseline in the same run |",
@@ -442,7 +455,9 @@ def load_heldout(models_dir: Path, sites=PAPER_SITES) -> list[dict]:
         unseen = meta.get("unseen", {}).get("overall", {})
         out.append({"site": site, "accuracy": ev["accuracy"], "frames": ev.get("frames"),
                     "date": str(meta.get("created_utc", "?"))[:10], "command": meta.get("command", ""),
-                    "unseen_accuracy": unseen.get("accuracy"), "unseen_frames": unseen.get("frames")})
+                    "unseen_accuracy": unseen.get("accuracy"), "unseen_frames": unseen.get("frames"),
+                    "machine": machine_text({"cpu_model": meta.get("cpu_model"), "cpus": meta.get("cpus"),
+                                             "numeric_platform": meta.get("numeric_platform") or meta.get("host_cpu")})})
     return out
 
 
@@ -463,7 +478,8 @@ def render_detector(heldout: list[dict]) -> str:
         f"{len(heldout)} sites (the paper: {_span(paper)} %), on {_span([h['frames'] for h in heldout])} held-out "
         f"renders per site, measured at training time on {_span(sorted({h['date'] for h in heldout}), 's')} by "
         + ", ".join(f"`{c}`" for c in commands)
-        + "." + _unseen_sentence(heldout)
+        + f" (machine: {'; '.join(sorted({h['machine'] for h in heldout}))})."
+        + _unseen_sentence(heldout)
         + " Per-site figures are in the run's report and in `models/MODEL_CARD.md`.\n")
 
 
@@ -705,6 +721,7 @@ RENDERERS = {
     "generalisation": lambda s: render_generalisation(*load_generalisation(s.generalisation_dir)),
     "generalisation-calm": lambda s: render_generalisation_calm(*load_generalisation(s.generalisation_calm_dir)),
     "detector": lambda s: render_detector(load_heldout(s.models)),
+    "verify": lambda s: render_verify(load_verifications(s.baselines)),
 }
 
 
@@ -810,6 +827,8 @@ def _run_measured(manifest: dict, command: str | None) -> dict:
         "campaign": manifest.get("campaign"), "campaign_hash": manifest.get("campaign_hash"),
         "spec": source, "n_episodes": manifest.get("n_episodes"), "conditions": conditions_text(manifest),
         "numeric_platform": manifest.get("numeric_platform"),  # harness.numerics; None for runs before it
+        "cpu_model": manifest.get("cpu_model"),  # None for runs before it
+        "cpus": manifest.get("cpus", measured["cpus"]),
         "recorded": datetime.date.today().isoformat(),
     })
     if manifest.get("git_commit"):
@@ -838,6 +857,13 @@ def record_paper(run_dir: Path, paper_dir: Path, command: str | None = None) -> 
     for name in PAPER_FILES:
         if (run_dir / name).is_file():
             shutil.copyfile(run_dir / name, paper_dir / name)
+    rows_path = run_dir / "episodes.csv"
+    if rows_path.is_file():  # the rows `harness docs --verify` compares a re-flown sample with
+        from harness.report.verify import COMPARED
+
+        rows = pd.read_csv(rows_path)
+        rows[["episode_id", *(c for c in COMPARED if c in rows.columns)]].to_csv(paper_dir / "episodes.csv",
+                                                                                 index=False)
     return _write_measured(paper_dir, measured)
 
 
@@ -867,6 +893,51 @@ def record_generalisation(run_dir: Path, out_dir: Path, command: str | None = No
 # -- the command ---------------------------------------------------------------------------------------------
 
 
+# -- verifying a recording on this machine ------------------------------------------------------------------
+
+
+def verify_path(baselines: Path, name: str, other_numerics: bool) -> Path:
+    """Where ``--verify NAME --save`` keeps its result (the ``verify`` block reads them)."""
+    return baselines / "verify" / (f"{name}.other-numerics.json" if other_numerics else f"{name}.json")
+
+
+def load_verifications(baselines: Path) -> list[dict]:
+    folder = baselines / "verify"
+    out = []
+    for p in sorted(folder.glob("*.json")) if folder.is_dir() else []:
+        out.append(_read_json(p, "a verification"))
+    return out
+
+
+def render_verify(results: list[dict]) -> str:
+    """The verify block: per saved ``harness docs --verify`` run, how many of
+    the re-flown rows were identical and how many verdicts flipped."""
+    if not results:
+        return ("No recording has been flown again yet: `harness docs --verify NAME --sample K --save` writes "
+                "reports/baselines/verify/NAME.json.\n")
+    lines = ["Recorded episodes flown again from the same spec and seeds (`harness docs --verify NAME --sample K`; "
+             "rows compare outcome, verdict and metrics bit for bit; a verdict flip is a success lost or gained, "
+             "with the exact paired test of the flips):", "",
+             "| campaign | flown again | on | identical rows | outcomes flipped | verdicts flipped (p) | "
+             "success, recorded -> now | largest landing-error change |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in results:
+        m = r["measured"]
+        on = machine_text({"cpu_model": r["cpu_model"], "cpus": r["cpus"], "numeric_platform": r["platform"]})
+        if r["other_numerics"]:
+            on += " under other numerics (" + " ".join(f"`{k}={v}`" for k, v in r["other_numerics"].items()) + ")"
+        elif r["same_platform"]:
+            on += " (the recording's numeric platform)"
+        moved = r["largest_moves"].get("landing_error_m")
+        lines.append(
+            f"| {r['campaign']} | {r['sample']} of {r['recorded_episodes']}, {m['date']}, commit {_commit(m)} | {on} "
+            f"| {r['identical']}/{r['sample']} | {r['outcome_flips']} | {r['success_flips']} (p = {r['mcnemar_p']:.2g}) "
+            f"| {r['sample_successes_then']} -> {r['sample_successes_now']} | "
+            f"{'-' if moved is None else f'{moved:.3f} m'} |")
+    lines.append("")
+    return "\n".join(lines) + "\n"
+
+
 @click.command("docs")
 @click.option("--check", is_flag=True, help="Exit 1 naming each generated block that differs from its measurement.")
 @click.option("--write", is_flag=True, help="Regenerate the README's blocks and models/MODEL_CARD.md in place.")
@@ -878,14 +949,45 @@ def record_generalisation(run_dir: Path, out_dir: Path, command: str | None = No
 @click.option("--command", "run_command", default=None,
               help="With --record-paper or --record-generalisation: the command that made the run "
                    "[default: harness campaign SPEC].")
+@click.option("--verify", "verify_name", default=None, metavar="NAME",
+              help="Fly a sample of recorded campaign NAME (ci, generalisation, ...) again and report how many rows "
+                   "match exactly, how many outcomes flip, and the sample's success against the recording's.")
+@click.option("--sample", type=click.IntRange(1), default=10, show_default=True,
+              help="With --verify: how many recorded episodes to fly (drawn from the root seed's 'verify' stream).")
+@click.option("--other-numerics", is_flag=True,
+              help="With --verify: fly them under other machine code on this CPU (harness/numerics.py), the "
+                   "stand-in for a second CPU.")
+@click.option("--workers", type=click.IntRange(1), default=None, help="With --verify: worker processes.")
+@click.option("--save", is_flag=True, help="With --verify: keep the result under BASELINES/verify/ (the verify block).")
 @click.option("--readme", type=click.Path(dir_okay=False), default=str(Sources.readme), show_default=True)
 @click.option("--baselines", type=click.Path(file_okay=False), default=str(Sources.baselines), show_default=True)
 @click.option("--models", type=click.Path(file_okay=False), default=str(Sources.models), show_default=True)
-def docs_cmd(check, write, record_run, record_gen, run_command, readme, baselines, models):
+def docs_cmd(check, write, record_run, record_gen, run_command, verify_name, sample, other_numerics, workers, save,
+             readme, baselines, models):
     """The README's figures and the model card, generated from committed measurements."""
-    if sum(map(bool, (check, write, record_run, record_gen))) > 1:
-        raise click.UsageError("give one of --check, --write, --record-paper, --record-generalisation")
+    if sum(map(bool, (check, write, record_run, record_gen, verify_name))) > 1:
+        raise click.UsageError("give one of --check, --write, --record-paper, --record-generalisation, --verify")
     sources = Sources(Path(readme), Path(baselines), Path(models))
+    if verify_name:
+        from harness.bench_all import measurement_metadata
+        from harness.campaign.executors import default_workers
+        from harness.report.verify import format_verify, load_recorded, verify
+
+        rec = load_recorded(verify_name, sources)  # an unknown or unverifiable name stops here
+        command = f"harness docs --verify {verify_name} --sample {sample}" + \
+            (" --other-numerics" if other_numerics else "")
+        result = verify(rec, sample, workers or default_workers(), other_numerics)
+        click.echo(format_verify(result))
+        if save:
+            result["measured"] = measurement_metadata(command)
+            out = verify_path(sources.baselines, verify_name, other_numerics)
+            out.parent.mkdir(parents=True, exist_ok=True)
+            out.write_text(json.dumps(result, indent=1) + "\n")
+            click.echo(f"wrote {out}")
+        if result["same_platform"] and result["identical"] < result["sample"]:
+            raise HarnessError(f"{result['sample'] - result['identical']} of {result['sample']} rows differ on the "
+                               "recording's own numeric platform, where they replay bit for bit")
+        return
     if record_run:
         campaign = _finished_run(Path(record_run)).get("campaign")
         out = sources.baselines / PAPER_RECORDED[campaign] if campaign in PAPER_RECORDED else sources.paper_dir

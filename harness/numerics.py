@@ -69,6 +69,20 @@ def simd_level() -> str:
     return level + ("+fma" if "fma" in flags else "") + f" [{hashlib.sha1(simd.encode()).hexdigest()[:8]}]"
 
 
+def cpu_model() -> str:
+    """The CPU's model name (/proc/cpuinfo's first ``model name``), or the
+    platform's processor string where there is none: the machine a figure was
+    measured on, for a reader (numeric_platform is what decides the bits)."""
+    try:
+        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return " ".join(line.split(":", 1)[1].split())
+    except OSError:
+        pass
+    return platform.processor() or platform.machine() or "unknown"
+
+
 def _version(dist: str) -> str | None:
     try:
         return importlib.metadata.version(dist)

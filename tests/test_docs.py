@@ -21,7 +21,8 @@ from harness.cli import main
 from harness.errors import HarnessError
 
 REPO = Path(__file__).resolve().parents[1]
-ALL_BLOCKS = {"bench", "constants", "paper", "paper-gnss-denied", "detector", "generalisation", "generalisation-calm"}
+ALL_BLOCKS = {"bench", "constants", "paper", "paper-gnss-denied", "detector", "generalisation", "generalisation-calm",
+              "verify"}
 
 
 # -- the committed documents ---------------------------------------------------------------------------------
@@ -29,6 +30,24 @@ ALL_BLOCKS = {"bench", "constants", "paper", "paper-gnss-denied", "detector", "g
 
 def test_readme_has_every_generated_block():
     assert set(docs.readme_blocks((REPO / "README.md").read_text())) == ALL_BLOCKS
+
+
+@pytest.mark.parametrize("name", sorted(ALL_BLOCKS - {"constants", "verify"}))
+def test_every_measured_block_names_its_machine(name):
+    """The CPU model, the CPU count and the SIMD level of the numeric platform, from the measurement's own
+    metadata, or in words that the metadata does not record them."""
+    body = docs.render_blocks(docs.Sources(), [name])[name]
+    m = re.search(r"\(machine: ([^)]*)\)|; machine: ([^)]*)\)", body)
+    assert m, f"block {name!r} names no machine"
+    text = m.group(1) or m.group(2)
+    assert "CPU model not recorded" in text or re.search(r"[A-Za-z]{3}", text.split(",")[0]), text
+    assert re.search(r"x86_64|aarch64|numeric platform not recorded", text), text
+
+
+def test_machine_text_from_a_manifest():
+    assert docs.machine_text({"cpu_model": "AMD EPYC 7B13", "cpus": 2, "numeric_platform":
+                              "x86_64 avx2+fma [e23db164]; numpy 2.4.6"}) == "AMD EPYC 7B13, 2 CPUs, x86_64 avx2+fma [e23db164]"
+    assert docs.machine_text({}) == "CPU model not recorded, numeric platform not recorded"
 
 
 @pytest.mark.parametrize("name", sorted(ALL_BLOCKS))
@@ -304,8 +323,13 @@ def _finished_run(tmp_path: Path, n: int = 2) -> Path:
 
 def test_record_paper_copies_the_run_and_writes_its_metadata(tmp_path, sources):
     run = _finished_run(tmp_path)
+    pd.DataFrame({"episode_id": ["1-00000", "1-00001"], "outcome": ["LANDED_ON_PAD", "CRASHED"],
+                  "success": [True, False], "landing_error_m": [0.1, None], "site": ["L1", "L2"]}).to_csv(
+        run / "episodes.csv", index=False)
     paper = tmp_path / "out" / "paper"
     measured = json.loads(docs.record_paper(run, paper).read_text())
+    # the rows harness docs --verify compares with, reduced to the compared columns
+    assert list(pd.read_csv(paper / "episodes.csv").columns) == ["episode_id", "outcome", "success", "landing_error_m"]
     assert (paper / "summary.csv").read_bytes() == (run / "summary.csv").read_bytes()
     assert (paper / "table_iii.csv").is_file()
     assert measured["date"] == "2027-01-01"  # the run's own start, from its manifest

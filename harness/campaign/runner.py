@@ -9,6 +9,7 @@ rows into episodes.parquet / episodes.csv.
 
 from __future__ import annotations
 
+import os
 import platform
 import sys
 import time
@@ -27,7 +28,7 @@ from harness.campaign.store import RunStore
 from harness.config import to_dict
 from harness.episode.result import episode_id
 from harness.errors import HarnessError
-from harness.numerics import numeric_platform
+from harness.numerics import cpu_model, numeric_platform
 from harness.report.metrics import failure_upper_bound
 from harness.types import Outcome
 
@@ -70,6 +71,8 @@ def manifest_for(spec: CampaignSpec, spec_text: str | None = None, episode_ids: 
         "python": sys.version.split()[0],
         "host": platform.node(),
         "numeric_platform": numeric_platform(),
+        "cpu_model": cpu_model(),
+        "cpus": os.cpu_count(),
         "created_unix_s": time.time(),
         **extra,
     }

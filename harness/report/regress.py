@@ -390,6 +390,8 @@ def baseline_toml(df: pd.DataFrame, manifest: dict, other: pd.DataFrame | None =
              f"root_seed = {int(manifest.get('root_seed', 0))}", f"episodes = {len(df)}"]
     if manifest.get("numeric_platform"):
         lines.append(f"numeric_platform = {manifest['numeric_platform']!r}")
+    if manifest.get("cpu_model"):
+        lines.append(f"cpu_model = {manifest['cpu_model']!r}")
     if spread is not None:
         env = " ".join(f"{k}={v}" for k, v in sorted(spread.env.items()))
         lines += [f"other_numerics = {env!r}",
