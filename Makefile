@@ -37,8 +37,11 @@ $(STAMP): pyproject.toml setup.py Makefile $(ECL_SOURCES) | system-deps
 demo: system-deps $(STAMP)
 	PYOPENGL_PLATFORM=osmesa $(BIN)/harness campaign scenes/campaigns/quick.toml --out reports/quick-$$(date +%Y%m%d-%H%M%S)
 
+# The whole suite, the install test included (a fresh venv, `pip install .`,
+# the installed harness from an empty folder: tests/test_install.py), on one
+# pytest-xdist worker per core, a test file to a worker at a time.
 test: system-deps $(STAMP)
-	PYOPENGL_PLATFORM=osmesa $(BIN)/python -m pytest -q
+	HARNESS_TEST_INSTALL=1 PYOPENGL_PLATFORM=osmesa $(BIN)/python -m pytest -q -n auto --dist loadfile
 
 clean:
 	rm -rf $(VENV) reports/runs

@@ -1,10 +1,13 @@
 """The install a new user does: ``pip install .`` (not editable) into a fresh virtual environment, then
-the harness from an empty folder renders a site, flies the Faster R-CNN detector and passes ``doctor``;
-then the same venv with an editable install of a checkout (what ``make install`` does).
+the harness from an empty folder renders a site, flies the Faster R-CNN detector, passes ``doctor`` and
+flies the shipped ``smoke`` campaign by name; then the same venv with an editable install of a checkout
+(what ``make install`` does).
 
 Slow (a few minutes: torch and the rest are installed) and it writes a venv of
-about 2 GB, so it runs only when asked: ``HARNESS_TEST_INSTALL=1 python -m
-pytest tests/test_install.py``. The package index is whatever pip is set up to use.
+about 2 GB, so it runs when asked: ``make test`` asks (HARNESS_TEST_INSTALL=1),
+a bare ``python -m pytest`` skips it. The package index is whatever pip is set
+up to use; nothing else is downloaded (the build's pybind11 and setuptools come
+from it too).
 """
 
 import os
@@ -75,6 +78,12 @@ def test_pip_install_gives_a_working_harness_from_any_folder(tmp_path):
     doctor = harness("doctor")
     assert doctor.returncode == 0, doctor.stdout
     assert f"data: {venv}" in doctor.stdout and "(as installed)" in doctor.stdout
+
+    # a campaign by name, flown end to end: physics, EKF2, renders, the detector, the store and the report
+    smoke = harness("campaign", "smoke", "--out", "runs/smoke", "--quiet")
+    assert smoke.returncode == 0, smoke.stderr
+    assert smoke.stdout.startswith(f"{empty / 'runs' / 'smoke'}: 3/3 episodes stored"), smoke.stdout
+    assert "0 harness errors" in smoke.stdout and (empty / "runs" / "smoke" / "report.html").is_file()
 
     dask = harness("campaign", "quick", "--executor", "dask", "--out", "runs/q")
     assert dask.returncode == 2

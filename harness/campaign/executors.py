@@ -183,6 +183,26 @@ def run_pool(
             pool.shutdown(wait=True)
 
 
+def rows_in_env(specs: Iterable[EpisodeSpec], workers: int, env: dict[str, str] | None = None) -> list[dict]:
+    """The rows of ``specs`` flown on a process pool whose workers start in
+    ``env`` on top of this process's environment (None: as it is; used to fly
+    episodes on other numerics, harness.numerics.other_numerics_env). The
+    environment is restored afterwards."""
+    env = env or {}
+    saved = {k: os.environ.get(k) for k in env}
+    rows: list[dict] = []
+    os.environ.update(env)  # the spawned workers take the environment they start in
+    try:
+        run_pool(specs, lambda res: rows.append(res.row), workers=workers)
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    return rows
+
+
 def require_dask() -> None:
     """Dask is an optional extra: without it, one clear error before anything runs."""
     from harness.errors import require_extra

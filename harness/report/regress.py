@@ -58,7 +58,6 @@ episode's row comparison can fail.
 from __future__ import annotations
 
 import math
-import os
 import time
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -288,23 +287,12 @@ def replay_on_other_numerics(store, workers: int | None = None) -> tuple[pd.Data
     on this machine under harness.numerics.other_numerics_env, on a process
     pool whose workers start in that environment. A harness error in the
     replay is an error: its spread would say nothing."""
-    from harness.campaign.executors import default_workers, run_pool
+    from harness.campaign.executors import default_workers, rows_in_env
     from harness.campaign.store import rows_frame
     from harness.numerics import other_numerics_env
 
     env = other_numerics_env()
-    specs = [store.row_spec(r) for r in store.rows()]
-    saved = {k: os.environ.get(k) for k in env}
-    rows: list[dict] = []
-    os.environ.update(env)  # the spawned workers take the environment they start in
-    try:
-        run_pool(specs, lambda res: rows.append(res.row), workers=workers or default_workers())
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
+    rows = rows_in_env([store.row_spec(r) for r in store.rows()], workers or default_workers(), env)
     bad = [r["episode_id"] for r in rows if r["outcome"] == Outcome.HARNESS_ERROR]
     if bad:
         raise HarnessError(f"the replay on other numerics had harness errors in {', '.join(bad)}")

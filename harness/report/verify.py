@@ -104,26 +104,6 @@ def sample_ids(ids: list[str], k: int, root_seed: int) -> list[str]:
     return sorted(str(i) for i in rng.choice(ids, size=k, replace=False))
 
 
-def fly(specs: list, workers: int, env: dict[str, str] | None = None) -> list[dict]:
-    """The rows of ``specs`` flown on a process pool whose workers start in
-    ``env`` on top of this process's environment (None: as it is)."""
-    from harness.campaign.executors import run_pool
-
-    env = env or {}
-    saved = {k: os.environ.get(k) for k in env}
-    rows: list[dict] = []
-    os.environ.update(env)  # the spawned workers take the environment they start in
-    try:
-        run_pool(specs, lambda res: rows.append(res.row), workers=workers)
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-    return rows
-
-
 def _same(a, b) -> bool:
     if isinstance(a, (float, np.floating)) or isinstance(b, (float, np.floating)):
         try:
@@ -162,6 +142,7 @@ def verify(rec: Recorded, sample: int, workers: int = 2, other_numerics: bool = 
 def fly_sample(rec: Recorded, sample: int, workers: int = 2, env: dict[str, str] | None = None) -> dict[str, dict]:
     """Episode id -> row: ``sample`` of ``rec``'s episodes (sample_ids) flown
     again from its campaign spec, which must be the recorded one."""
+    from harness.campaign.executors import rows_in_env
     from harness.campaign.sampler import cells, episode_spec
     from harness.campaign.spec import load_campaign
     from harness.episode.result import episode_id
@@ -177,7 +158,8 @@ def fly_sample(rec: Recorded, sample: int, workers: int = 2, env: dict[str, str]
     if missing:
         raise HarnessError(f"{rec.name}: recorded episodes {', '.join(missing[:3])} are not in the campaign")
     ids = sample_ids(list(rec.rows.index), sample, spec.root_seed)
-    return {r["episode_id"]: r for r in fly([episode_spec(spec, by_id[i], table) for i in ids], workers, env)}
+    specs = [episode_spec(spec, by_id[i], table) for i in ids]
+    return {r["episode_id"]: r for r in rows_in_env(specs, workers, env)}
 
 
 def compare_sample(rec: Recorded, flown: dict[str, dict], env: dict[str, str] | None = None) -> dict:
