@@ -82,7 +82,7 @@ def test_pip_install_gives_a_working_harness_from_any_folder(tmp_path):
     # a campaign by name, flown end to end: physics, EKF2, renders, the detector, the store and the report
     smoke = harness("campaign", "smoke", "--out", "runs/smoke", "--quiet")
     assert smoke.returncode == 0, smoke.stderr
-    assert smoke.stdout.startswith(f"{empty / 'runs' / 'smoke'}: 3/3 episodes stored"), smoke.stdout
+    assert smoke.stdout.startswith("runs/smoke: 3/3 episodes stored"), smoke.stdout
     assert "0 harness errors" in smoke.stdout and (empty / "runs" / "smoke" / "report.html").is_file()
 
     dask = harness("campaign", "quick", "--executor", "dask", "--out", "runs/q")
