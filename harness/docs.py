@@ -896,6 +896,12 @@ def record_generalisation(run_dir: Path, out_dir: Path, command: str | None = No
 # -- verifying a recording on this machine ------------------------------------------------------------------
 
 
+def recorded_folders() -> dict[str, str]:
+    """The recorded campaigns ``--verify`` can fly again, and where each is kept under the baselines:
+    the CI gate's baseline file, the generalisation runs, the paper runs (those recorded with their rows)."""
+    return {"ci": "ci.toml", **GEN_RECORDED, **{k.replace("_", "-"): v for k, v in PAPER_RECORDED.items()}}
+
+
 def verify_path(baselines: Path, name: str, other_numerics: bool) -> Path:
     """Where ``--verify NAME --save`` keeps its result (the ``verify`` block reads them)."""
     return baselines / "verify" / (f"{name}.other-numerics.json" if other_numerics else f"{name}.json")
@@ -973,7 +979,7 @@ def docs_cmd(check, write, record_run, record_gen, run_command, verify_name, sam
         from harness.campaign.executors import default_workers
         from harness.report.verify import format_verify, load_recorded, verify
 
-        rec = load_recorded(verify_name, sources)  # an unknown or unverifiable name stops here
+        rec = load_recorded(verify_name, sources.baselines, recorded_folders())  # an unknown name stops here
         command = f"harness docs --verify {verify_name} --sample {sample}" + \
             (" --other-numerics" if other_numerics else "")
         result = verify(rec, sample, workers or default_workers(), other_numerics)

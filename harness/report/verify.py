@@ -50,27 +50,22 @@ class Recorded:
     source: Path
 
 
-def recorded_names(sources) -> list[str]:
-    from harness.docs import GEN_RECORDED, PAPER_RECORDED
-
-    return ["ci", *GEN_RECORDED, *(n.replace("_", "-") for n in PAPER_RECORDED)]
-
-
-def load_recorded(name: str, sources) -> Recorded:
-    """The recording of ``name`` under ``sources.baselines``; an unknown name, a
-    recording without per-episode rows or a missing file is a HarnessError."""
+def load_recorded(name: str, baselines: Path, folders: dict[str, str]) -> Recorded:
+    """The recording of ``name`` under ``baselines``: ``folders`` maps each
+    recorded campaign's name to its file (the CI baseline, ``ci.toml``) or
+    folder (measured.json and episodes.csv; harness.docs.recorded_folders).
+    An unknown name, a recording without per-episode rows or a missing file
+    is a HarnessError."""
     import json
 
     from harness import paths
-    from harness.docs import GEN_RECORDED, PAPER_RECORDED
 
-    names = recorded_names(sources)
-    if name not in names:
-        raise HarnessError(f"--verify {name!r}: not a recorded campaign (known: {', '.join(names)})")
-    if name == "ci":
+    if name not in folders:
+        raise HarnessError(f"--verify {name!r}: not a recorded campaign (known: {', '.join(folders)})")
+    if folders[name].endswith(".toml"):
         from harness.report.regress import load_baseline
 
-        path = sources.baselines / "ci.toml"
+        path = baselines / folders[name]
         if not path.is_file():
             raise HarnessError(f"{path}: missing")
         base = load_baseline(path)
@@ -78,7 +73,7 @@ def load_recorded(name: str, sources) -> Recorded:
         return Recorded(name, paths.campaign_file(base.identity.get("campaign", "ci")), rows,
                         str(base.identity.get("campaign_hash", "")), base.platform,
                         base.identity.get("cpu_model"), path)
-    folder = sources.baselines / (GEN_RECORDED.get(name) or PAPER_RECORDED[name.replace("-", "_")])
+    folder = baselines / folders[name]
     rows_path, meta_path = folder / "episodes.csv", folder / "measured.json"
     if not meta_path.is_file():
         raise HarnessError(f"{meta_path}: missing; record a run first (harness docs --record-...)")

@@ -7,14 +7,14 @@ import shutil
 import pytest
 
 from harness.cli import main
-from harness.docs import Sources
+from harness.docs import Sources, recorded_folders
 from harness.report.verify import compare_sample, fly_sample, format_verify, load_recorded, sample_ids
 
 
 @pytest.fixture(scope="module")
 def ci_sample():
     """Two episodes of the committed CI baseline (reports/baselines/ci.toml) flown again."""
-    rec = load_recorded("ci", Sources())
+    rec = load_recorded("ci", Sources().baselines, recorded_folders())
     return rec, fly_sample(rec, 2, workers=1)
 
 
