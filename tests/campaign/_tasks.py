@@ -2,15 +2,17 @@
 
 ``seeded_episode`` computes a row from the episode's own random stream (no
 physics), so determinism across executors, errors and kills can be tested in
-milliseconds. ``HARNESS_TEST_SLEEP_S`` slows each episode down (kill tests);
-``HARNESS_TEST_RAISE="3,5"`` makes those episode indices raise.
+milliseconds. ``HARNESS_TEST_HOLD="K:PATH"`` holds every episode of index K
+or more until it gets a shared lock on file PATH (kill tests: the test holds
+the exclusive lock, so exactly episodes 0..K-1 can finish, whatever the
+timing); ``HARNESS_TEST_RAISE="3,5"`` makes those episode indices raise.
 """
 
 from __future__ import annotations
 
+import fcntl
 import functools
 import os
-import time
 from types import SimpleNamespace
 
 import numpy as np
@@ -21,10 +23,28 @@ from harness.episode.result import empty_metrics, provenance_columns, spec_colum
 from harness.seeding import Streams, episode_seed
 
 
+def gate_spec() -> tuple[int, str] | None:
+    k, sep, path = os.environ.get("HARNESS_TEST_HOLD", "").partition(":")
+    return (int(k), path) if sep else None
+
+
+def wait_at(path: str) -> None:
+    """Block until the exclusive flock the test holds on ``path`` is released
+    (a blocking wait on an event, no clock; once released, every later call
+    passes at once)."""
+    with open(path) as f:
+        fcntl.flock(f, fcntl.LOCK_SH)
+
+
+def hold(index: int) -> None:
+    """Under ``HARNESS_TEST_HOLD="K:PATH"``, hold an episode of index >= K at the gate."""
+    gate = gate_spec()
+    if gate and index >= gate[0]:
+        wait_at(gate[1])
+
+
 def seeded_episode(spec) -> SimpleNamespace:
-    sleep_s = float(os.environ.get("HARNESS_TEST_SLEEP_S", "0"))
-    if sleep_s:
-        time.sleep(sleep_s)
+    hold(spec.index)
     if spec.index in {int(i) for i in os.environ.get("HARNESS_TEST_RAISE", "").split(",") if i}:
         raise RuntimeError(f"episode {spec.index} asked to fail")
     rng = Streams(episode_seed(spec.root_seed, spec.index)).rng("sensor")

@@ -6,8 +6,10 @@ campaign machinery itself; tests/campaign/test_campaign_episodes.py repeats
 the key checks with real JSBSim episodes.
 """
 
+import fcntl
 import json
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -128,82 +130,129 @@ def _resume_and_check(out: str, n: int = 20):
     assert len(pd.read_parquet(Path(out) / "episodes.parquet")) == n
 
 
-def _start_run_and_wait(out: str, n_done: int):
-    """Start the slow test campaign in a subprocess; return once n_done rows are stored."""
-    # 0.8 s an episode: 20 episodes on 2 workers take 8 s, so the signal lands mid-run even when
-    # worker start-up on a loaded machine delays the first rows
-    env = dict(os.environ, HARNESS_TEST_SLEEP_S="0.8")
+class Gate:
+    """Holds the test campaign's episodes of index ``k`` or more (_tasks.hold):
+    the test takes the exclusive flock on a file, the held episodes wait for a
+    shared one. While it is held exactly episodes 0..k-1 can finish, however
+    slow or fast the machine; ``release()`` (or the test's end) lets the rest go."""
+
+    def __init__(self, path: Path, k: int):
+        path.touch()
+        self.k, self._f = k, open(path)
+        fcntl.flock(self._f, fcntl.LOCK_EX)
+        self.env = {"HARNESS_TEST_HOLD": f"{k}:{path}"}
+
+    def release(self) -> None:
+        self._f.close()
+
+
+def _wait_for(what: str, done, proc) -> None:
+    """Until ``done()``: a state the run must reach (the deadline only turns a
+    hang into a failure; no time is asserted)."""
+    deadline = time.monotonic() + 120.0
+    while not done():
+        assert proc.poll() is None, f"the campaign exited before {what}: {proc.communicate()[0]}"
+        assert time.monotonic() < deadline, f"no {what} after 120 s"
+        time.sleep(0.02)
+
+
+@pytest.fixture
+def held_run(tmp_path):
+    """Start the 20-episode test campaign in a subprocess with episodes 4.. held;
+    return (proc, store, gate) once episodes 0..3 are stored (the held ones
+    never finish while the gate is held: the signal always lands mid-run)."""
+    if not hasattr(os, "pidfd_open"):
+        pytest.skip("waits on Linux pidfds (os.pidfd_open)")
+    gate = Gate(tmp_path / "gate", 4)
+    out = str(tmp_path / "run")
     proc = subprocess.Popen([sys.executable, "-c", KILL_SCRIPT.format(here=str(HERE), out=out, resume=False)],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                            env=dict(os.environ, **gate.env), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
     store = RunStore(out)
-    deadline = time.time() + 60
-    while len(store.done_ids()) < n_done and time.time() < deadline:
-        time.sleep(0.05)
-    return proc, store
+    try:
+        _wait_for(f"{gate.k} stored rows", lambda: len(store.done_ids()) >= gate.k, proc)
+        yield proc, store, gate
+    finally:
+        gate.release()
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait(timeout=60)
+        proc.stdout.close()
 
 
-def test_ctrl_c_then_resume(tmp_path):
-    out = str(tmp_path / "run")
-    proc, store = _start_run_and_wait(out, 3)
-    proc.send_signal(signal.SIGINT)
-    proc.communicate(timeout=60)
-    assert proc.returncode != 0
-    assert 3 <= len(store.done_ids()) < 20
-    _resume_and_check(out)
-
-
-def test_sigkill_worker_then_resume(tmp_path):
-    out = str(tmp_path / "run")
-    proc, store = _start_run_and_wait(out, 4)
-    workers = [c for c in psutil.Process(proc.pid).children(recursive=True) if "spawn_main" in " ".join(c.cmdline())]
-    assert workers, "no pool worker found"
-    os.kill(workers[0].pid, signal.SIGKILL)
-    text, _ = proc.communicate(timeout=60)
-    assert proc.returncode == 1, text
-    assert "worker process died" in text
-    n_before = len(store.done_ids())
-    assert 4 <= n_before < 20
-    _resume_and_check(out)
-
-
-def _alive(procs):
-    """The processes of ``procs`` still running (a zombie is dead: it waits only to be reaped)."""
-    out = []
+def _still_running(procs, timeout_s: float = 120.0) -> list:
+    """The processes of ``procs`` that have not exited: waits on each one's
+    pidfd, which becomes readable when the process exits (a zombie has exited:
+    it waits only to be reaped). A process state, not a clock; the timeout
+    only turns a hang into a failure."""
+    fds = {}
     for p in procs:
         try:
-            if p.is_running() and p.status() != psutil.STATUS_ZOMBIE:
-                out.append(p)
-        except psutil.NoSuchProcess:
+            fds[p] = os.pidfd_open(p.pid)
+        except ProcessLookupError:  # already gone
             pass
-    return out
+    deadline = time.monotonic() + timeout_s
+    left = []
+    try:
+        for p, fd in fds.items():
+            if not select.select([fd], [], [], max(0.0, deadline - time.monotonic()))[0]:
+                left.append(p)
+    finally:
+        for fd in fds.values():
+            os.close(fd)
+    return left
 
 
-def test_sigkill_parent_stops_workers(tmp_path):
+def test_ctrl_c_then_resume(held_run):
+    proc, store, gate = held_run
+    proc.send_signal(signal.SIGINT)
+    # the interrupted run merges what it stored (episodes.csv) and then waits for its held
+    # workers to finish before it exits: only then is the gate released
+    _wait_for("merge after Ctrl-C", (store.dir / "episodes.csv").is_file, proc)
+    gate.release()
+    proc.communicate(timeout=60)
+    assert proc.returncode != 0
+    assert sorted(r["index"] for r in store.rows()) == list(range(gate.k))  # no more, no fewer
+    _resume_and_check(str(store.dir))
+
+
+def test_sigkill_worker_then_resume(held_run):
+    proc, store, gate = held_run
+    workers = [c for c in psutil.Process(proc.pid).children(recursive=True) if "spawn_main" in " ".join(c.cmdline())]
+    assert len(workers) == 2, "no pool worker found"
+    os.kill(workers[0].pid, signal.SIGKILL)
+    text, _ = proc.communicate(timeout=60)  # the pool ends the other, held worker itself
+    assert proc.returncode == 1, text
+    assert "worker process died" in text
+    assert sorted(r["index"] for r in store.rows()) == list(range(gate.k))
+    gate.release()
+    _resume_and_check(str(store.dir))
+
+
+def test_sigkill_parent_stops_workers(held_run, tmp_path):
     """Killed means stopped: SIGKILL the campaign process and its pool workers
-    (and every other child it had) are gone within seconds, not minutes; the
-    stored rows are intact and --resume finishes the campaign."""
-    out = str(tmp_path / "run")
-    proc, store = _start_run_and_wait(out, 3)
+    (and every other child it had) exit, though their held episodes cannot
+    finish (the gate is still held): their exit is the parent-death guard's
+    doing, not the end of their work. The stored rows are intact and
+    --resume finishes the campaign."""
+    proc, store, gate = held_run
     children = psutil.Process(proc.pid).children(recursive=True)
     workers = [c for c in children if "spawn_main" in " ".join(c.cmdline())]
     assert len(workers) == 2, [c.cmdline() for c in children]
     proc.kill()
     proc.wait(timeout=30)
-    proc.stdout.close()  # not communicate(): a surviving worker holds the pipe open
-    t0 = time.monotonic()
-    while _alive(children) and time.monotonic() - t0 < 10.0:
-        time.sleep(0.1)
-    left = _alive(children)
-    for p in left:  # do not leave them running on a failure
+    left = [(p, p.cmdline()) for p in _still_running(children)]
+    for p, _ in left:  # do not leave them running on a failure
         p.kill()
-    assert not left, f"still running {time.monotonic() - t0:.1f} s after the parent's SIGKILL: {[p.cmdline() for p in left]}"
+    assert not left, f"still running after the parent's SIGKILL, their episodes held: {[c for _, c in left]}"
     # what was stored before the kill is whole and equal to a serial run's rows
     ref = {r["episode_id"]: r for r in RunStore(run_campaign(make_spec(episodes=10), tmp_path / "ref", executor="serial",
                                                              task=seeded_task, progress=False).run_dir).rows()}
     rows = store.rows()
-    assert 3 <= len(rows) < 20
+    assert sorted(r["index"] for r in rows) == list(range(gate.k))
     assert all(rows_equal(comparable(r), comparable(ref[r["episode_id"]])) for r in rows)
-    _resume_and_check(out)
+    gate.release()
+    _resume_and_check(str(store.dir))
 
 
 def test_dask_existing_scheduler(tmp_path):
