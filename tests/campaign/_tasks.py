@@ -6,6 +6,8 @@ milliseconds. ``HARNESS_TEST_HOLD="K:PATH"`` holds every episode of index K
 or more until it gets a shared lock on file PATH (kill tests: the test holds
 the exclusive lock, so exactly episodes 0..K-1 can finish, whatever the
 timing); ``HARNESS_TEST_RAISE="3,5"`` makes those episode indices raise.
+_gated.GatedPaperController is the paper's controller behind the same gate,
+for kill tests of real episodes.
 """
 
 from __future__ import annotations

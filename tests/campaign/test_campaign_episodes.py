@@ -7,6 +7,7 @@ then ``--resume``, ends with exactly N rows, none duplicated; the example
 plug-ins run in a campaign beside the built-ins and appear in the report.
 """
 
+import fcntl
 import os
 import signal
 import subprocess
@@ -80,28 +81,46 @@ def test_real_episodes_identical_on_serial_pool_dask(tmp_path):
 
 @pytest.mark.slow
 def test_sigkill_worker_mid_campaign_then_resume(tmp_path):
-    # the ci campaign without its rendered episodes: 12 image-free ones
+    # the ci campaign without its rendered episodes: 12 image-free ones, flown by the paper's controller
+    # behind a gate (tests/campaign/_gated.py): the first 2 episodes fly, the others wait in reset()
+    # until the gate opens, so the kill always lands mid-campaign with exactly 2 rows stored
+    text = CI.read_text()
     spec = tmp_path / "ci12.toml"
-    spec.write_text(CI.read_text().split("[[campaign.groups]]")[0] + "\n[campaign.params]" +
-                    CI.read_text().split("[campaign.params]")[1])
+    spec.write_text(text.split("[[campaign.groups]]")[0].replace('controllers = ["paper"]',
+                                                                 'controllers = ["_gated:GatedPaperController"]')
+                    + "\n[campaign.params]" + text.split("[campaign.params]")[1])
     assert load_campaign(spec).n_episodes == 12
+    gate = tmp_path / "gate"
+    gate.touch()
+    held = open(gate)
+    fcntl.flock(held, fcntl.LOCK_EX)
+    env = cli_env(PYTHONPATH=str(Path(__file__).parent) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     out = tmp_path / "run"
     args = HARNESS + ["campaign", str(spec), "--out", str(out), "--workers", "2", "--no-report", "--quiet"]
-    proc = subprocess.Popen(args, env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(args, env=dict(env, HARNESS_TEST_HOLD=f"2:{gate}"), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
     store = RunStore(out)
-    deadline = time.time() + 120
-    while len(store.done_ids()) < 2 and time.time() < deadline and proc.poll() is None:
-        time.sleep(0.05)
-    workers = [c for c in psutil.Process(proc.pid).children(recursive=True) if "spawn_main" in " ".join(c.cmdline())]
-    assert workers and proc.poll() is None, "campaign ended before a worker could be killed"
-    os.kill(workers[-1].pid, signal.SIGKILL)
-    _, err = proc.communicate(timeout=120)
+    try:
+        deadline = time.monotonic() + 300  # only turns a hang into a failure: the 2 rows must come
+        while len(store.done_ids()) < 2:
+            assert proc.poll() is None, f"the campaign ended before 2 rows: {proc.communicate()[1]}"
+            assert time.monotonic() < deadline, "no 2 stored rows after 300 s"
+            time.sleep(0.05)
+        workers = [c for c in psutil.Process(proc.pid).children(recursive=True)
+                   if "spawn_main" in " ".join(c.cmdline())]
+        assert len(workers) == 2, "no pool worker to kill"
+        os.kill(workers[-1].pid, signal.SIGKILL)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        held.close()  # opens the gate
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == 1 and "worker process died" in err and "--resume" in err, err
-    stored = len(store.done_ids())
-    assert 2 <= stored < 12
-    res = subprocess.run(args + ["--resume"], env=cli_env(), capture_output=True, text=True, timeout=300)
+    assert len(store.done_ids()) == 2
+    res = subprocess.run(args + ["--resume"], env=env, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
-    assert f"({12 - stored} run now" in res.stdout
+    assert "(10 run now" in res.stdout
     rows = store.rows()
     assert len(rows) == 12 and len({r["episode_id"] for r in rows}) == 12
     assert len(pd.read_parquet(out / "episodes.parquet")) == 12
