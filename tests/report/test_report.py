@@ -357,6 +357,16 @@ def test_regress_across_numeric_platforms(run_dir, tmp_path):
         compare(now, bad, manifest)
 
 
+def _cpu_above_sse41() -> bool:
+    """Whether this CPU has AVX: only then does llvmpipe held at SSE4.1 run
+    other machine code than it runs by default."""
+    from harness.numerics import simd_level
+
+    return simd_level().startswith("avx")
+
+
+@pytest.mark.skipif(not _cpu_above_sse41(), reason="this CPU has no AVX: llvmpipe at SSE4.1 (the replay's "
+                    "other numerics) is its default code path, so no other pixels can be expected")
 def test_other_numerics_render_other_pixels(tmp_path):
     """The replay's environment (harness.numerics.other_numerics_env) really
     runs other machine code: the same frames, rendered in a fresh process
