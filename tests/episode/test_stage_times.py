@@ -6,6 +6,7 @@ stage timers account for the loop.
 """
 
 import math
+import time
 
 import numpy as np
 import pandas as pd
@@ -23,7 +24,42 @@ from harness.perception.timing import Run, StepResult
 from harness.types import Detection, Estimate, FrameTruth, ImageStates, NavState, Setpoint, VehicleState
 
 
-def test_stage_times_account_for_the_loop_and_stay_out_of_the_row():
+class _Stopwatch:
+    """A class's method wrapped (for one test) to add its own wall time to
+    ``total_s``: a stopwatch inside the stage that calls it, read apart from
+    the loop's own stage timers."""
+
+    def __init__(self, monkeypatch, cls, name: str):
+        orig, clock = getattr(cls, name), time.perf_counter
+        self.total_s, self.calls = 0.0, 0
+
+        def timed(*args, **kwargs):
+            t0 = clock()
+            try:
+                return orig(*args, **kwargs)
+            finally:
+                self.total_s += clock() - t0
+                self.calls += 1
+
+        monkeypatch.setattr(cls, name, timed)
+
+
+def test_stage_times_account_for_the_loop_and_stay_out_of_the_row(monkeypatch):
+    """Each stage's timer encloses the calls it names, so it is at least their
+    own time measured inside them (a stage left uncounted, or counted as
+    another, is below it); the stages are disjoint, so the named ones never sum
+    past the loop, and "other" is what is left."""
+    from harness.camera.scene import Scene
+    from harness.dynamics.flight import Flight
+    from harness.guidance.controller import PaperController
+    from harness.guidance.kalman import KalmanEstimator
+    from harness.perception.baselines import OracleDetector
+
+    inner = {"truth": _Stopwatch(monkeypatch, Scene, "truth"), "detect": _Stopwatch(monkeypatch, OracleDetector, "detect"),
+             "estimate": _Stopwatch(monkeypatch, KalmanEstimator, "update"),
+             "control": _Stopwatch(monkeypatch, PaperController, "step"),
+             "telemetry": _Stopwatch(monkeypatch, TelemetryRecorder, "append"),
+             "physics": _Stopwatch(monkeypatch, Flight, "step")}
     out = run_episode(EpisodeSpec(site="L3", detector="oracle", root_seed=1, timeout_s=3.0,
                                   start=StartSpec(alt_m=5.0)))
     st = out.stages
@@ -31,7 +67,14 @@ def test_stage_times_account_for_the_loop_and_stay_out_of_the_row():
     assert set(st.stage_s) == set(STAGES)
     assert all(v >= 0.0 for v in st.stage_s.values())
     assert st.stage_s["render"] == 0.0  # the oracle needs no image
-    assert st.stage_s["truth"] > 0.0 and st.stage_s["physics"] > 0.0 and st.stage_s["estimate"] > 0.0
+    # one estimate, control and telemetry call a step; a physics step after each but the last
+    assert inner["estimate"].calls == inner["control"].calls == inner["telemetry"].calls == st.steps
+    assert inner["physics"].calls == st.steps - 1 and inner["detect"].calls > 0 and inner["truth"].calls >= st.steps
+    timed = {**st.stage_s, "physics": st.stage_s["physics"] + st.stage_s["nav"]}  # nav is split off physics
+    for stage, watch in inner.items():
+        assert timed[stage] >= watch.total_s > 0.0, (stage, timed[stage], watch.total_s)
+    named = sum(v for k, v in st.stage_s.items() if k != "other")
+    assert named <= st.loop_s, (named, st.loop_s)  # disjoint stages: none counted twice
     assert sum(st.stage_s.values()) == pytest.approx(st.loop_s, rel=1e-6)  # "other" is the rest of the loop
     assert st.setup_s + st.loop_s <= out.row["wall_time_s"]
     assert not any(k.startswith("stage") for k in out.row)
