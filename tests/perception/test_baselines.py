@@ -63,12 +63,56 @@ def test_oracle_is_deterministic_per_seed():
     assert run(5) != run(6)
 
 
-def test_gps_with_zero_error_projects_the_pad_exactly():
+# The pinhole of perception_helpers.camera(), by hand: 640 x 480 px, 60 deg across, square pixels,
+# the principal point at the image centre with pixel centres at integers (docs/architecture.md).
+F_PX = 320.0 / math.tan(math.radians(30.0))
+CX, CY = 319.5, 239.5
+
+
+def _seen_by_hand(points_w, pos, roll=0.0, pitch=0.0, yaw=0.0):
+    """Pixels of world points (NED, m) in the downward camera of a vehicle at
+    ``pos`` with ZYX Euler angles (roll right wing down, pitch nose up), worked
+    out one rotation at a time from the textbook conventions, not with
+    harness.frames: the offset is turned by -yaw about down, then by -pitch
+    about the new right axis, then by -roll about forward, giving
+    (forward, right, down) in the body; the camera looks down with image up
+    along forward and image right along right, so x = cx + f right / down and
+    y = cy - f forward / down."""
+    out = []
+    for n, e, d in np.asarray(points_w, float) - np.asarray(pos, float):
+        f1, r1 = math.cos(yaw) * n + math.sin(yaw) * e, -math.sin(yaw) * n + math.cos(yaw) * e
+        f2, d2 = math.cos(pitch) * f1 - math.sin(pitch) * d, math.sin(pitch) * f1 + math.cos(pitch) * d
+        r3, d3 = math.cos(roll) * r1 + math.sin(roll) * d2, -math.sin(roll) * r1 + math.cos(roll) * d2
+        out.append((CX + F_PX * r3 / d3, CY - F_PX * f2 / d3))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("pos, euler", [
+    ((0.0, 0.0, -5.0), (0.0, 0.0, 0.0)),
+    ((0.5, 0.2, -6.0), (0.0, 0.0, -0.3)),  # yawed, off the pad
+    ((0.0, 0.0, -5.0), (0.15, 0.0, 0.0)),  # rolled right: the pad below moves right in the image
+    ((0.0, 0.0, -5.0), (0.0, 0.12, 0.0)),  # nose up: the pad below moves down in the image
+    ((0.5, 0.2, -6.0), (0.1, 0.05, -0.3)),
+])
+def test_gps_with_zero_error_projects_the_pad_exactly(pos, euler):
     det = GpsDetector(GpsDetector.Options(sigma_horizontal_m=0.0))
     det.reset(context())
-    f = frame_for(state(pos=(0.5, 0.2, -6.0), euler=(0.1, 0.05, -0.3)))
+    f = frame_for(state(pos=pos, euler=euler))
     d = detect(det, f)
-    assert np.allclose(d.corners_px, f.truth.corners_px, atol=1e-9)
+    assert np.allclose(d.corners_px, _seen_by_hand(pad_corners(), pos, *euler), atol=1e-9)
+
+
+def test_hand_projection_sees_what_a_rotation_is():
+    """The hand-worked oracle above, checked on points whose pixels need no
+    arithmetic: the point below a level vehicle is the principal point; one
+    f / 5 m east of it, f px right; rolled by atan(1/2), the point below lies
+    f / 2 px right of centre; pitched up by the same, f / 2 px down."""
+    below = np.array([[0.0, 0.0, 0.0]])
+    assert np.allclose(_seen_by_hand(below, (0.0, 0.0, -5.0)), [[CX, CY]])
+    assert np.allclose(_seen_by_hand([[0.0, 5.0, 0.0]], (0.0, 0.0, -5.0)), [[CX + F_PX, CY]])
+    assert np.allclose(_seen_by_hand([[5.0, 0.0, 0.0]], (0.0, 0.0, -5.0), yaw=math.pi / 2), [[CX - F_PX, CY]])
+    assert np.allclose(_seen_by_hand(below, (0.0, 0.0, -5.0), roll=math.atan(0.5)), [[CX + F_PX / 2, CY]])
+    assert np.allclose(_seen_by_hand(below, (0.0, 0.0, -5.0), pitch=math.atan(0.5)), [[CX, CY + F_PX / 2]])
 
 
 def test_gps_error_is_gauss_markov_with_documented_sigma():
@@ -109,7 +153,10 @@ def test_gps_uses_the_site_pad_corners():
     det = GpsDetector(GpsDetector.Options(sigma_horizontal_m=0.0))
     det.reset(context())
     f = frame_for(state(), corners_w=yawed)
-    assert np.allclose(detect(det, f, yawed).corners_px, f.truth.corners_px)
+    got = detect(det, f, yawed).corners_px
+    assert np.allclose(got, _seen_by_hand(yawed, (0.0, 0.0, -5.0)), atol=1e-9)
+    # the pad turned a quarter: its 1.8 m length now runs across the image (east), 0.5 m up it
+    assert np.ptp(got[:, 0]) == pytest.approx(F_PX * 1.8 / 5.0) and np.ptp(got[:, 1]) == pytest.approx(F_PX * 0.5 / 5.0)
 
 
 def _marker_image(side_px=160, x0=200, y0=150, marker_id=7):
