@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pytest
 from perception_helpers import detect
 
 from harness.camera.renderer import get_renderer
@@ -103,17 +104,52 @@ def test_aruco_finds_the_rendered_marker_and_stretches_it_to_the_pad():
     assert shown == 10 and found >= 7  # ArUco misses some oblique views
 
 
-def test_gps_without_error_matches_the_scene_truth():
+def _inside(poly: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Which points lie inside the convex polygon ``poly`` (either winding)."""
+    sides = []
+    for i in range(len(poly)):
+        a, b = poly[i], poly[(i + 1) % len(poly)]
+        sides.append((b[0] - a[0]) * (pts[:, 1] - a[1]) - (b[1] - a[1]) * (pts[:, 0] - a[0]))
+    sides = np.array(sides)
+    return (sides >= 0).all(axis=0) | (sides <= 0).all(axis=0)
+
+
+def _edge_distance(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Each point's distance to the nearest edge of ``poly``, px."""
+    d = np.full(len(pts), np.inf)
+    for i in range(len(poly)):
+        a, b = poly[i], poly[(i + 1) % len(poly)]
+        t = np.clip(((pts - a) @ (b - a)) / ((b - a) @ (b - a)), 0.0, 1.0)
+        d = np.minimum(d, np.linalg.norm(pts - (a + t[:, None] * (b - a)), axis=1))
+    return d
+
+
+def test_gps_without_error_matches_the_rendered_pad():
+    """The GPS baseline's corners against what OpenGL drew (the pad's
+    segmentation mask), not against a projection of the harness's own: the
+    quad they span covers the mask's pixels, its area and centroid are the
+    mask's, and every pixel where quad and mask disagree lies on an edge."""
     r = get_renderer()
     scene = build_scene(load_site("L1"))
     det = GpsDetector(GpsDetector.Options(sigma_horizontal_m=0.0))
     det.reset(_ctx(scene, r))
     st = sample_pose(np.random.default_rng(0), r.camera, scene.pad_center_ned_m, 3.0, 8.0, 5.0)
-    truth = scene.truth(r.camera, st)
-    from harness.types import RenderedFrame
-
-    d = detect(det, RenderedFrame(0.0, None, st, r.camera, truth), scene.pad_corners_ned_m)
-    assert np.allclose(d.corners_px, truth.corners_px, atol=1e-6)
+    frame = r.render(scene, st)
+    mask = r.last_mask
+    assert frame.truth.in_frame_fraction == 1.0 and mask.sum() > 1000  # the whole pad in view
+    quad = detect(det, frame, scene.pad_corners_ned_m).corners_px
+    ys, xs = np.mgrid[0:mask.shape[0], 0:mask.shape[1]]
+    pts = np.column_stack([xs.ravel(), ys.ravel()]).astype(float)
+    x, y = quad[:, 0], quad[:, 1]
+    cross = x * np.roll(y, -1) - np.roll(x, -1) * y
+    area = abs(cross.sum()) / 2.0
+    centroid = np.array([((x + np.roll(x, -1)) * cross).sum(), ((y + np.roll(y, -1)) * cross).sum()]) / (3.0 * cross.sum())
+    on = np.column_stack(np.nonzero(mask)[::-1]).astype(float)
+    assert mask.sum() == pytest.approx(area, rel=0.01)
+    assert np.abs(on.mean(axis=0) - centroid).max() < 0.2, (on.mean(axis=0), centroid)
+    diff = _inside(quad, pts) != mask.ravel()
+    assert diff.sum() < 0.02 * mask.sum()
+    assert _edge_distance(pts[diff], quad).max(initial=0.0) <= 1.0
 
 
 def test_cli_missing_checkpoint_is_one_line_error(tmp_path, capsys):
