@@ -41,11 +41,26 @@ def test_the_default_navigation_is_ekf2():
 
 
 def test_typical_navigation_is_what_the_stack_gets():
+    """The stack flies on the typical level's height, whose error (estimate
+    minus truth) is the documented model: barometric drift, a Gauss-Markov
+    process (sigma_d, tau), plus white noise (sigma_n). Its step-to-step change
+    then has variance 2 sigma_d^2 (1 - exp(-dt / tau)) + 2 sigma_n^2, worked out
+    from the level's figures, not read from a run; a wrong step (no
+    sqrt(1 - phi^2), tau in other units, the truth itself) is far from it."""
+    from harness.dynamics.navigation import LEVELS
+
     out = run_episode(_spec(nav=NavSpec(level="typical")))
     t = out.telemetry
-    err = (t["nav_alt_m"] - t["alt_m"]).to_numpy()
-    assert 0.01 < np.abs(err).mean() < 2.0  # the stack flies on an estimate, off by centimetres to a metre
     assert out.row["nav"] == "typical"
+    err = (t["nav_alt_m"] - t["alt_m"]).to_numpy()
+    dt = np.diff(t["t_s"].to_numpy())
+    assert np.allclose(dt, 0.05) and len(err) > 400
+    fig = LEVELS["typical"]
+    sd, sn = fig["baro_drift_m"], fig["baro_noise_m"]
+    expect = np.sqrt(2.0 * sd**2 * (1.0 - np.exp(-0.05 / fig["baro_drift_tau_s"])) + 2.0 * sn**2)
+    # some 580 steps: the sample std is within a few % of its law; 10 % is well outside the seeds' spread
+    assert np.diff(err).std() == pytest.approx(expect, rel=0.1), (np.diff(err).std(), expect)
+    assert np.abs(err).min() > 0.0  # never the truth
 
 
 def test_latency_delays_detections_and_drops_frames():
