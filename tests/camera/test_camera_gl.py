@@ -147,18 +147,57 @@ def test_bench_render_fast_path_shows_exactly_what_the_previous_path_shows():
     assert pbr["vs_default"]["identical_frames"] == 0  # the comparison can fail: PBR shades differently
 
 
-def test_uniform_cache_skips_names_the_shader_lacks(renderer):
-    """Every program from the cache takes a set_uniform with cached locations, and
-    a name the Lambert shader does not have is ignored, as pyrender ignores it."""
+def _uniform(pid: int, name: str, like):
+    """A uniform's value as GL holds it, shaped like ``like`` (GL gives matrices column by column)."""
+    from OpenGL import GL
+
+    loc = GL.glGetUniformLocation(pid, name)
+    if isinstance(like, int):
+        out = np.zeros(1, np.int32)
+        GL.glGetUniformiv(pid, loc, out)
+        return out
+    out = np.zeros(np.size(like), np.float32)
+    GL.glGetUniformfv(pid, loc, out)
+    return out.reshape(np.shape(like), order="F")
+
+
+def test_uniform_cache_sets_what_pyrender_sets_and_skips_names_the_shader_lacks(renderer):
+    """Every program from the cache takes a set_uniform with cached locations.
+    Through it a vec3, an int and a mat4 reach GL as set (read back from GL)
+    and exactly as pyrender's own set_uniform puts them; a name the Lambert
+    shader lacks is skipped without a GL error and without touching the
+    others, its missing location (-1) kept so GL is asked once."""
+    from OpenGL import GL
+
     renderer.render(build_scene(load_site("L3"), rng=np.random.default_rng(0)), state_at(alt_m=4.0))
     progs = list(renderer.program_cache._program_cache.values())
     assert progs and all(p.set_uniform.__name__ == "set_uniform" and "locations" in
                          p.set_uniform.__code__.co_freevars for p in progs)
-    p = progs[0]
+    p = next(p for p in progs if p.vertex_shader.endswith("lambert.vert"))
+    pid, stock = p._program_id, type(p).set_uniform  # pyrender's own, which the cache replaces per program
+    values = [("ambient_light", np.array([0.25, 0.5, 0.75]), np.zeros(3)), ("n_directional_lights", 3, 0),
+              ("P", np.arange(16.0).reshape(4, 4) / 7.0, np.eye(4))]
     p._bind()
-    p.set_uniform("no_such_uniform", 1.0)
-    p.set_uniform("cam_pos", np.zeros(3))
-    p._unbind()
+    try:
+        for name, value, other in values:
+            p.set_uniform(name, value)
+            cached = _uniform(pid, name, value)
+            assert np.array_equal(cached, np.asarray(value, cached.dtype).reshape(cached.shape)), (name, cached)
+            stock(p, name, other)
+            assert not np.array_equal(_uniform(pid, name, value), cached)
+            stock(p, name, value)
+            assert np.array_equal(_uniform(pid, name, value), cached), name
+        held = [_uniform(pid, name, value) for name, value, _ in values]
+        GL.glGetError()  # clear any earlier error flag
+        p.set_uniform("cam_pos", np.ones(3))
+        assert GL.glGetError() == GL.GL_NO_ERROR
+        assert all(np.array_equal(_uniform(pid, name, value), h) for (name, value, _), h in zip(values, held))
+    finally:
+        p._unbind()
+    cells = dict(zip(p.set_uniform.__code__.co_freevars, (c.cell_contents for c in p.set_uniform.__closure__)))
+    locations = cells["locations"]
+    assert locations[(pid, "cam_pos")] == -1
+    assert locations[(pid, "ambient_light")] == GL.glGetUniformLocation(pid, "ambient_light") != -1
 
 
 def test_torch_imports_after_an_osmesa_render():
