@@ -39,4 +39,29 @@ def test_plugin_options_are_validated():
     with pytest.raises(ConfigError, match=r"takes no options"):
         plugins.build("estimator", "passthrough", {"x": 1}, source="s.toml", path="estimator")
     det = plugins.build("detector", "oracle", {"noise_px": 0.5}, source="s.toml", path="detector")
-    assert det.options.noise_px == 0.5 and det.needs_image is False
+    assert det.needs_image is False
+    # the option reaches what the detector does: its corners scatter about the truth by 0.5 px,
+    # not by the default 1 px; the options not given keep their defaults (no dropout: every frame)
+    assert _corner_scatter(det) == pytest.approx(0.5, rel=0.1)
+    assert _corner_scatter(plugins.build("detector", "oracle", {}, source="s.toml", path="detector")) == \
+        pytest.approx(1.0, rel=0.1)
+
+
+def _corner_scatter(det, frames: int = 300) -> float:
+    """The std of a reference detector's corners about the truth, px, over
+    ``frames`` frames of a pad wholly in view (every frame must give one)."""
+    import numpy as np
+
+    from harness.frames import R_BC_DOWN, intrinsics
+    from harness.plugins import EpisodeContext, Priors, ReferenceView
+    from harness.seeding import Streams
+    from harness.types import CameraModel, Frame, FrameTruth, NavState, VehicleState
+
+    cam = CameraModel(640, 480, intrinsics(640, 480, 1.0), R_BC_DOWN, np.zeros(3))
+    corners = np.array([[300.0, 200.0], [340.0, 200.0], [340.0, 240.0], [300.0, 240.0]])
+    truth = FrameTruth(corners, np.array([300.0, 200.0, 340.0, 240.0]), np.array([300.0, 200.0, 340.0, 240.0]), 1.0, 1.0)
+    state = VehicleState(0.0, np.array([0.0, 0.0, -5.0]), np.zeros(3), np.zeros(3), np.zeros(3))
+    view = ReferenceView(truth, NavState.from_truth(state), state, np.zeros((4, 3)))
+    det.reset(EpisodeContext(cam, 0.05, Streams.from_seed(1), Priors("test", {})))
+    err = [det.detect(Frame(0.05 * k, None, cam), view).corners_px - corners for k in range(frames)]
+    return float(np.std(err))
