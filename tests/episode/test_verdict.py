@@ -63,9 +63,11 @@ def test_an_exception_in_the_stack_is_its_failure():
     assert len(out.telemetry) == 39  # the frames flown before the fault
     m = summarize(__import__("pandas").DataFrame([r]))
     assert (m["flown"], m["successes"], m["errors"], m["stack_error"]) == (1, 0, 0, 1)
-    bad = run_episode(spec.replace(detector="faulty_plugins:WrongTypeDetector")).row
-    assert bad["outcome"] == "STACK_ERROR" and bad["success"] is False
-    assert bad["outcome"] == "STACK_ERROR" and "not a Detection or None" in bad["reason"] and bad["traceback"]
+    wrong = run_episode(spec.replace(detector="faulty_plugins:WrongTypeDetector"))
+    bad = wrong.row
+    assert bad["outcome"] == "STACK_ERROR" and bad["success"] is False and bad["verdict_reason"] == "stack error"
+    assert "it returned tuple, not a Detection or None" in bad["reason"] and bad["traceback"]
+    assert len(wrong.telemetry) == 0  # its very first detection broke the contract: no step was flown
     nan = run_episode(spec.replace(detector="faulty_plugins:NanBoxDetector")).row
     assert nan["outcome"] == "STACK_ERROR" and "finite corners_px (4, 2) and bbox_xyxy (4,)" in nan["reason"]
 
