@@ -941,6 +941,16 @@ def render_verify(results: list[dict]) -> str:
             f"| {r['sample_successes_then']} -> {r['sample_successes_now']} | "
             f"{'-' if moved is None else f'{moved:.3f} m'} |")
     lines.append("")
+    other = [r for r in results if not r["same_platform"]]
+    if other:
+        moved = [r["largest_moves"].get("landing_error_m", 0.0) for r in other]
+        n = sum(r["sample"] for r in other)
+        lines += [f"Off the recording's numeric platform ({len(other)} of these runs), {sum(r['identical'] for r in other)} "
+                  f"of {n} re-flown rows were identical, {sum(r['outcome_flips'] for r in other)} outcomes and "
+                  f"{sum(r['success_flips'] for r in other)} verdicts flipped, and a landing moved by up to "
+                  f"{max(moved):.2f} m" + (": the verdicts held where the bits did not." if not any(
+                      r["success_flips"] for r in other) else ": figures near a verdict's edge move with the CPU."),
+                  ""]
     return "\n".join(lines) + "\n"
 
 
