@@ -1000,9 +1000,10 @@ def docs_cmd(check, write, record_run, record_gen, run_command, verify_name, sam
             out.parent.mkdir(parents=True, exist_ok=True)
             out.write_text(json.dumps(result, indent=1) + "\n")
             click.echo(f"wrote {out}")
-        if result["same_platform"] and result["identical"] < result["sample"]:
-            raise HarnessError(f"{result['sample'] - result['identical']} of {result['sample']} rows differ on the "
-                               "recording's own numeric platform, where they replay bit for bit")
+        if result["same_platform"] and result["identical"] < result["sample"]:  # a failed check, as regress's
+            click.echo(f"error: {result['sample'] - result['identical']} of {result['sample']} rows differ on the "
+                       "recording's own numeric platform, where they replay bit for bit", err=True)
+            click.get_current_context().exit(1)
         return
     if record_run:
         campaign = _finished_run(Path(record_run)).get("campaign")
