@@ -39,9 +39,10 @@ demo: system-deps $(STAMP)
 
 # The whole suite, the install test included (a fresh venv, `pip install .`,
 # the installed harness from an empty folder: tests/test_install.py), on one
-# pytest-xdist worker per core, a test file to a worker at a time.
+# pytest-xdist worker per core, a test file to a worker at a time, in collection
+# order so that the install test starts first (tests/conftest.py).
 test: system-deps $(STAMP)
-	HARNESS_TEST_INSTALL=1 PYOPENGL_PLATFORM=osmesa $(BIN)/python -m pytest -q -n auto --dist loadfile
+	HARNESS_TEST_INSTALL=1 PYOPENGL_PLATFORM=osmesa $(BIN)/python -m pytest -q -n auto --dist loadfile --no-loadscope-reorder
 
 clean:
 	rm -rf $(VENV) reports/runs

@@ -1,7 +1,7 @@
 """The install a new user does: ``pip install .`` (not editable) into a fresh virtual environment, then
-the harness from an empty folder renders a site, flies the Faster R-CNN detector, passes ``doctor`` and
-flies the shipped ``smoke`` campaign by name; then the same venv with an editable install of a checkout
-(what ``make install`` does).
+the harness from an empty folder renders a site, passes ``doctor`` and flies the shipped ``smoke``
+campaign by name (the Faster R-CNN detector among its stacks); then the same venv with an editable
+install of a checkout (what ``make install`` does).
 
 Slow (a few minutes: torch and the rest are installed) and it writes a venv of
 about 2 GB, so it runs when asked: ``make test`` asks (HARNESS_TEST_INSTALL=1),
@@ -10,6 +10,7 @@ up to use; nothing else is downloaded (the build's pybind11 and setuptools come
 from it too).
 """
 
+import csv
 import os
 import shutil
 import subprocess
@@ -71,19 +72,20 @@ def test_pip_install_gives_a_working_harness_from_any_folder(tmp_path):
     assert sorted(p.name for p in (empty / "frames").glob("*.png")) == [
         "L3_above.png", "L3_low.png", "L3_offset.png", "L3_tilted.png"]
 
-    run = harness("run", "L3", "--detector", "frcnn")
-    assert run.returncode == 0, run.stderr
-    assert run.stdout.startswith("L3 frcnn/paper seed 0:0: SUCCESS, LANDED_ON_PAD"), run.stdout
-
     doctor = harness("doctor")
     assert doctor.returncode == 0, doctor.stdout
     assert f"data: {venv}" in doctor.stdout and "(as installed)" in doctor.stdout
 
-    # a campaign by name, flown end to end: physics, EKF2, renders, the detector, the store and the report
+    # a campaign by name, flown end to end: physics, EKF2, renders, the Faster R-CNN detector (its shipped
+    # checkpoint, exported to ONNX at load), the store and the report
     smoke = harness("campaign", "smoke", "--out", "runs/smoke", "--quiet")
     assert smoke.returncode == 0, smoke.stderr
     assert smoke.stdout.startswith("runs/smoke: 3/3 episodes stored"), smoke.stdout
     assert "0 harness errors" in smoke.stdout and (empty / "runs" / "smoke" / "report.html").is_file()
+    rows = {r["detector"]: r for r in csv.DictReader((empty / "runs" / "smoke" / "episodes.csv").open())}
+    assert set(rows) == {"oracle", "gps", "frcnn"}
+    assert (rows["frcnn"]["outcome"], rows["frcnn"]["success"]) == ("LANDED_ON_PAD", "True"), rows["frcnn"]
+    assert float(rows["frcnn"]["detection_accuracy"]) > 0.9, rows["frcnn"]
 
     dask = harness("campaign", "quick", "--executor", "dask", "--out", "runs/q")
     assert dask.returncode == 2
