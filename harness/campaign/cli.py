@@ -24,6 +24,16 @@ class HarnessFault(HarnessError):
     exit_code = 3
 
 
+class StackNeverFlew(HarnessError):
+    """Every flown episode ended in a stack error: the stack under test raised
+    (or broke its contract) before it could land once, so the campaign
+    measured nothing about landing. Its rows are stored and reported; the
+    command exits 1, as a failed check does, so a script cannot take the run
+    for a measurement."""
+
+    exit_code = 1
+
+
 @click.command("campaign")
 @click.argument("spec", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
@@ -68,8 +78,9 @@ def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, retry_erro
     flown = len(t) - errors
     ok = int(t["success"].fillna(False).astype(bool).sum())
     landed = int(outcome.isin([o for o in Outcome if o.landed]).sum())
+    stack = int((outcome == Outcome.STACK_ERROR).sum())
     click.echo(f"{run.run_dir}: {len(t)}/{run.n_episodes} episodes stored ({run.n_ran} run now in {run.wall_s:.1f} s); "
-               f"success {ok}/{flown} (landed anywhere {landed}), {errors} harness errors")
+               f"success {ok}/{flown} (landed anywhere {landed}), {stack} stack errors, {errors} harness errors")
     if until_bound is not None:
         click.echo(bound_message(run, until_bound, flown, flown - ok))
     if not no_report:
@@ -81,6 +92,10 @@ def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, retry_erro
         where = "the report and the rows" if not no_report else "the stored rows"
         raise HarnessFault(f"{errors} episode(s) ended in a harness error (not counted in any rate); "
                            f"their tracebacks are in {where}; fix and rerun with --resume --retry-errors")
+    if flown and stack == flown:
+        first = t[outcome == Outcome.STACK_ERROR].sort_values("episode_id").iloc[0]
+        raise StackNeverFlew(f"every one of the {flown} flown episodes ended in a stack error: the stack under test "
+                             f"never landed; the first ({first['episode_id']}): {first['reason']}")
 
 
 def bound_message(run, until_bound: float, flown: int, failures: int) -> str:

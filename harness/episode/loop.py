@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -165,8 +166,38 @@ def site_priors(site, scene) -> plugins.Priors:
     return plugins.Priors(site.name, {k: known[k] for k in site.priors})
 
 
-def _contract_error(role: str, what: str) -> StackFault:
-    return StackFault(role, f"a contract error: {what}", "".join(traceback.format_stack(limit=4)))
+#: What each role's result must be built with, named in its contract error.
+_CONTRACT_HINTS = {
+    "detector": "return None or a Detection: Detection.from_box((x0, y0, x1, y1), score) for a plain box, "
+                "Detection(corners_px, bbox_xyxy, score) for corners (harness.types)",
+    "estimator": "return an Estimate (harness.types)",
+    "controller": "return a Setpoint (harness.types)",
+}
+
+
+def _where(method) -> tuple[str, str]:
+    """(``file:line``, the traceback line) of a plug-in's bound method: its own
+    source, not the harness's check that found the fault."""
+    import inspect
+
+    fn = getattr(method, "__func__", method)
+    try:
+        path = inspect.getsourcefile(fn) or "?"
+        line = inspect.getsourcelines(fn)[1]
+    except (OSError, TypeError):
+        return "?", ""
+    name = getattr(fn, "__qualname__", getattr(fn, "__name__", "?"))
+    return f"{os.path.basename(path)}:{line}, {name}", f'  File "{path}", line {line}, in {name}\n'
+
+
+def _contract_error(role: str, what: str, method=None) -> StackFault:
+    """The stack's fault of a result that breaks its contract, named at the
+    plug-in's method that returned it (``method``) with what to return instead."""
+    where, frame = _where(method) if method is not None else ("", "")
+    at = f" ({where})" if where else ""
+    return StackFault(role, f"a contract error: {what}{at}; {_CONTRACT_HINTS[role]}",
+                      f"Traceback: the {role}'s result, as its method returned it\n{frame}"
+                      f"{role} contract: {what}\n")
 
 
 def _finite(a, shape: tuple[int, ...]) -> bool:
@@ -181,30 +212,31 @@ def _finite(a, shape: tuple[int, ...]) -> bool:
     return x.shape == shape and all(map(math.isfinite, x.ravel().tolist()))
 
 
-def _check_detection(det):
+def _check_detection(det, method=None):
     """A detector's result: None, or a Detection with finite (4, 2) corners and a 4-value box."""
     if det is None:
         return None
     if not isinstance(det, Detection):
-        raise _contract_error("detector", f"it returned {type(det).__name__}, not a Detection or None")
+        raise _contract_error("detector", f"it returned {type(det).__name__}, not a Detection or None", method)
     if not (_finite(det.corners_px, (4, 2)) and _finite(det.bbox_xyxy, (4,))):
-        raise _contract_error("detector", "its Detection needs finite corners_px (4, 2) and bbox_xyxy (4,)")
+        raise _contract_error("detector", "its Detection needs finite corners_px (4, 2) and bbox_xyxy (4,)", method)
     return det
 
 
-def _check_estimate(est):
+def _check_estimate(est, method=None):
     if not isinstance(est, Estimate):
-        raise _contract_error("estimator", f"it returned {type(est).__name__}, not an Estimate")
+        raise _contract_error("estimator", f"it returned {type(est).__name__}, not an Estimate", method)
     if est.states is not None and not isinstance(est.states, ImageStates):
-        raise _contract_error("estimator", f"Estimate.states is {type(est.states).__name__}, not ImageStates or None")
+        raise _contract_error("estimator", f"Estimate.states is {type(est.states).__name__}, not ImageStates or None",
+                              method)
     return est
 
 
-def _check_setpoint(sp):
+def _check_setpoint(sp, method=None):
     if not isinstance(sp, Setpoint):
-        raise _contract_error("controller", f"it returned {type(sp).__name__}, not a Setpoint")
+        raise _contract_error("controller", f"it returned {type(sp).__name__}, not a Setpoint", method)
     if not (_finite(sp.vel_ned_mps, (3,)) and math.isfinite(float(sp.yaw_rate_rps))):
-        raise _contract_error("controller", "its Setpoint needs a finite vel_ned_mps (3,) and yaw_rate_rps")
+        raise _contract_error("controller", "its Setpoint needs a finite vel_ned_mps (3,) and yaw_rate_rps", method)
     return sp
 
 
@@ -272,7 +304,7 @@ class _Perception:
             det = _stack_call("detector", self.detector.detect, frame)
         self.cpu_s += time.process_time() - c0
         self.detect_s += time.perf_counter() - w0
-        return _check_detection(det)
+        return _check_detection(det, self.detector.detect)
 
     def step(self, t_s: float, nav: NavState, capture):
         """The StepResult of this control step (harness.perception.timing)."""
@@ -420,9 +452,9 @@ def step_episode(ep: _Built, state: VehicleState, record_frames: bool, stage_s: 
     res = perception.step(t, nav, lambda: shown or perception.capture(state, nav))
     det = _stamped(res.detection, res.capture_t_s)
     c0 = clock()
-    est = _check_estimate(_stack_call("estimator", ep.estimator.update, t, det, nav))
+    est = _check_estimate(_stack_call("estimator", ep.estimator.update, t, det, nav), ep.estimator.update)
     c1 = clock()
-    sp = _check_setpoint(_stack_call("controller", ep.controller.step, t, est, nav))
+    sp = _check_setpoint(_stack_call("controller", ep.controller.step, t, est, nav), ep.controller.step)
     c2 = clock()
     truth = perception.truth_now(state)
     c3 = clock()

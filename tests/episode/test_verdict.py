@@ -72,6 +72,33 @@ def test_an_exception_in_the_stack_is_its_failure():
     assert nan["outcome"] == "STACK_ERROR" and "finite corners_px (4, 2) and bbox_xyxy (4,)" in nan["reason"]
 
 
+def test_a_contract_error_names_the_plugins_own_method_and_what_to_return():
+    """A detector returning a tuple is told where (its own file and line, not
+    the harness's check) and how to build a Detection instead."""
+    spec = EpisodeSpec(site="L3", detector="faulty_plugins:WrongTypeDetector", root_seed=1, start=StartSpec(alt_m=6.0))
+    r = run_episode(spec).row
+    lines = (HERE / "faulty_plugins.py").read_text().splitlines()
+    cls = next(i for i, t in enumerate(lines) if t.startswith("class WrongTypeDetector"))
+    line = next(i for i in range(cls, len(lines)) if lines[i].strip().startswith("def detect")) + 1
+    assert f"(faulty_plugins.py:{line}, WrongTypeDetector.detect)" in r["reason"], r["reason"]
+    assert "Detection.from_box((x0, y0, x1, y1), score)" in r["reason"]
+    assert f'File "{HERE / "faulty_plugins.py"}"' in r["traceback"] and "loop.py" not in r["traceback"]
+
+
+def test_a_campaign_whose_stack_never_flew_says_so_and_exits_1(tmp_path, capsys):
+    spec = tmp_path / "c.toml"
+    spec.write_text('[campaign]\nname = "c"\nepisodes = 2\nsites = ["L3"]\n'
+                    'detectors = ["faulty_plugins:WrongTypeDetector"]\n')
+    out = tmp_path / "run"
+    assert main(["campaign", str(spec), "--out", str(out), "--quiet", "--executor", "serial", "--no-report"]) == 1
+    cap = capsys.readouterr()
+    assert "success 0/2 (landed anywhere 0), 2 stack errors, 0 harness errors" in cap.out
+    err = cap.err.strip()
+    assert err.startswith("error: every one of the 2 flown episodes ended in a stack error: the stack under test "
+                          "never landed; the first (") and "Detection.from_box" in err and "\n" not in err
+    assert len(list((out / "rows").glob("*.json"))) == 2  # stored all the same
+
+
 def _campaign(tmp_path, body: str) -> Path:
     p = tmp_path / "c.toml"
     p.write_text('[campaign]\nname = "c"\nepisodes = 1\nsites = ["L3"]\n' + body)
