@@ -52,6 +52,7 @@ from __future__ import annotations
 import dataclasses
 import importlib
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -290,7 +291,11 @@ def resolve_class(role: str, name: str, source: str = "<spec>", path: str = "") 
     try:
         mod = importlib.import_module(mod_name)
     except Exception as e:  # an import error of a user's plug-in is reported, not swallowed
-        raise ConfigError(source, where, f"cannot import {target!r}: {type(e).__name__}: {e}") from None
+        hint = ""
+        if isinstance(e, ModuleNotFoundError) and e.name == mod_name.split(".")[0]:  # the top package itself
+            hint = (f"; Python finds {mod_name.split('.')[0]!r} on its path: run from the folder that holds it, "
+                    "or set PYTHONPATH to that folder")
+        raise ConfigError(source, where, f"cannot import {target!r}: {type(e).__name__}: {e}{hint}") from None
     cls = getattr(mod, cls_name, None)
     if cls is None:
         raise ConfigError(source, where, f"cannot import {target!r}: module {mod_name!r} has no {cls_name!r}")
@@ -298,6 +303,30 @@ def resolve_class(role: str, name: str, source: str = "<spec>", path: str = "") 
     if missing:
         raise ConfigError(source, where, f"{target!r} is not a {role}: it lacks {', '.join(missing)}()")
     return cls
+
+
+def plugin_folders(names) -> list[str]:
+    """The folders a campaign's plug-ins (``module:Class`` names, already
+    imported) were imported from, where Python would not find them by itself
+    (not under the interpreter's prefix): what PYTHONPATH must hold for a
+    replay of their episodes in another shell."""
+    import sys
+
+    out = []
+    for name in names:
+        if ":" not in name:
+            continue
+        mod_name = name.partition(":")[0]
+        mod = sys.modules.get(mod_name)
+        f = getattr(mod, "__file__", None)
+        if not f:
+            continue
+        folder = Path(f).resolve().parent
+        for _ in range(mod_name.count(".") + (Path(f).name == "__init__.py")):
+            folder = folder.parent
+        if not folder.is_relative_to(Path(sys.prefix).resolve()) and str(folder) not in out:
+            out.append(str(folder))
+    return out
 
 
 def validate_options(cls: type, options: dict | None, source: str = "<spec>", path: str = "") -> Any:

@@ -29,6 +29,7 @@ from harness.config import to_dict
 from harness.episode.result import episode_id
 from harness.errors import HarnessError
 from harness.numerics import cpu_model, numeric_platform
+from harness.plugins import plugin_folders
 from harness.report.metrics import failure_upper_bound
 from harness.types import Outcome
 
@@ -71,6 +72,8 @@ def manifest_for(spec: CampaignSpec, spec_text: str | None = None, episode_ids: 
         "python": sys.version.split()[0],
         "host": platform.node(),
         "numeric_platform": numeric_platform(),
+        "plugin_paths": plugin_folders(i.name for g in spec.stack_groups
+                                       for i in (*g.detectors, *g.estimators, *g.controllers)),
         "cpu_model": cpu_model(),
         "cpus": os.cpu_count(),
         "created_unix_s": time.time(),

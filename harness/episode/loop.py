@@ -348,7 +348,8 @@ def build_episode(spec: EpisodeSpec, record_frames: bool = False) -> _Built:
     streams = Streams(episode_seed(spec.root_seed, spec.index))
     site, scene = episode_scene(spec, streams)
     illumination = spec.illumination if spec.illumination is not None else site.illumination
-    stack = [plugins.build(role, getattr(spec, role), getattr(spec, f"{role}_options"), path=role)
+    stack = [plugins.build(role, getattr(spec, role), getattr(spec, f"{role}_options"),
+                           source=f"episode {spec.root_seed}-{spec.index:05d}", path=role)
              for role in ("detector", "estimator", "controller")]
     for obj in stack:
         plugins.preflight(obj, site.name or spec.site)

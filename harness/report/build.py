@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import base64
 import html
+import json
 import math
 import shlex
 from pathlib import Path
@@ -131,7 +132,19 @@ def _criteria_text(manifest: dict) -> str:
 
 
 def replay_command(run_dir: Path, episode_id: str) -> str:
-    return f"harness run --from {shlex.quote(str(run_dir))} --episode {shlex.quote(episode_id)}"
+    """The command that replays a stored episode, from any shell: with the
+    PYTHONPATH its plug-ins were imported from (the manifest's plugin_paths)."""
+    paths = _plugin_paths(str(run_dir))
+    env = f"PYTHONPATH={shlex.quote(':'.join(paths))} " if paths else ""
+    return f"{env}harness run --from {shlex.quote(str(run_dir))} --episode {shlex.quote(episode_id)}"
+
+
+def _plugin_paths(run_dir: str) -> tuple[str, ...]:
+    try:
+        manifest = json.loads((Path(run_dir) / "manifest.json").read_text())
+    except (OSError, ValueError):
+        return ()
+    return tuple(manifest.get("plugin_paths") or ())
 
 
 TEMPLATE = jinja2.Template("""<!doctype html>
