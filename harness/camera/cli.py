@@ -30,6 +30,7 @@ def list_cmd():
     """The sites in scenes/ with their pad, ground and light."""
     from harness.camera.site import list_sites, load_site
 
+    rows = [("site", "pad", "size (m)", "ground", "illumination", "around the pad", "description")]
     for name in list_sites():
         s = load_site(name)
         p = s.pad
@@ -40,8 +41,11 @@ def list_cmd():
             extra.append(f"{s.clutter} clutter")
         if s.occluders:
             extra.append(f"{len(s.occluders)} occluders")
-        click.echo(f"{name:12s} {p.kind:8s} {p.length_m:4.2f} x {p.width_m:4.2f} m  {s.ground:6s} "
-                   f"illumination {s.illumination:g}  {', '.join(extra) or '-'}  {s.description}")
+        rows.append((name, p.kind, f"{p.length_m:4.2f} x {p.width_m:4.2f}", s.ground, f"{s.illumination:g}",
+                     ", ".join(extra) or "-", s.description))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]) - 1)]
+    for r in rows:
+        click.echo("  ".join(v.ljust(w) for v, w in zip(r, widths)) + "  " + r[-1])
 
 
 def sample_states(alt_m: float):

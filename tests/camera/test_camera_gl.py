@@ -115,7 +115,10 @@ def test_two_spawn_workers_match_a_serial_run():
 
 def test_scenes_cli(tmp_path, capsys):
     assert main(["scenes", "list"]) == 0
-    assert "L4" in capsys.readouterr().out
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split()[:4] == ["site", "pad", "size", "(m)"] and "L4" in [r.split()[0] for r in lines[1:]]
+    col = lines[0].index("illumination")  # a header over aligned columns
+    assert all(r[col - 2:col] == "  " and r[col] != " " for r in lines[1:]), lines
     out = tmp_path / "frames"
     assert main(["scenes", "render", "distractor", "--out", str(out), "--alt", "10", "--illumination", "3"]) == 0
     pngs = sorted(p.name for p in out.glob("*.png"))
