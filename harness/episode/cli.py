@@ -71,6 +71,7 @@ def write_outputs(out, out_dir: Path, video: bool) -> list[Path]:
 @click.command("run")
 @click.argument("site_or_spec", required=False)
 @click.option("--detector", help="frcnn | aruco | gps | oracle | module:Class  [default: the spec's, frcnn]")
+@click.option("--estimator", help="kalman | module:Class  [default: the spec's, kalman]")
 @click.option("--controller", help="paper | improved | module:Class  [default: the spec's, paper]")
 @click.option("--seed", type=click.IntRange(min=0), help="root seed of the episode's streams")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), help="write telemetry, result and media here")
@@ -81,7 +82,7 @@ def write_outputs(out, out_dir: Path, video: bool) -> list[Path]:
 @click.option("--set", "settings", multiple=True, metavar="NAME=VALUE",
               help="set a campaign parameter, validated like a spec (repeatable): --set nav=ideal --set gnss=none "
                    "--set illumination=2; `harness campaign --explain` lists them")
-def run_cmd(site_or_spec, detector, controller, seed, out_dir, video, from_dir, episode_id, as_json, settings):
+def run_cmd(site_or_spec, detector, estimator, controller, seed, out_dir, video, from_dir, episode_id, as_json, settings):
     """Fly one landing episode (SITE_OR_SPEC: a site name or an episode TOML), or replay a stored one."""
     from harness.episode.loop import run_episode
     from harness.episode.result import comparable
@@ -102,13 +103,15 @@ def run_cmd(site_or_spec, detector, controller, seed, out_dir, video, from_dir, 
     changes = {}
     if detector:
         changes["detector"], changes["detector_options"] = detector, {}
+    if estimator:
+        changes["estimator"], changes["estimator_options"] = estimator, {}
     if controller:
         changes["controller"], changes["controller_options"] = controller, {}
     if seed is not None:
         changes["root_seed"] = seed
     if changes or settings:
         if stored is not None:
-            raise HarnessError("a replay runs the stored spec as it was: drop --detector/--controller/--seed/--set")
+            raise HarnessError("a replay runs the stored spec as it was: drop --detector/--estimator/--controller/--seed/--set")
         spec = spec.replace(**changes)
     if settings:
         from harness.campaign.params import parse_settings, with_params

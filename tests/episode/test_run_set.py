@@ -5,6 +5,8 @@ import json
 import subprocess
 import sys
 
+from harness.cli import main
+
 NAV_ERRORS = ("nav_pos_err_rms_m", "nav_vel_err_rms_mps", "nav_alt_err_rms_m", "nav_heading_err_rms_deg")
 
 
@@ -37,3 +39,13 @@ def test_a_bad_setting_is_one_error_line():
         out = _run(*args)
         assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1, (args, out.stderr)
         assert out.stderr.startswith("error:") and words in out.stderr, (args, out.stderr)
+
+
+def test_run_takes_an_estimator_as_it_takes_a_detector(capsys):
+    assert main(["run", "L3", "--detector", "oracle", "--estimator", "passthrough", "--set", "start_alt_m=2",
+                 "--json"]) == 0
+    row = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert (row["detector"], row["estimator"], row["controller"]) == ("oracle", "passthrough", "paper")
+    assert main(["run", "L3", "--estimator", "nope"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "unknown estimator 'nope'; use one of kalman, passthrough" in err and "\n" not in err
