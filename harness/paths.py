@@ -118,7 +118,12 @@ def campaign_file(name_or_path: str) -> Path:
     search path). An unknown name is a HarnessError listing the known ones."""
     s = str(name_or_path)
     p = Path(s)
-    if p.is_file() or "/" in s or s.endswith(".toml"):
+    if p.is_file():
+        return p
+    if "/" in s or s.endswith(".toml"):
+        if p.suffix == ".toml" and p.stem in campaign_names():  # a checkout's path, typed outside the checkout
+            raise HarnessError(f"{s}: no such file here; {p.stem!r} is a shipped campaign: give its name "
+                               f"(harness campaign {p.stem})")
         return p
     for d in site_dirs():
         c = d / "campaigns" / f"{s}.toml"

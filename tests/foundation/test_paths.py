@@ -95,3 +95,15 @@ def test_sites_are_known_from_any_folder(tmp_path):
     assert proc.returncode == 0, proc.stderr
     names = [line.split()[0] for line in proc.stdout.splitlines()]
     assert {"L1", "L2", "L3", "L4", "L5"} <= set(names)
+
+
+def test_a_checkout_path_typed_outside_the_checkout_names_the_shipped_campaign(tmp_path, monkeypatch, capsys):
+    """The README's `harness campaign --explain scenes/campaigns/quick.toml`, from another folder."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["campaign", "--explain", "scenes/campaigns/quick.toml"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == ("error: scenes/campaigns/quick.toml: no such file here; 'quick' is a shipped campaign: "
+                   "give its name (harness campaign quick)")
+    assert main(["campaign", "--explain", "quick"]) == 0  # which works from here
+    assert main(["campaign", "--explain", "elsewhere/nothing.toml"]) == 2
+    assert "no such file" in capsys.readouterr().err
