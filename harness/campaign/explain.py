@@ -9,7 +9,7 @@ the loaded CampaignSpec. Nothing is retyped here.
 
 from __future__ import annotations
 
-from harness.campaign.params import PARAMS, value_text
+from harness.campaign.params import PARAMS, aliases, value_text
 from harness.campaign.spec import CampaignFields, CampaignSpec
 
 _OPS = (("ge", ">="), ("gt", ">"), ("le", "<="), ("lt", "<"))
@@ -54,5 +54,8 @@ def explain(spec: CampaignSpec) -> list[str]:
     for name, p in PARAMS.items():
         d = spec.params.get(name)
         mine = "not set" if d is None else d.text if d.kind == "fixed" else f"{d.text}, nominal {value_text(d.nominal)}"
-        lines += [f"{name} [{p.unit}]: {p.range_text}; default {p.default_text}; this campaign: {mine}", f"    {p.doc}"]
+        same = aliases(name)
+        also = f" (the same field as {', '.join(same)}: a campaign gives one of them)" if same else ""
+        lines += [f"{name} [{p.unit}]: {p.range_text}; default {p.default_text}; this campaign: {mine}",
+                  f"    {p.doc}{also}"]
     return lines

@@ -428,7 +428,29 @@ def parse_settings(settings: typing.Iterable[str], source: str = "--set") -> dic
             value = raw.strip()
         values[name] = value
     validate(params_table(), values, source=source)
+    check_one_name_per_field(values, source, "params")
     return values
+
+
+def aliases(name: str) -> list[str]:
+    """The other parameter names that set the same field as ``name`` (``noise``
+    and ``camera_noise``: the camera issue's short names beside camera_<field>)."""
+    _, fname, where = PARAMS[name]
+    return [n for n, p in PARAMS.items() if n != name and (p.field, p.where) == (fname, where)]
+
+
+def check_one_name_per_field(names, source: str, path: str) -> None:
+    """A ConfigError where two of ``names`` set one field (``noise`` and
+    ``camera_noise``): neither would win silently."""
+    from harness.config import ConfigError
+
+    seen: dict[tuple[str, str], str] = {}
+    for name in names:
+        _, fname, where = PARAMS[name]
+        if (where, fname) in seen:
+            raise ConfigError(source, f"{path}.{name}", f"sets the same field as {seen[where, fname]!r} "
+                                                         f"({where + '.' if where else ''}{fname}): give one of them")
+        seen[where, fname] = name
 
 
 def group_values(values: dict[str, Any]) -> dict[str, dict]:

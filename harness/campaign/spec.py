@@ -66,7 +66,7 @@ from typing import Annotated, Any
 
 from pydantic import AfterValidator, BeforeValidator, Discriminator, Field, StrictInt, StrictStr, Tag, create_model
 
-from harness.campaign.params import PARAMS, Distribution, params_table
+from harness.campaign.params import PARAMS, Distribution, check_one_name_per_field, params_table
 from harness.config import ConfigError, config_hash, read_toml
 from harness.plugins import resolve_class, validate_options
 from harness.validation import FiniteFloat, Table, choice_of, fail, table_of, validate
@@ -293,6 +293,7 @@ def campaign_from_dict(data: dict, source: str = "<spec>") -> CampaignSpec:
                 for key, role in ROLES.items()}
         groups.append(StackGroup(tuple(sites), mine["detectors"], mine["estimators"], mine["controllers"]))
     order = [k for k in data["campaign"].get("params", {}) if k in PARAMS]
+    check_one_name_per_field(order, source, "campaign.params")
     spec = CampaignSpec(
         name=table.name, root_seed=table.root_seed, episodes=table.episodes, sites=tuple(table.sites), **impls,
         timeout_s=table.timeout_s, success=table.success.build(), gl=table.gl,

@@ -28,7 +28,7 @@ def test_every_parameter_is_explained_with_unit_range_default_and_doc():
         assert len(head) == 1, name
         line, doc = lines[head[0]], lines[head[0] + 1]
         assert p.unit and line.startswith(f"{name} [{p.unit}]: {p.range_text}; default {p.default_text};"), line
-        assert p.doc and doc == f"    {p.doc}", (name, doc)
+        assert p.doc and doc.startswith(f"    {p.doc}"), (name, doc)
     # the campaign's own keys, with their descriptions
     for key, info in CampaignFields.model_fields.items():
         assert info.description and any(line.startswith(key + " ") and info.description in line for line in lines), key
@@ -89,3 +89,21 @@ def test_cli_explain_runs_nothing_and_a_bad_spec_is_one_error_line(tmp_path):
     assert res.returncode == 2 and res.stdout == ""
     assert res.stderr.strip().splitlines() == [
         "error: bad.toml: campaign.params.ilumination: unknown key (did you mean 'illumination'?)"]
+
+
+def test_two_names_of_one_field_are_said_and_never_both_given(tmp_path, capsys):
+    """noise and camera_noise set one field: --explain says so beside each, and a campaign or a
+    `harness run --set` giving both is one error line (neither would win silently)."""
+    from harness.cli import main
+
+    assert main(["campaign", "--explain", "quick"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    doc = out[next(i for i, line in enumerate(out) if line.startswith("noise [")) + 1]
+    assert doc.endswith("(the same field as camera_noise: a campaign gives one of them)")
+    spec = tmp_path / "dup.toml"
+    spec.write_text('[campaign]\nname = "d"\nsites = ["L3"]\n[campaign.params]\nblur = true\ncamera_blur = false\n')
+    assert main(["campaign", "--explain", str(spec)]) == 2
+    assert capsys.readouterr().err.strip() == ("error: dup.toml: campaign.params.camera_blur: sets the same field as "
+                                               "'blur' (camera.blur): give one of them")
+    assert main(["run", "L3", "--set", "exposure=fixed", "--set", "camera_exposure=auto"]) == 2
+    assert "sets the same field as 'exposure'" in capsys.readouterr().err
