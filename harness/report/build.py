@@ -58,8 +58,12 @@ def _fmt(v, digits: int = 3) -> str:
     return str(v)
 
 
+#: Column headers of the page's tables where the CSV's name says less than it counts.
+HEADER_LABELS = {"errors": "harness errors"}
+
+
 def _table_html(df: pd.DataFrame, pct: tuple[str, ...] = ()) -> str:
-    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
+    head = "".join(f"<th>{html.escape(HEADER_LABELS.get(str(c), str(c)))}</th>" for c in df.columns)
     body = []
     for _, r in df.iterrows():
         cells = []
@@ -163,8 +167,8 @@ img { max-width: 100%; border: 1px solid #ddd; margin: 0.3em 0; }
 <table class="meta">
 <tr><td>run directory</td><td><code>{{ run_dir }}</code></td></tr>
 <tr><td>episodes</td><td>{{ n_rows }} stored of {{ n_expected }}: {{ successes }} succeeded, {{ n_failed }} failed ({{ outcome_text }}){% if errors %}, <span class="bad">{{ errors }} harness errors (not counted)</span>{% endif %}</td></tr>
-<tr><td>overall success</td><td>{{ overall }}</td></tr>
-<tr><td>failure bound</td><td>{{ bound_sentence }}</td></tr>
+<tr><td>success by stack</td><td>{% for s in by_stack %}{{ s }}{% if not loop.last %}<br>{% endif %}{% endfor %}</td></tr>
+<tr><td>failure bound by stack</td><td>{% for s in bounds_by_stack %}{{ s }}{% if not loop.last %}<br>{% endif %}{% endfor %}</td></tr>
 <tr><td>success criteria</td><td>{{ criteria }}</td></tr>
 <tr><td>navigation</td><td>{{ navigation }}</td></tr>
 <tr><td>processing latency</td><td{% if not latency_modelled %} class="bad"{% endif %}>{{ latency }}</td></tr>
@@ -184,7 +188,9 @@ detection (see Table II below for both in full).</p>
 <ul>{% for b in bounds %}<li>{{ b }}</li>{% endfor %}</ul>
 <h2>Table II equivalent: detection accuracy, frame time, CPU (our method: frcnn)</h2>
 <p>Ours from this campaign beside the paper's Table II (dual-core i3-4010U, Gazebo).
-"episodes" counts flown episodes; "errors" counts harness errors, listed at the end. Two definitions of
+"episodes" counts flown episodes; "harness errors" counts faults of the harness, listed at the end (a stack's
+own exceptions are flown episodes, failed). Sites and methods this campaign did not fly are left out here (the
+CSV files keep the paper's figures for them){% if not_flown %}: {{ not_flown }}{% endif %}. Two definitions of
 detection accuracy: <b>accuracy_pct</b> (IoU) is the share of frames with the pad visible (at least 30% of it in
 frame and unhidden) whose detection has IoU &ge; 0.5 with the true box; frames without the pad do not count.
 <b>accuracy_paper_def_pct</b> (the paper's) is correct frames over all frames: a frame with the pad visible is
@@ -313,8 +319,9 @@ def write_report(run_dir: str | Path) -> Path:
         search=search,
         **_overview(run_dir, manifest, df, overall),
         **_summary_context(summary, conditions),
-        t2_html=Markup(_table_html(t2, pct=("success_rate", "failure_rate_upper95"))),
-        t3_html=Markup(_table_html(t3, pct=("success_rate", "failure_rate_upper95"))),
+        t2_html=Markup(_table_html(_flown_only(t2, "site"), pct=("success_rate", "failure_rate_upper95"))),
+        t3_html=Markup(_table_html(_flown_only(t3, "method"), pct=("success_rate", "failure_rate_upper95"))),
+        not_flown=_not_flown_text(t2, t3),
         **_figures(df, summary, conditions, tracks),
         strips=strips, per_site=MAX_FAILED_STRIPS_PER_SITE, max_strips=MAX_FAILED_STRIPS,
         **_failure_lists(run_dir, df, failed_rows, varied),
@@ -355,9 +362,44 @@ def _frame_strips(run_dir: Path, store: RunStore, failed_rows: pd.DataFrame, var
     return strips
 
 
+def _flown_only(t: pd.DataFrame, key: str) -> pd.DataFrame:
+    """A paper table (table_ii / table_iii) for the page: only the rows of what
+    this campaign flew (a method's further paper rows follow its first)."""
+    keep, flown = [], False
+    for _, r in t.iterrows():
+        if r[key] != "":  # a site, or a method's first row
+            flown = bool(pd.notna(r["episodes"]) and r["episodes"] > 0)
+        keep.append(flown)
+    return t[keep]
+
+
+def _not_flown_text(t2: pd.DataFrame, t3: pd.DataFrame) -> str:
+    sites = [str(r["site"]) for _, r in t2.iterrows() if not r["episodes"]]
+    methods = [str(r["method"]) for _, r in t3.iterrows() if r["method"] != "" and not r["episodes"]]
+    parts = ([f"sites {', '.join(sites)}"] if sites else []) + ([f"methods {', '.join(methods)}"] if methods else [])
+    return "; ".join(parts)
+
+
+def _by_stack(df: pd.DataFrame) -> tuple[list[str], list[str]]:
+    """Per landing stack: its success (k/n, rate, Wilson 95 %) and its failure
+    bound in words. Never pooled: unlike stacks averaged into one rate say
+    nothing of any of them."""
+    success, bounds = [], []
+    for (d, e, c), g in df.groupby(["detector", "estimator", "controller"], sort=True):
+        m = summarize(g)
+        label = f"{d} / {e} / {c}"
+        if not m["flown"]:
+            success.append(f"{label}: no episode flown")
+            continue
+        success.append(f"{label}: {m['successes']}/{m['flown']} ({100 * m['success_rate']:.1f}%, 95% CI "
+                       f"{100 * m['success_lo95']:.1f}-{100 * m['success_hi95']:.1f}%)")
+        bounds.append(f"{label}: {_sentence(failure_sentence(m['failures'], m['flown']))}")
+    return success, bounds
+
+
 def _overview(run_dir: Path, manifest: dict, df: pd.DataFrame, overall: dict) -> dict:
-    """The report's head: the campaign, its counts and outcomes, the overall
-    success rate and failure bound, the criteria and provenance."""
+    """The report's head: the campaign, its counts and outcomes, the success
+    and failure bound of each landing stack, the criteria and provenance."""
     outcome_text = ", ".join(f"{overall[o.lower()]} {o.lower().replace('_', ' ')}"
                              for o in OUTCOME_COUNTS if overall[o.lower()]) or "no episode flown"
     return dict(
@@ -365,9 +407,7 @@ def _overview(run_dir: Path, manifest: dict, df: pd.DataFrame, overall: dict) ->
         n_expected=manifest.get("n_episodes", len(df)),
         successes=overall["successes"], n_failed=overall["failures"], errors=overall["errors"],
         outcome_text=outcome_text,
-        overall=f"{100 * overall['success_rate']:.1f}% (95% CI {100 * overall['success_lo95']:.1f}-{100 * overall['success_hi95']:.1f}%)"
-        if overall["flown"] else "-",
-        bound_sentence=_sentence(failure_sentence(overall["failures"], overall["flown"])),
+        **dict(zip(("by_stack", "bounds_by_stack"), _by_stack(df), strict=True)),
         criteria=_criteria_text(manifest),
         **_knowledge_text(df),
         seed=manifest.get("root_seed"), chash=manifest.get("campaign_hash"), version=manifest.get("version"),

@@ -112,8 +112,8 @@ def test_report_files_and_content(run_dir):
     assert page.count("data:image/png;base64,") >= 5
     # illumination varies in this run, occlusion does not: one site heatmap
     assert "by site and illumination" in page and "by site and occlusion" not in page
-    # the paper's figures sit beside ours
-    for figure in ("92.1", "98.4", "74.1", "0.16", "41.7", "1-3", "Wubben et al.", "Araar et al."):
+    # the paper's figures sit beside ours (for the sites flown: L3 96.8 %, L4 74.12 ms)
+    for figure in ("96.8", "74.1", "0.16", "41.7", "1-3", "Wubben et al.", "Araar et al."):
         assert figure in page, figure
     # Table II: ours (frcnn) beside the paper, per site; Table III: per method
     t2 = pd.read_csv(run_dir / "table_ii.csv").set_index("site")
@@ -140,7 +140,15 @@ def test_report_files_and_content(run_dir):
     # the headline is the verdict, with its bound in words
     n_ok = sum(bool(r["success"]) for r in RunStore(run_dir).rows())
     assert f"{n_ok} succeeded, {48 - n_ok} failed" in page
-    assert f"With {48 - n_ok} failures in 48 episodes, failure probability is below" in page
+    # success and its bound per landing stack, never pooled over unlike stacks
+    assert "overall success" not in page and f"With {48 - n_ok} failures in 48 episodes" not in page
+    for det in ("aruco", "frcnn", "gps"):
+        k = int(rows[(rows.detector == det)]["success"].sum())
+        assert f"{det} / kalman / paper: {k}/16 (" in page, det
+        assert f"{det} / kalman / paper: With {16 - k} failures in 16 episodes, failure probability is below" in page
+    # the paper's tables show what this campaign flew: frcnn at L3 and L4 only; errors named as harness errors
+    assert "<th>harness errors</th>" in page and "<th>errors</th>" not in page
+    assert "left out here" in page and "sites L1, L2, L5" in page
     summary_ok = summary.set_index(["site", "detector"])["successes"].sum()
     assert summary_ok == n_ok
     # camera frames of failed episodes, re-rendered from their telemetry: every failing site's first
