@@ -32,11 +32,18 @@ def _sources() -> list[Path]:
                    *ECL.glob("test/test_helper/*.cpp")])
 
 
+#: Chosen here: test sources compiled without optimisation. test_geo_lookup.cpp is 375 kB of tabulated
+#: expectations; at -O1 it alone took some 4 min of one core, the suite's longest pole, and optimising
+#: a table of literals changes nothing the test checks (the code under test keeps -O1).
+UNOPTIMISED = {"test_geo_lookup.cpp"}
+
+
 def _compile(src: Path) -> Path:
     obj = BUILD / "obj" / (str(src.relative_to(ECL)).replace("/", "_") + ".o")
     if not obj.exists() or obj.stat().st_mtime < max(src.stat().st_mtime, (ECL / "ecl.h").stat().st_mtime):
         obj.parent.mkdir(parents=True, exist_ok=True)
-        subprocess.run(["g++", *FLAGS, "-c", str(src), "-o", str(obj)], check=True, capture_output=True, text=True)
+        flags = [f if f != "-O1" or src.name not in UNOPTIMISED else "-O0" for f in FLAGS]
+        subprocess.run(["g++", *flags, "-c", str(src), "-o", str(obj)], check=True, capture_output=True, text=True)
     return obj
 
 
