@@ -317,6 +317,8 @@ def plugin_folders(names) -> list[str]:
         if ":" not in name:
             continue
         mod_name = name.partition(":")[0]
+        if mod_name.split(".")[0] == "harness":  # the harness's own classes by import path: found wherever it runs
+            continue
         mod = sys.modules.get(mod_name)
         f = getattr(mod, "__file__", None)
         if not f:
