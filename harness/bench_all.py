@@ -37,11 +37,17 @@ REPO = paths.CHECKOUT or Path.cwd()
 DEFAULT_OUT = Path("reports/baselines/bench.json")
 
 
+#: Benches ``bench all`` leaves out: ``train`` measures a fine-tune, a
+#: figure of the model card and of `harness train stage2` itself, not of the
+#: README's speed table that bench.json feeds (chosen here, issue #25).
+NOT_IN_ALL = ("all", "train")
+
+
 def bench_names() -> list[str]:
-    """The individual benches, in the order of ``harness bench --help``'s table (``all`` excluded)."""
+    """The individual benches ``bench all`` runs, in the order of ``harness bench --help``'s table."""
     from harness.cli import BENCH_COMMANDS
 
-    return [name for name in BENCH_COMMANDS if name != "all"]
+    return [name for name in BENCH_COMMANDS if name not in NOT_IN_ALL]
 
 
 def pin_one_core() -> int | None:

@@ -60,6 +60,8 @@ BENCH_COMMANDS: dict[str, tuple[str, str]] = {
         "Real-time factor of one full-perception (render + Faster R-CNN) and one oracle episode, one core, with the wall time per control step of each stage of the loop (render, truth, preprocess, detect, estimate, control, telemetry, physics, other) and the full loop's projected real-time factor with a 10 ms detector."),
     'campaign': ('harness.campaign.bench:bench_campaign_cmd',
         'Episodes per minute with 1 and 2 workers (process pool, oracle detector).'),
+    'train': ('harness.perception.train_bench:bench_train_cmd',
+        "Seconds per iteration of a stage-2 fine-tune on one core, and the recipe's projected time against the paper's 623 s."),
     'all': ('harness.bench_all:bench_all_cmd',
         'Every bench, each in a fresh process, into one JSON object with when/where it was measured.'),
 }

@@ -441,6 +441,7 @@ def _paper_line(label: str, a: dict) -> str:
 
 def load_heldout(models_dir: Path, sites=PAPER_SITES) -> list[dict]:
     """Per paper site: the stage-2 checkpoint's held-out accuracy, frames, date and command."""
+    from harness.perception.card import recipe_command
     from harness.perception.checkpoint import read_checkpoint
 
     out = []
@@ -454,10 +455,11 @@ def load_heldout(models_dir: Path, sites=PAPER_SITES) -> list[dict]:
             raise HarnessError(f"{path}: no held-out evaluation in its metadata (retrain with eval frames)")
         unseen = meta.get("unseen", {}).get("overall", {})
         out.append({"site": site, "accuracy": ev["accuracy"], "frames": ev.get("frames"),
-                    "date": str(meta.get("created_utc", "?"))[:10], "command": meta.get("command", ""),
+                    "date": str(meta.get("created_utc", "?"))[:10], "command": recipe_command(meta),
                     "unseen_accuracy": unseen.get("accuracy"), "unseen_frames": unseen.get("frames"),
                     "machine": machine_text({"cpu_model": meta.get("cpu_model"), "cpus": meta.get("cpus"),
-                                             "numeric_platform": meta.get("numeric_platform") or meta.get("host_cpu")})})
+                                             "numeric_platform": meta.get("inputs", {}).get("numeric_platform")
+                                             or meta.get("host_cpu")})})
     return out
 
 
@@ -476,8 +478,8 @@ def render_detector(heldout: list[dict]) -> str:
     return (
         f"Held-out detection accuracy of the fine-tuned detectors is {_span(acc)} % at the paper's "
         f"{len(heldout)} sites (the paper: {_span(paper)} %), on {_span([h['frames'] for h in heldout])} held-out "
-        f"renders per site, measured at training time on {_span(sorted({h['date'] for h in heldout}), 's')} by "
-        + ", ".join(f"`{c}`" for c in commands)
+        f"renders per site, measured at training time on {_span(sorted({h['date'] for h in heldout}), 's')}, "
+        "trained with the recipe " + ", ".join(f"`{c}`" for c in commands)
         + f" (machine: {'; '.join(sorted({h['machine'] for h in heldout}))})."
         + _unseen_sentence(heldout)
         + " Per-site figures are in the run's report and in `models/MODEL_CARD.md`.\n")

@@ -243,6 +243,32 @@ def check_checkpoints() -> list[Check]:
     return out
 
 
+def check_readiness() -> list[Check]:
+    """The readiness warnings (harness.perception.readiness) of every site's
+    detector checkpoint as a campaign would find it (HARNESS_PATH first):
+    advice, never a failure."""
+    from harness.perception.readiness import checkpoint_warnings
+
+    try:
+        sites = paths.site_names()
+    except HarnessError:
+        return []  # check_data names a HARNESS_PATH that cannot be read
+    out = []
+    for site in sites:
+        f = paths.checkpoint(f"stage2/{site}.pt")
+        if not f.is_file():
+            continue
+        try:
+            warnings = checkpoint_warnings(f)
+        except HarnessError:
+            continue  # check_checkpoints (shipped) or the campaign's preflight (a user's) names the fault
+        name = f"detector {site}"
+        if not warnings:
+            out.append(Check("ok", name, f"{f}: no readiness warning"))
+        out += [Check("warn", name, w) for w in warnings]
+    return out
+
+
 def _found(kind: str, dirs: list[Path], names_in) -> str:
     return "; ".join(f"{d} ({len(names_in(d))}: {' '.join(names_in(d))})" for d in dirs) or f"no {kind} folder"
 
@@ -283,6 +309,7 @@ def run_checks() -> list[Check]:
     checks += [check_torch(), check_onnxruntime(), check_ekf2()]
     checks += check_data()
     checks += check_checkpoints()
+    checks += check_readiness()
     checks += check_extras()
     return checks
 

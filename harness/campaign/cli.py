@@ -34,6 +34,38 @@ class StackNeverFlew(HarnessError):
     exit_code = 1
 
 
+def _warn_checkpoints(cspec) -> None:
+    """Repeat, on stderr, the readiness warnings of every detector checkpoint
+    the campaign flies (harness.perception.readiness): advice, never a refusal."""
+    if not cspec.checkpoints:
+        return
+    from harness.perception.readiness import checkpoint_warnings
+
+    for path, sites in _by_path(cspec.checkpoints).items():
+        try:
+            warnings = checkpoint_warnings(path)
+        except HarnessError:  # a plug-in's own checkpoint format: not ours to judge
+            continue
+        for w in warnings:
+            click.echo(f"warning: {_shown(path)} ({', '.join(sites)}): {w}", err=True)
+
+
+def _shown(path: str) -> str:
+    """A checkpoint's path as a reader finds it: relative to the shipped data when it is shipped."""
+    p = Path(path).resolve()
+    try:
+        return f"{p.relative_to(paths.SHIPPED_ROOT.resolve())} (shipped)"
+    except ValueError:
+        return str(path)
+
+
+def _by_path(pairs) -> dict[str, list[str]]:
+    out: dict[str, list[str]] = {}
+    for site, path in pairs:
+        out.setdefault(path, []).append(site)
+    return out
+
+
 @click.command("campaign")
 @click.argument("spec", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
@@ -69,6 +101,7 @@ def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, retry_erro
         executor = "dask"
     if executor == "dask":
         require_dask()
+    _warn_checkpoints(cspec)
     run = run_campaign(cspec, out_dir, executor=executor, workers=workers, scheduler=scheduler,
                        resume=resume, retry_errors=retry_errors, spec_text=read_text(spec), progress=not quiet,
                        until_bound=until_bound)

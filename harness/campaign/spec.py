@@ -128,6 +128,8 @@ class CampaignSpec:
     params: dict[str, Distribution]
     groups: tuple[StackGroup, ...]
     source: str = field(default="<spec>", compare=False)
+    #: (site, checkpoint path) of every detector checkpoint the campaign flies, found by its preflight
+    checkpoints: tuple[tuple[str, str], ...] = field(default=(), compare=False)
 
     @property
     def stack_groups(self) -> list[StackGroup]:
@@ -298,18 +300,19 @@ def campaign_from_dict(data: dict, source: str = "<spec>") -> CampaignSpec:
         name=table.name, root_seed=table.root_seed, episodes=table.episodes, sites=tuple(table.sites), **impls,
         timeout_s=table.timeout_s, success=table.success.build(), gl=table.gl,
         params=table.params.distributions(order), groups=tuple(groups), source=source)
-    _preflight_stacks(spec, source)
-    return spec
+    return dataclasses.replace(spec, checkpoints=_preflight_stacks(spec, source))
 
 
-def _preflight_stacks(spec: CampaignSpec, source: str) -> None:
+def _preflight_stacks(spec: CampaignSpec, source: str) -> tuple[tuple[str, str], ...]:
     """Build every detector, estimator and controller once and run its
     preflight for every site it will fly (harness.plugins): a
     missing or corrupt checkpoint, or a plug-in whose constructor raises, is
-    one ConfigError now, before the first episode."""
+    one ConfigError now, before the first episode. Returns the (site,
+    checkpoint) pairs of the detectors that name theirs (``checkpoint_for``)."""
     from harness.camera.site import load_site
     from harness.plugins import build, preflight
 
+    found: dict[tuple[str, str], None] = {}
     for gi, group in enumerate(spec.stack_groups):
         prefix = "campaign" if gi == 0 else f"campaign.groups[{gi - 1}]"
         for key, role in ROLES.items():
@@ -322,7 +325,11 @@ def _preflight_stacks(spec: CampaignSpec, source: str) -> None:
                 except Exception as e:
                     raise ConfigError(source, path, f"cannot build {impl.name!r}: {type(e).__name__}: {e}") from None
                 for site in group.sites:
-                    preflight(obj, load_site(site).name or site, source, path)
+                    name = load_site(site).name or site
+                    preflight(obj, name, source, path)
+                    if role == "detector" and hasattr(obj, "checkpoint_for"):
+                        found[(name, str(obj.checkpoint_for(name)))] = None
+    return tuple(found)
 
 
 def _check_sites(sites: list[str], source: str, path: str) -> None:

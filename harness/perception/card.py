@@ -79,7 +79,7 @@ def render_card(models_dir: Path) -> str:
     m1, cfg = blob["meta"], blob["model_config"]
     metas = _stage2_metas(models_dir)
     lines = (_model_section(m1, cfg, s1_path) + _stage1_section(m1) + _stage2_section(metas)
-             + _unseen_section(metas) + _limits_section(m1["dataset"]["info"], metas))
+             + _unseen_section(metas) + _readiness_section(metas) + _limits_section(m1["dataset"]["info"], metas))
     return "\n".join(lines)
 
 
@@ -101,6 +101,48 @@ def _model_section(m1: dict, cfg: dict, s1_path: Path) -> list[str]:
     ]
 
 
+def _first_at_reference(h: dict):
+    """The first epoch at the reference loss (``first_epoch_at_target`` in checkpoints from before issue #25)."""
+    return h.get("first_epoch_at_reference", h.get("first_epoch_at_target", "-"))
+
+
+def _seconds_to_reference(h: dict):
+    return h.get("seconds_to_reference", h.get("seconds_to_target", "-"))
+
+
+def _budget_text(m: dict) -> str:
+    """How the run ended against its recipe's budget, from the checkpoint's meta.
+    A checkpoint from before issue #25 records max/min epochs and a target loss;
+    where it stopped at min_epochs with max_epochs beyond, it ran exactly the
+    budget ``epochs = min_epochs`` on a schedule of ``max_epochs``."""
+    h, c = m["train"], m["train_config"]
+    if "budget_epochs" in h:
+        horizon = c.get("schedule_epochs") or c["epochs"]
+        how = "the whole budget" if h["stop"] == "budget" else f"stopped early ({h['stop']})"
+        return f"{h['epochs']} of {h['budget_epochs']} epochs, {how}, cosine schedule over {horizon} epochs"
+    return (f"{h['epochs']} epochs on a cosine schedule over {c['max_epochs']} epochs "
+            f"(recorded stop: {h['stop']}, under the rule before issue #25, at most {c['max_epochs']}, "
+            f"at least {c['min_epochs']} epochs)")
+
+
+def recipe_command(m: dict) -> str:
+    """The command that runs a stage-2 checkpoint's recipe today: its own
+    command, or for one trained before issue #25 (whose rule stopped it at
+    ``min_epochs`` on a schedule of ``max_epochs``) the options that give that
+    budget and schedule now."""
+    c, h = m.get("train_config", {}), m.get("train", {})
+    if "budget_epochs" in h or "max_epochs" not in c:
+        return m.get("command", "")
+    from harness.perception.train import STAGE2
+
+    opts = [f"--site {m['site']}"]
+    if h["epochs"] != STAGE2.epochs:
+        opts.append(f"--epochs {h['epochs']}")
+    if c["max_epochs"] != STAGE2.horizon_epochs:
+        opts.append(f"--schedule-epochs {c['max_epochs']}")
+    return "harness train stage2 " + " ".join(opts)
+
+
 def _stage1_section(m1: dict) -> list[str]:
     """The "Stage 1" section: the generic dataset, the commands, training and accuracy."""
     h1 = m1["train"]
@@ -113,9 +155,9 @@ def _stage1_section(m1: dict) -> list[str]:
         f"- Commands: `harness dataset --out data/stage1 --images {info['images']} --seed {info['seed']}` then `"
         + m1.get("command", "") + f"` (trained {_date(m1)})",
         f"- Training: {h1['epochs']} epochs ({h1['iterations']} iterations) in {h1['train_s']:.0f} s on "
-        f"{m1['train_config']['threads']} thread(s) of a shared 2-core machine; stop: {h1['stop']}; "
+        f"{m1['train_config']['threads']} thread(s) of a shared 2-core machine; {_budget_text(m1)}; "
         f"epoch losses {h1['epoch_losses']}. The loss fell to the paper's target of about 1 at epoch "
-        f"{h1['first_epoch_at_target']}; training continued to at least {m1['train_config']['min_epochs']} epochs "
+        f"{_first_at_reference(h1)}; training runs the whole budget "
         "because a loss of 1 is reached long before the boxes are accurate.",
         f"- Loss parts at the end: {json.dumps(h1['final_loss_parts'])}.",
         "- Accuracy (best box IoU >= 0.5 on frames with >= 30 % of the pad visible): " +
@@ -151,11 +193,15 @@ def _stage2_section(metas: list[dict]) -> list[str]:
         lines.append(
             f"| {m['site']} | {_pct(o.get('accuracy'))} | {o.get('false_detections', '-')} | {pl.get('mean_ms', '-')} | "
             f"{pl.get('cpu_percent', '-')} | {h['epochs']} | {h['final_loss']:.3f} | {h['train_s']:.0f} | "
-            f"{h.get('seconds_to_target', '-')} ({h.get('first_epoch_at_target', '-')}) | "
+            f"{_seconds_to_reference(h)} ({_first_at_reference(h)}) | "
             f"{o.get('theta_err_deg_mean', '-')} / {o.get('theta_err_deg_p90', '-')} | "
             f"{pl.get('theta_err_deg_mean', '-')} / {pl.get('theta_err_deg_p90', '-')} | {paper_s} |")
-        cmds.append(f"- {m['site']}: `{m.get('command', '')}`, {_date(m)} (stop: {h['stop']}, "
-                    f"target loss {h['target_loss']}, render + augment {m.get('render_augment_s', '-')} s)")
+        ident = (f"; weights sha256 {m['weights_sha256'][:16]}, inputs sha256 {m['inputs_sha256'][:16]}"
+                 if "weights_sha256" in m else "")
+        now = recipe_command(m)
+        then = "" if now == m.get("command") else f" (its recipe today: `{now}`)"
+        cmds.append(f"- {m['site']}: `{m.get('command', '')}`{then}, {_date(m)} ({_budget_text(m)}; "
+                    f"render + augment {m.get('render_augment_s', '-')} s{ident})")
     return [*lines, "", "Commands:", *cmds, ""]
 
 
@@ -185,7 +231,44 @@ def _limits_section(info: dict, metas: list[dict]) -> list[str]:
             "- Oriented corners on L5 (dark helipad on asphalt) are poor (mean theta error "
             f"{l5_theta} deg, above): the Otsu segmentation merges the dark pad with dark road texture.",
             "- ms/frame in the table was measured while other jobs shared the 2 cores; "
-            "`harness bench detector` gives the clean figure.", ""]
+            "`harness bench detector` gives the clean figure.", *_provenance_limits(metas), ""]
+
+
+def _provenance_limits(metas: list[dict]) -> list[str]:
+    """What the checkpoints do not record of their inputs (harness.perception.provenance)."""
+    old = [m["site"] for m in metas if "inputs" not in m]
+    if not old:
+        return []
+    return [f"- {', '.join(old)} predate the record of inputs (issue #25): they name neither the numeric platform "
+            "that trained them nor the hashes of their stage-1 weights and site, so they cannot be rebuilt bit for "
+            "bit; rebuilt with the same recipe on another platform they come out with other weights (the renders "
+            "differ in their last bits, and the first epoch's loss with them). Their pad contrast was measured "
+            "afterwards by `harness train contrast --site SITE --into models/stage2/SITE.pt`. A checkpoint "
+            "trained now records its inputs and its weights' hash, and the same command on the same numeric "
+            "platform rebuilds it bit for bit."]
+
+
+def _readiness_section(metas: list[dict]) -> list[str]:
+    """What `harness train stage2`, `harness doctor` and a campaign's preflight
+    warn of for each checkpoint (harness.perception.readiness), and the pad's
+    contrast in the detector's input (harness.perception.contrast)."""
+    from harness.perception.contrast import LOW_CONTRAST_KS
+    from harness.perception.readiness import BAND_ACCURACY_MIN, FALSE_SHARE_MAX, assess
+
+    lines = ["## Before it flies: warnings", "",
+             f"`harness train stage2` ends with these, and `harness doctor` and a campaign's preflight repeat them "
+             f"for every checkpoint a campaign flies: an unseen-conditions band below {100 * BAND_ACCURACY_MIN:g} %, "
+             f"false detections on more than {100 * FALSE_SHARE_MAX:g} % of the unseen frames, or the pad's contrast "
+             f"against its ground in CLAHE grayscale below KS {LOW_CONTRAST_KS:g} (the two-sample Kolmogorov-Smirnov "
+             "statistic of the pad's and the surrounding ground's grey levels, median of a few renders of the site; "
+             "harness.perception.contrast).", "",
+             "| site | pad contrast KS (pad / ground grey) | warnings |", "|---|---|---|"]
+    for m in metas:
+        c = m.get("contrast") or {}
+        ks = f"{c['ks']:.2f} ({c['pad_grey']:g} / {c['ground_grey']:g})" if c.get("ks") is not None else "-"
+        warns = assess(m).warnings
+        lines.append(f"| {m['site']} | {ks} | {'; '.join(warns) if warns else 'none'} |")
+    return lines + [""]
 
 
 def _unseen_section(metas: list[dict]) -> list[str]:

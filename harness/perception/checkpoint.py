@@ -70,6 +70,18 @@ def save_checkpoint(path: str | Path, model: torch.nn.Module, cfg: ModelConfig, 
     return p
 
 
+def rewrite_meta(path: str | Path, change) -> dict:
+    """Replace a checkpoint's meta by ``change(meta)``, its weights and the
+    rest of the file's content as they were (atomic rename); returns the new meta."""
+    p = Path(path)
+    blob = read_checkpoint(p)
+    blob["meta"] = json.loads(json.dumps(change(blob["meta"]), default=_plain))
+    tmp = p.with_suffix(p.suffix + ".tmp")
+    torch.save(blob, tmp)
+    os.replace(tmp, p)
+    return blob["meta"]
+
+
 def read_checkpoint(path: str | Path) -> dict:
     """The raw checkpoint dict, validated; HarnessError on any problem."""
     p = Path(path)

@@ -97,6 +97,11 @@ class FrcnnDetector:
         if not self.options.checkpoint:
             self._load(self._site_checkpoint(site_name))
 
+    def checkpoint_for(self, site_name: str) -> Path:
+        """The checkpoint this detector flies at ``site_name`` (a campaign's
+        preflight repeats its readiness warnings: harness.perception.readiness)."""
+        return self.checkpoint_path if self.options.checkpoint else self._site_checkpoint(site_name)
+
     @staticmethod
     def _site_checkpoint(name: str | None) -> Path:
         if not name:

@@ -6,7 +6,16 @@ Stage 2: a stage-1 checkpoint fine-tuned on ``images`` (50; the paper's 25)
 augmented views of one site, rendered from ``base_views`` frames of the site
 as it is, at a spread of altitudes (1-12 m in bins equal in log); then evaluated
 on ``eval_frames`` held-out renders of that site
-(other poses, the site's own illumination and textures).
+(other poses, the site's own illumination and textures), on unseen
+conditions (harness.perception.unseen) and for the pad's contrast
+(harness.perception.contrast); harness.perception.readiness says, in words,
+what of that a user should know before the detector flies.
+
+Each checkpoint records its inputs (harness.perception.provenance) and the
+hash of its weights; training into a file that holds a checkpoint of other
+inputs is refused unless ``force``. ``run_stage2_many`` fine-tunes several
+sites on a pool of one-thread worker processes: each result is the one the
+same site gives alone (its weights depend on nothing the others do).
 """
 
 from __future__ import annotations
@@ -28,13 +37,38 @@ from harness.perception.dataset import SiteViews, load_dataset, site_frames, spl
 from harness.perception.evaluation import evaluate_frames
 from harness.perception.model import ModelConfig, parameter_count
 from harness.perception.preprocess import clahe_gray
+from harness.perception.provenance import (
+    canonical_sha256,
+    check_overwrite,
+    code_sha256,
+    stage1_inputs,
+    stage2_inputs,
+    weights_sha256,
+)
 from harness.perception.train import STAGE1, STAGE2, TrainConfig, evaluate, new_model, train
 from harness.seeding import Streams
 
 
 def _provenance(command: str) -> dict:
+    from harness.numerics import cpu_model
+
     return {"harness_version": __version__, "torch": torch.__version__, "host_cpu": platform.processor() or platform.machine(),
+            "cpu_model": cpu_model(), "code_sha256": code_sha256(),
             "command": command, "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+
+
+def _save(out, model, model_cfg, meta: dict, inputs: dict, old: dict | None) -> dict:
+    """Record inputs and weight hash in ``meta``, and whether the checkpoint
+    this one replaces (same inputs) had the same weights; then save."""
+    round_to_stored_precision(model)
+    meta["inputs"] = inputs
+    meta["inputs_sha256"] = canonical_sha256(inputs)
+    meta["weights_sha256"] = weights_sha256({k: (v.half() if v.is_floating_point() else v)
+                                             for k, v in model.state_dict().items()})
+    if old is not None and old.get("inputs_sha256") == meta["inputs_sha256"]:
+        meta["replaced_identical_weights"] = old.get("weights_sha256") == meta["weights_sha256"]
+    save_checkpoint(out, model, model_cfg, meta)
+    return meta
 
 
 def _stats_row(stats) -> dict:
@@ -44,16 +78,18 @@ def _stats_row(stats) -> dict:
 
 
 def run_stage1(data_dir: str | Path, out: str | Path, cfg: TrainConfig = STAGE1, model_cfg: ModelConfig = ModelConfig(),
-               command: str = "", progress: bool = True) -> dict:
+               command: str = "", progress: bool = True, force: bool = False) -> dict:
     """Train stage 1 on ``data_dir``; writes the checkpoint ``out``; returns its meta."""
     doc = load_dataset(data_dir)
+    inputs = stage1_inputs(data_dir, {"train": to_dict(cfg), "model": to_dict(model_cfg)})
+    old = check_overwrite(out, inputs, force)
     train_s, _ = split_samples(data_dir, "train")
     if not train_s:
         raise HarnessError(f"dataset {data_dir}: no training images")
     model = new_model(model_cfg, cfg.seed)
     hist = train(model, train_s, cfg, desc="stage1", progress=progress)
     del train_s
-    round_to_stored_precision(model)
+    round_to_stored_precision(model)  # evaluate the model the file holds
     evals = {}
     for split in ("val", "test"):
         _, items = split_samples(data_dir, split)
@@ -62,8 +98,7 @@ def run_stage1(data_dir: str | Path, out: str | Path, cfg: TrainConfig = STAGE1,
     meta = {"stage": "stage1", "train": hist, "train_config": to_dict(cfg), "eval": evals,
             "dataset": {"dir": str(data_dir), "info": doc["info"]}, "parameters": parameter_count(model),
             **_provenance(command)}
-    save_checkpoint(out, model, model_cfg, meta)
-    return meta
+    return _save(out, model, model_cfg, meta, inputs, old)
 
 
 def stage2_samples(site: str, images: int, base_views: int, seed: int, views: SiteViews = SiteViews(),
@@ -93,9 +128,27 @@ def _stratified_altitudes(v: SiteViews) -> str:
     return f"stratified {v.alt_min_m:g}-{v.alt_max_m:g} m, bins equal in log"
 
 
+def stage2_recipe(cfg: TrainConfig, images: int, base_views: int) -> dict:
+    """Everything of a stage-2 run's method that its weights depend on."""
+    return {"train": to_dict(cfg), "images": images, "base_views": base_views, "augment": to_dict(AugmentSpec()),
+            "views": to_dict(SiteViews()), "base_altitudes": _stratified_altitudes(SiteViews())}
+
+
+def stage2_plan(site: str, stage1: str | Path, out: str | Path, cfg: TrainConfig = STAGE2, images: int = STAGE2_IMAGES,
+                base_views: int = 5, force: bool = False) -> tuple[dict, dict | None]:
+    """(inputs, meta of the checkpoint ``out`` replaces): checks, before any
+    work, that ``out`` may be written (provenance.check_overwrite)."""
+    from harness.camera.site import load_site
+
+    inputs = stage2_inputs(load_site(site), stage1, stage2_recipe(cfg, images, base_views))
+    return inputs, check_overwrite(out, inputs, force)
+
+
 def run_stage2(site: str, stage1: str | Path, out: str | Path, cfg: TrainConfig = STAGE2, images: int = STAGE2_IMAGES,
-               base_views: int = 5, eval_frames: int = 100, command: str = "", progress: bool = True) -> dict:
+               base_views: int = 5, eval_frames: int = 100, command: str = "", progress: bool = True,
+               force: bool = False) -> dict:
     """Fine-tune ``stage1`` on one site; writes ``out``; returns its meta."""
+    inputs, old = stage2_plan(site, stage1, out, cfg, images, base_views, force)
     model, model_cfg, meta1 = load_checkpoint(stage1)
     t0 = time.perf_counter()
     samples = stage2_samples(site, images, base_views, cfg.seed)
@@ -114,8 +167,51 @@ def run_stage2(site: str, stage1: str | Path, out: str | Path, cfg: TrainConfig 
         from harness.perception.unseen import evaluate_unseen, unseen_frames
 
         meta["unseen"] = evaluate_unseen(model, unseen_frames(site, eval_frames))
-    save_checkpoint(out, model, model_cfg, meta)
-    return meta
+    from harness.perception.contrast import pad_contrast
+
+    meta["contrast"] = pad_contrast(site, cfg.seed)
+    return _save(out, model, model_cfg, meta, inputs, old)
+
+
+def _stage2_job(kwargs: dict) -> dict:
+    """One site of run_stage2_many, in a pool worker."""
+    return run_stage2(**kwargs, progress=False)
+
+
+def run_stage2_many(jobs: list[dict], workers: int, on_done=None) -> list[dict]:
+    """run_stage2 for each of ``jobs`` (its keyword arguments) on a pool of
+    ``workers`` one-thread processes (harness.campaign.executors.make_pool:
+    they exit with this process); returns the metas in the order of ``jobs``,
+    calling ``on_done(job, meta)`` as each finishes. Every job's ``out`` is
+    checked (stage2_plan) before the first starts."""
+    from concurrent.futures import as_completed
+
+    from harness.campaign.executors import make_pool
+
+    for job in jobs:
+        stage2_plan(job["site"], job["stage1"], job["out"], job.get("cfg", STAGE2), job.get("images", STAGE2_IMAGES),
+                    job.get("base_views", 5), job.get("force", False))
+    if workers <= 1 or len(jobs) == 1:
+        metas = []
+        for job in jobs:
+            metas.append(run_stage2(**job, progress=False))
+            if on_done:
+                on_done(job, metas[-1])
+        return metas
+    pool = make_pool(min(workers, len(jobs)))
+    try:
+        futures = {pool.submit(_stage2_job, job): i for i, job in enumerate(jobs)}
+        metas: list = [None] * len(jobs)
+        for fut in as_completed(futures):
+            i = futures[fut]
+            metas[i] = fut.result()
+            if on_done:
+                on_done(jobs[i], metas[i])
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+    return metas
 
 
 def stage2_config(**overrides) -> TrainConfig:

@@ -4,12 +4,20 @@ Stage 1 trains a fresh model on the rendered stage-1 dataset; stage 2
 fine-tunes a stage-1 checkpoint on a few augmented images of the one target
 site. Both minimise torchvision's Faster R-CNN loss (the sum of RPN
 objectness, RPN box regression, box classification and box regression) with
-AdamW, a linear warm-up and a cosine decay, and stop at the first epoch whose
-mean loss is at or below ``target_loss`` once ``min_epochs`` are done, or at
-``max_epochs``, or after ``max_time_s``.
+AdamW, a linear warm-up and a cosine decay over ``schedule_epochs``, for a
+budget of ``epochs`` passes over the samples, or fewer where an optional
+``early_stop_loss`` is reached.
+
+Nothing here reads the clock to decide anything: a stage's weights are a
+function of its samples, its TrainConfig and the numeric platform
+(harness.numerics), so the same command gives the same detector on an idle
+machine, a busy one or a slow one. Wall time is measured and reported
+(``train_s``, ``s_per_iteration``), never a stopping rule.
 
 Determinism: weights are initialised and batches drawn from ``seed`` inside
-``torch.random.fork_rng``, so torch's global generator is untouched.
+``torch.random.fork_rng``, so torch's global generator is untouched; torch
+runs on ``threads`` intra-op threads (part of the recipe: another count may
+sum a gradient in another order).
 Training samples are ``(gray, boxes_xyxy)``: the CLAHE grayscale image (H, W)
 uint8 and an (N, 4) float array of pad boxes in pixels (N may be 0).
 """
@@ -34,25 +42,41 @@ from harness.types import Detection, FrameTruth
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """How one training stage runs. Times in seconds."""
+    """How one training stage runs: its budget, schedule, optimiser and seed."""
 
-    max_epochs: int = spec_field(20, lo=1, hi=10000)
-    min_epochs: int = spec_field(1, lo=0, hi=10000)
-    target_loss: float = spec_field(1.0, lo=0.0, hi=100.0, doc="stop once an epoch's mean loss is at or below this")
+    epochs: int = spec_field(20, lo=1, hi=10000, doc="the budget: passes over the training samples")
+    schedule_epochs: int | None = spec_field(None, lo=1, hi=10000,
+                                             doc="epochs the cosine decay spans; None: epochs (it ends at the budget's last step)")
+    early_stop_loss: float | None = spec_field(None, lo=0.0, hi=100.0,
+                                               doc="stop after the first epoch (from min_epochs on) whose mean loss is at or below this; "
+                                                   "None: run the whole budget")
+    min_epochs: int = spec_field(1, lo=0, hi=10000, doc="with early_stop_loss: epochs run before it may stop")
+    reference_loss: float = spec_field(1.0, lo=0.0, hi=100.0,
+                                       doc="a loss whose first epoch the history reports (the paper's ~1); it stops nothing")
     lr: float = spec_field(2e-3, lo=1e-7, hi=1.0)
     weight_decay: float = spec_field(1e-4, lo=0.0, hi=1.0)
     batch_size: int = spec_field(4, lo=1, hi=256)
     warmup_iters: int = spec_field(30, lo=0, hi=100000)
-    max_time_s: float = spec_field(1500.0, lo=1.0, hi=1e6)
     flips: bool = spec_field(True, doc="random horizontal/vertical flips (a pad seen from above is symmetric)")
     seed: int = spec_field(0, lo=0)
-    threads: int = spec_field(2, lo=1, hi=256, doc="torch intra-op threads while training")
+    threads: int = spec_field(2, lo=1, hi=256, doc="torch intra-op threads while training (part of the recipe)")
+
+    @property
+    def horizon_epochs(self) -> int:
+        """The epochs the learning-rate schedule is computed for."""
+        return self.epochs if self.schedule_epochs is None else self.schedule_epochs
 
 
-STAGE1 = TrainConfig(max_epochs=18, min_epochs=18, target_loss=1.0, lr=2e-3, batch_size=4, warmup_iters=40,
-                     max_time_s=4000.0, threads=1)
-STAGE2 = TrainConfig(max_epochs=50, min_epochs=40, target_loss=0.5, lr=5e-4, batch_size=5, warmup_iters=5,
-                     max_time_s=300.0, threads=1)
+#: The recipes. Stage 1: 18 epochs, the cosine over those 18 (chosen in
+#: issue #15: the loss of about 1 the paper trains to is reached in the first
+#: epoch, long before the boxes are accurate). Stage 2: 40 epochs, the cosine
+#: over those 40 (issue #25). The shipped stage-2 checkpoints were trained
+#: before issue #25 under a rule "at most 50 epochs, at least 40, then stop
+#: at mean loss 0.5"; each stopped at 40 on a cosine computed for 50
+#: (``--schedule-epochs 50`` is that recipe; models/MODEL_CARD.md says which
+#: recipe each checkpoint ran).
+STAGE1 = TrainConfig(epochs=18, lr=2e-3, batch_size=4, warmup_iters=40, threads=1)
+STAGE2 = TrainConfig(epochs=40, reference_loss=0.5, lr=5e-4, batch_size=5, warmup_iters=5, threads=1)
 
 
 def new_model(cfg: ModelConfig, seed: int) -> torch.nn.Module:
@@ -85,44 +109,46 @@ def train(model: torch.nn.Module, samples: list, cfg: TrainConfig, desc: str = "
     epochs, per-epoch mean losses, train_s, stop reason, iterations."""
     if not samples:
         raise ValueError("no training samples")
+    if cfg.horizon_epochs < cfg.epochs:
+        raise ValueError(f"schedule_epochs {cfg.schedule_epochs} < epochs {cfg.epochs}: the learning rate would be 0 "
+                         "for the last epochs")
     old_threads = torch.get_num_threads()
     torch.set_num_threads(cfg.threads)
     rng = np.random.Generator(np.random.PCG64(cfg.seed))
     n = len(samples)
     per_epoch = math.ceil(n / cfg.batch_size)
-    total = per_epoch * cfg.max_epochs
+    budget, horizon = per_epoch * cfg.epochs, per_epoch * cfg.horizon_epochs
     params = [p for p in model.parameters() if p.requires_grad]
     opt = torch.optim.AdamW(params, lr=cfg.lr, weight_decay=cfg.weight_decay)
-    sched = torch.optim.lr_scheduler.LambdaLR(opt, _lr_factor(cfg, total))
+    sched = torch.optim.lr_scheduler.LambdaLR(opt, _lr_factor(cfg, horizon))
     step = _Step(model, params, opt, sched)
     losses: list[float] = []
     epoch_end_s: list[float] = []
     parts_last: dict = {}
-    stop = "max_epochs"
+    stop = "budget"
     t0 = time.perf_counter()
     model.train()
     try:
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(cfg.seed)
-            bar = tqdm(total=total, desc=desc, unit="it", disable=not progress, leave=False)
-            for epoch in range(cfg.max_epochs):
+            bar = tqdm(total=budget, desc=desc, unit="it", disable=not progress, leave=False)
+            for epoch in range(cfg.epochs):
                 order = rng.permutation(n)
                 batches = (_batch(samples, order[k * cfg.batch_size:(k + 1) * cfg.batch_size], rng, cfg.flips)
                            for k in range(per_epoch))
                 mean, parts_last = step.epoch(batches, per_epoch, bar, epoch)
                 losses.append(mean)
                 epoch_end_s.append(round(time.perf_counter() - t0, 2))
-                if epoch + 1 >= cfg.min_epochs and mean <= cfg.target_loss:
-                    stop = "target_loss"
-                    break
-                if time.perf_counter() - t0 > cfg.max_time_s:
-                    stop = "time_limit"
+                early = cfg.early_stop_loss is not None and epoch + 1 >= cfg.min_epochs
+                if early and mean <= cfg.early_stop_loss and epoch + 1 < cfg.epochs:
+                    stop = "early_stop_loss"
                     break
             bar.close()
     finally:
         torch.set_num_threads(old_threads)
         model.eval()
-    return _history(losses, epoch_end_s, parts_last, cfg, step.iterations, stop, time.perf_counter() - t0, n)
+    return _history(losses, epoch_end_s, parts_last, cfg, step.iterations, horizon, stop,
+                    time.perf_counter() - t0, n)
 
 
 def _lr_factor(cfg: TrainConfig, total: int):
@@ -167,21 +193,24 @@ class _Step:
 
 
 def _history(losses: list[float], epoch_end_s: list[float], parts_last: dict, cfg: TrainConfig, iterations: int,
-             stop: str, train_s: float, n: int) -> dict:
-    """The training history ``train`` returns (and the checkpoints keep)."""
+             horizon: int, stop: str, train_s: float, n: int) -> dict:
+    """The training history ``train`` returns (and the checkpoints keep).
+    Everything but the ``*_s`` figures is a function of the inputs."""
     return {
         "epochs": len(losses),
+        "budget_epochs": cfg.epochs,
         "iterations": iterations,
+        "schedule_iterations": horizon,
         "epoch_losses": [round(v, 5) for v in losses],
         "final_loss": losses[-1],
         "final_loss_parts": {k: round(v, 5) for k, v in parts_last.items()},
-        "target_loss": cfg.target_loss,
-        "reached_target": bool(losses[-1] <= cfg.target_loss),
-        "first_epoch_at_target": next((i + 1 for i, v in enumerate(losses) if v <= cfg.target_loss), None),
-        "seconds_to_target": next((epoch_end_s[i] for i, v in enumerate(losses) if v <= cfg.target_loss), None),
+        "reference_loss": cfg.reference_loss,
+        "first_epoch_at_reference": next((i + 1 for i, v in enumerate(losses) if v <= cfg.reference_loss), None),
+        "seconds_to_reference": next((epoch_end_s[i] for i, v in enumerate(losses) if v <= cfg.reference_loss), None),
         "epoch_end_s": epoch_end_s,
         "stop": stop,
         "train_s": round(train_s, 2),
+        "s_per_iteration": round(train_s / max(1, iterations), 4),
         "images": n,
     }
 

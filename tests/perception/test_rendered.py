@@ -71,8 +71,7 @@ def test_training_on_renders_lowers_the_loss():
 
     samples = [(clahe_gray(f.image), np.asarray(f.truth.bbox_clipped_xyxy, np.float32)[None]) for f in frames]
     model = new_model(ModelConfig(), 0)
-    cfg = TrainConfig(max_epochs=10, min_epochs=10, target_loss=0.0, lr=2e-3, batch_size=4, warmup_iters=2,
-                      flips=False, threads=1)
+    cfg = TrainConfig(epochs=10, lr=2e-3, batch_size=4, warmup_iters=2, flips=False, threads=1)
     h = train(model, samples, cfg, progress=False)
     assert h["iterations"] == 10
     assert min(h["epoch_losses"][-3:]) < 0.7 * h["epoch_losses"][0]
