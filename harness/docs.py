@@ -41,7 +41,7 @@ from pathlib import Path
 
 import click
 
-from harness import paths
+from harness import guide, paths
 from harness.errors import HarnessError
 
 #: The source checkout (README.md, reports/baselines); the working folder for an installed wheel.
@@ -72,6 +72,14 @@ class Sources:
     readme: Path = REPO / "README.md"
     baselines: Path = REPO / "reports" / "baselines"
     models: Path = paths.SHIPPED_MODELS
+    #: the user's guide (MkDocs, mkdocs.yml): its pages hold generated blocks too
+    guide: Path = REPO / "docs"
+
+    @property
+    def documents(self) -> list[Path]:
+        """The README and every page of the guide, the files whose generated blocks are kept."""
+        pages = sorted(self.guide.glob("*.md")) + sorted(self.guide.glob("reference/*.md")) if self.guide.is_dir() else []
+        return [self.readme, *pages]
 
     @property
     def bench_json(self) -> Path:
@@ -725,10 +733,11 @@ RENDERERS = {
     "detector": lambda s: render_detector(load_heldout(s.models)),
     "verify": lambda s: render_verify(load_verifications(s.baselines)),
 }
+RENDERERS.update(guide.RENDERERS)
 
 
 def readme_blocks(text: str) -> dict[str, str]:
-    """The generated blocks of a README, name -> body; an unknown or repeated name is an error."""
+    """The generated blocks of a README or a guide page, name -> body; an unknown or repeated name is an error."""
     blocks: dict[str, str] = {}
     for m in BLOCK_RE.finditer(text):
         name = m.group(1)
@@ -755,14 +764,27 @@ def replace_blocks(text: str, bodies: dict[str, str]) -> str:
     return BLOCK_RE.sub(sub, text)
 
 
+def document_blocks(sources: Sources) -> dict[Path, dict[str, str]]:
+    """Each document's generated blocks (the README must have some). A block
+    may stand in two documents (the README's headline figures are also in
+    the guide's page of measurements): its body comes from its name alone."""
+    _readme_text(sources)
+    return {doc: readme_blocks(doc.read_text()) for doc in sources.documents}
+
+
+def _label(sources: Sources, doc: Path) -> str:
+    return doc.name if doc == sources.readme else f"{sources.guide.name}/{doc.relative_to(sources.guide)}"
+
+
 def stale_documents(sources: Sources) -> list[str]:
-    """What differs from its measurements: 'README.md block NAME' per block, and the model card."""
+    """What differs from its measurements: 'README.md block NAME' (or a guide
+    page's) per block, and the model card."""
     from harness.perception.card import render_card
 
-    text = _readme_text(sources)
-    current = readme_blocks(text)
-    wanted = render_blocks(sources, current)
-    stale = [f"{sources.readme.name} block {name!r}" for name in current if current[name] != wanted[name]]
+    stale = []
+    for doc, current in document_blocks(sources).items():
+        wanted = render_blocks(sources, current)
+        stale += [f"{_label(sources, doc)} block {name!r}" for name in current if current[name] != wanted[name]]
     card = sources.models / "MODEL_CARD.md"
     if not card.is_file() or card.read_text() != render_card(sources.models):
         stale.append(str(card.relative_to(sources.models.parent)) if card.is_relative_to(sources.models.parent)
@@ -771,14 +793,15 @@ def stale_documents(sources: Sources) -> list[str]:
 
 
 def write_documents(sources: Sources) -> list[str]:
-    """Regenerate the README's blocks and the model card in place; returns what changed."""
+    """Regenerate every document's blocks and the model card in place; returns what changed."""
     from harness.perception.card import write_card
 
     stale = stale_documents(sources)
-    text = _readme_text(sources)
-    new = replace_blocks(text, render_blocks(sources, readme_blocks(text)))
-    if new != text:
-        sources.readme.write_text(new)
+    for doc, current in document_blocks(sources).items():
+        text = doc.read_text()
+        new = replace_blocks(text, render_blocks(sources, current))
+        if new != text:
+            doc.write_text(new)
     write_card(sources.models)
     return stale
 
@@ -980,12 +1003,14 @@ def render_verify(results: list[dict]) -> str:
 @click.option("--readme", type=click.Path(dir_okay=False), default=str(Sources.readme), show_default=True)
 @click.option("--baselines", type=click.Path(file_okay=False), default=str(Sources.baselines), show_default=True)
 @click.option("--models", type=click.Path(file_okay=False), default=str(Sources.models), show_default=True)
+@click.option("--guide", type=click.Path(file_okay=False), default=str(Sources.guide), show_default=True,
+              help="the user's guide (MkDocs pages), whose generated blocks are kept too")
 def docs_cmd(check, write, record_run, record_gen, run_command, verify_name, sample, other_numerics, workers, save,
-             readme, baselines, models):
+             readme, baselines, models, guide):
     """The README's figures and the model card, generated from committed measurements."""
     if sum(map(bool, (check, write, record_run, record_gen, verify_name))) > 1:
         raise click.UsageError("give one of --check, --write, --record-paper, --record-generalisation, --verify")
-    sources = Sources(Path(readme), Path(baselines), Path(models))
+    sources = Sources(Path(readme), Path(baselines), Path(models), Path(guide))
     if verify_name:
         from harness.bench_all import measurement_metadata
         from harness.campaign.executors import default_workers

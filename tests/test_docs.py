@@ -23,13 +23,23 @@ from harness.errors import HarnessError
 REPO = Path(__file__).resolve().parents[1]
 ALL_BLOCKS = {"bench", "constants", "paper", "paper-gnss-denied", "detector", "generalisation", "generalisation-calm",
               "verify"}
+GUIDE_BLOCKS = {"ref-parameters", "ref-cli", "ref-columns", "ref-data"}
+
+
+def _committed_blocks() -> dict[str, str]:
+    """Every generated block of the README and the guide's pages, name -> body."""
+    out = {}
+    for blocks in docs.document_blocks(docs.Sources()).values():
+        out.update(blocks)
+    return out
 
 
 # -- the committed documents ---------------------------------------------------------------------------------
 
 
-def test_readme_has_every_generated_block():
-    assert set(docs.readme_blocks((REPO / "README.md").read_text())) == ALL_BLOCKS
+def test_the_readme_and_the_guide_have_every_generated_block():
+    assert set(_committed_blocks()) == ALL_BLOCKS | GUIDE_BLOCKS
+    assert {"paper", "detector"} <= set(docs.readme_blocks((REPO / "README.md").read_text()))  # the headline figures
 
 
 @pytest.mark.parametrize("name", sorted(ALL_BLOCKS - {"constants", "verify"}))
@@ -50,12 +60,12 @@ def test_machine_text_from_a_manifest():
     assert docs.machine_text({}) == "CPU model not recorded, numeric platform not recorded"
 
 
-@pytest.mark.parametrize("name", sorted(ALL_BLOCKS))
-def test_readme_block_equals_what_the_committed_files_give(name):
+@pytest.mark.parametrize("name", sorted(ALL_BLOCKS | GUIDE_BLOCKS))
+def test_every_block_equals_what_the_committed_files_and_the_code_give(name):
     """Fails if reports/baselines/bench.json, reports/baselines/paper/ or a checkpoint is missing."""
-    current = docs.readme_blocks((REPO / "README.md").read_text())[name]
+    current = _committed_blocks()[name]
     assert current == docs.render_blocks(docs.Sources(), [name])[name], \
-        f"README block {name!r} is stale: run `harness docs --write`"
+        f"block {name!r} is stale: run `harness docs --write`"
 
 
 def test_paper_aggregation_agrees_with_the_runs_own_table_iii():
@@ -161,14 +171,14 @@ def sources(tmp_path) -> docs.Sources:
     shutil.copytree(REPO / "models" / "stage2", models / "stage2")
     shutil.copyfile(REPO / "models" / "MODEL_CARD.md", models / "MODEL_CARD.md")
     (tmp_path / "README.md").write_text(README)
-    return docs.Sources(tmp_path / "README.md", baselines, models)
+    return docs.Sources(tmp_path / "README.md", baselines, models, tmp_path / "docs")
 
 
 def _cli(sources: docs.Sources, *args: str) -> int:
     """``harness docs ARGS`` on ``sources``; its exit status."""
     try:
         return main(["docs", *args, "--readme", str(sources.readme), "--baselines", str(sources.baselines),
-                     "--models", str(sources.models)])
+                     "--models", str(sources.models), "--guide", str(sources.guide)])
     except SystemExit as e:
         return e.code
 
