@@ -157,6 +157,9 @@ TEMPLATE = jinja2.Template("""<!doctype html>
 <style>
 body { font-family: sans-serif; margin: 1.5em; color: #222; max-width: 1400px; }
 table { border-collapse: collapse; margin: 0.5em 0 1.5em; font-size: 13px; }
+/* a wide table scrolls in its own box; the page never scrolls sideways (1280 px and up) */
+table:not(.meta) { display: block; overflow-x: auto; max-width: 100%; }
+.meta code { overflow-wrap: anywhere; }
 th, td { border: 1px solid #bbb; padding: 3px 7px; text-align: right; }
 th { background: #eee; } td:first-child, th:first-child { text-align: left; }
 code, pre { background: #f4f4f4; font-size: 12px; } pre { padding: 6px; overflow-x: auto; }

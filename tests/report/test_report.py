@@ -190,6 +190,30 @@ def test_report_renders_in_chromium(run_dir, tmp_path):
     assert (img.max(axis=2) - img.min(axis=2) > 60).mean() > 0.002  # coloured plot pixels
 
 
+def test_the_report_never_scrolls_sideways_at_1280_px(run_dir, tmp_path):
+    """The page's own width at a 1280 px window, measured by the browser: a
+    wide table scrolls in its own box, the page does not."""
+    exe = shutil.which("chromium")
+    assert exe, "chromium is required (Makefile SYSTEM_PKGS installs it)"
+    write_report(run_dir)
+    probe = run_dir / "report_probe.html"
+    probe.write_text((run_dir / "report.html").read_text().replace(
+        "</body>", "<script>document.body.setAttribute('data-page-width', document.documentElement.scrollWidth);"
+                   "document.body.setAttribute('data-widest-table', Math.max(...Array.from("
+                   "document.querySelectorAll('table')).map(t => t.scrollWidth)));</script></body>"))
+    res = subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                          "--disable-component-update", "--disable-sync", "--no-first-run",
+                          f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1280,900", "--dump-dom",
+                          probe.as_uri()], capture_output=True, text=True, timeout=120)
+    probe.unlink()
+    import re
+    page = re.search(r'data-page-width="(\d+)"', res.stdout)
+    widest = re.search(r'data-widest-table="(\d+)"', res.stdout)
+    assert page and widest, res.stderr[-2000:]
+    assert int(page.group(1)) <= 1280, f"the page is {page.group(1)} px wide at a 1280 px window"
+    assert int(widest.group(1)) > 0
+
+
 def _verdicts(out: str) -> dict:
     import re
     cells = [re.split(r"\s{2,}", line) for line in out.split("\n\n")[0].splitlines()[2:] if line.strip()]
