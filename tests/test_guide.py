@@ -114,6 +114,28 @@ def test_every_harness_command_in_the_docs_names_real_commands_and_options():
                 assert opt in known, f"{doc.name}: `{path}` has no option {opt} ({' '.join(args)})"
 
 
+def test_every_campaign_a_docs_command_flies_loads(tmp_path, monkeypatch):
+    """The short variant of each block that flies a campaign or a search: its
+    spec is found (by name or path, from the checkout) and loads, as
+    ``--explain`` would, with every stack built and every checkpoint found."""
+    from harness import paths
+    from harness.campaign.spec import load_campaign
+
+    monkeypatch.syspath_prepend(str(REPO / "examples"))
+    monkeypatch.chdir(REPO)
+    (tmp_path / "mine.toml").write_text(dict((d.name, b) for d, b in _blocks("toml"))["your-stack.md"])
+    loaded = set()
+    for _, args in _commands():
+        if args and args[0] in ("campaign", "search"):
+            target = next((a for a in args[1:] if not a.startswith("-")), None)
+            if target is None or target in loaded:
+                continue
+            spec = tmp_path / "mine.toml" if target == "mine.toml" else paths.campaign_file(target)
+            assert load_campaign(spec).n_episodes >= 1, target
+            loaded.add(target)
+    assert {"quick", "scenes/campaigns/generalisation.toml", "mine.toml"} <= loaded
+
+
 @pytest.mark.parametrize("line", RUN_IN_FULL)
 def test_the_quick_commands_of_the_guide_run(line, tmp_path):
     assert any(" ".join(["harness", *a]).startswith(line) for _, a in _commands()), f"{line!r} is in no code block"
