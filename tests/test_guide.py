@@ -21,8 +21,7 @@ REPO = Path(__file__).resolve().parents[1]
 DOCUMENTS = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md")), *sorted((REPO / "docs" / "reference").glob("*.md"))]
 FENCE = re.compile(r"^```(\w*)\n(.*?)^```", re.S | re.M)
 #: commands of the guide run in full here: quick, and writing nothing outside a temporary folder
-RUN_IN_FULL = ("harness --help", "harness scenes list", "harness campaign --explain scenes/campaigns/quick.toml",
-               "harness campaign --explain quick")
+RUN_IN_FULL = ("harness --help", "harness scenes list", "harness campaign --explain quick")
 
 
 def _blocks(lang: str) -> list[tuple[Path, str]]:

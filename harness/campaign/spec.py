@@ -151,7 +151,8 @@ class CampaignSpec:
         return self.n_cells * self.episodes
 
     def hash(self) -> str:
-        return config_hash({f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "source"})
+        """The campaign's content hash: every compared field (not where it was read from, nor what its preflight found)."""
+        return config_hash({f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.compare})
 
 
 # --- the TOML form (pydantic, harness.validation) -------------------------------

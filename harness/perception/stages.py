@@ -139,7 +139,9 @@ def stage2_plan(site: str, stage1: str | Path, out: str | Path, cfg: TrainConfig
     """(inputs, meta of the checkpoint ``out`` replaces): checks, before any
     work, that ``out`` may be written (provenance.check_overwrite)."""
     from harness.camera.site import load_site
+    from harness.perception.checkpoint import read_checkpoint
 
+    read_checkpoint(stage1)  # a missing or corrupt stage-1 checkpoint is one error naming it, before it is hashed
     inputs = stage2_inputs(load_site(site), stage1, stage2_recipe(cfg, images, base_views))
     return inputs, check_overwrite(out, inputs, force)
 

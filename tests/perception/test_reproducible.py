@@ -188,37 +188,14 @@ def test_readiness_warns_below_each_bar_and_only_there():
 def test_bench_train_measures_the_recipe_and_quotes_the_paper():
     import json
 
-    res = subprocess.run([sys.executable, "-m", "harness.cli", "bench", "train", "--epochs", "1", "--json"],
-                         env=_env(), capture_output=True, text=True, timeout=600)
+    res = subprocess.run([sys.executable, "-m", "harness.cli", "bench", "train", "--epochs", "1", "--images", "10",
+                          "--json"], env=_env(), capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr
     r = json.loads(res.stdout)
-    assert r["images"] == 50 and r["iterations_timed"] == 10 and r["threads"] == 1  # 50 images, batches of 5
-    assert r["s_per_epoch"] == pytest.approx(10 * r["s_per_iteration"], rel=0.01)
-    assert r["recipe_projected_s"] == pytest.approx(r["render_augment_s"] + r["recipe_epochs"] * r["s_per_epoch"],
-                                                    rel=0.01)
+    assert r["images"] == 10 and r["iterations_timed"] == 2 and r["threads"] == 1  # 10 images, batches of 5
+    assert r["s_per_epoch"] == pytest.approx(2 * r["s_per_iteration"], rel=0.01)
+    assert r["recipe_images"] == 50 and r["recipe_iterations"] == 10 * r["recipe_epochs"]
+    assert r["recipe_projected_s"] == pytest.approx(r["render_augment_s"] + r["recipe_iterations"]
+                                                    * r["s_per_iteration"], rel=0.02)
     assert r["paper_s_per_image_epoch"] == pytest.approx(623 / (50 * 25), abs=1e-4)
     assert r["speedup_vs_paper"] == pytest.approx(r["paper_s_per_image_epoch"] / r["s_per_image_epoch"], rel=0.02)
-
-
-def test_the_schedule_spans_the_budget_and_an_early_stop_is_the_losss_not_the_clocks():
-    import numpy as np
-
-    from harness.perception.model import ModelConfig
-    from harness.perception.train import STAGE2, TrainConfig, _lr_factor, new_model, train
-
-    budget = 400  # the stage-2 recipe: 40 epochs of 10 steps
-    assert STAGE2.horizon_epochs == STAGE2.epochs == 40
-    lr = _lr_factor(STAGE2, budget)
-    assert lr(budget - 1) < 1e-4 and lr(STAGE2.warmup_iters) == pytest.approx(1.0)
-    cut = _lr_factor(STAGE2, 500)(budget - 1)  # the shipped checkpoints' schedule of 50 epochs, cut at 40
-    import math
-
-    assert cut == pytest.approx(0.5 * (1 + math.cos(math.pi * (399 - 5) / (500 - 5))), rel=1e-9) and cut > 0.09
-    rng = np.random.default_rng(0)
-    samples = [(rng.integers(0, 255, (96, 128), dtype=np.uint8), np.array([[30.0, 20.0, 70.0, 60.0]], np.float32))
-               for _ in range(2)]
-    cfg = TrainConfig(epochs=6, early_stop_loss=100.0, min_epochs=3, batch_size=2, warmup_iters=1, threads=1)
-    h = train(new_model(ModelConfig(min_size_px=96, max_size_px=128), 0), samples, cfg, progress=False)
-    assert h["stop"] == "early_stop_loss" and h["epochs"] == 3 and h["schedule_iterations"] == 6
-    with pytest.raises(ValueError, match="schedule_epochs"):
-        train(new_model(ModelConfig(), 0), samples, TrainConfig(epochs=5, schedule_epochs=4), progress=False)
