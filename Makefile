@@ -6,7 +6,7 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-SYSTEM_PKGS := libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri libglu1-mesa chromium libgtest-dev g++
+SYSTEM_PKGS := python3-venv python3-dev libosmesa6 libegl1 libegl-mesa0 libgl1-mesa-dri libglu1-mesa chromium libgtest-dev g++
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 # The package with every extra: dask (--executor dask), bench (psutil), test
 # (pytest, ruff). pyrender is vendored (harness/_vendor/pyrender/FORK.md).

@@ -38,10 +38,27 @@ def render_parameters(_sources=None) -> str:
     lines += ["", "| `[campaign.params]` name | unit | range | default | doc |", "|---|---|---|---|---|"]
     for name, p in PARAMS.items():
         same = aliases(name)
-        also = f" The same field as {', '.join(f'`{a}`' for a in same)}: a campaign gives one of them." if same else ""
+        also = f". The same field as {', '.join(f'`{a}`' for a in same)}: a campaign gives one of them." if same else ""
         lines.append(f"| `{name}` | {_cell(p.unit)} | {_cell(p.range_text)} | {_cell(p.default_text)} | "
                      f"{_cell(p.doc)}{also} |")
     return "\n".join(lines) + "\n"
+
+
+def _option_extras(p) -> str:
+    """What ``--help`` adds to an option's help: its choices, its default
+    (where it has one and its help does not already give it), required."""
+    import click
+
+    out = ""
+    if isinstance(p.type, click.Choice) and "|" not in (p.help or ""):
+        out += " [" + " | ".join(map(str, p.type.choices)) + "]"
+    has_default = not (p.is_flag or p.default in (None, False, ()) or "UNSET" in repr(p.default)
+                       or callable(p.default))
+    if has_default and "[default:" not in (p.help or ""):
+        out += f" [default: {_default_text(p)}]"
+    if p.required:
+        out += " [required]"
+    return out
 
 
 def _default_text(p) -> str:
@@ -68,8 +85,7 @@ def _command_rows(name: str, cmd) -> list[str]:
                 out.append(f"| `{p.human_readable_name}` | argument |")
             else:
                 flags = ", ".join(f"`{o}`" for o in p.opts + p.secondary_opts)
-                default = "" if p.default in (None, False, ()) or p.is_flag else f" [default: {_default_text(p)}]"
-                out.append(f"| {flags} | {_cell((p.help or '') + default)} |")
+                out.append(f"| {flags} | {_cell((p.help or '') + _option_extras(p))} |")
         out.append("")
     return out
 
