@@ -20,8 +20,10 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 DOCUMENTS = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md")), *sorted((REPO / "docs" / "reference").glob("*.md"))]
 FENCE = re.compile(r"^```(\w*)\n(.*?)^```", re.S | re.M)
-#: commands of the guide run in full here: quick, and writing nothing outside a temporary folder
-RUN_IN_FULL = ("harness --help", "harness scenes list", "harness campaign --explain quick")
+#: commands of the guide run in full here, from a folder outside the checkout (the README's promise: they
+#: work from any folder): quick, and writing nothing outside a temporary folder
+RUN_IN_FULL = ("harness --help", "harness scenes list", "harness campaign --explain quick",
+               "harness run L3 --detector oracle --seed 1")
 
 
 def _blocks(lang: str) -> list[tuple[Path, str]]:
@@ -138,7 +140,7 @@ def test_every_campaign_a_docs_command_flies_loads(tmp_path, monkeypatch):
 @pytest.mark.parametrize("line", RUN_IN_FULL)
 def test_the_quick_commands_of_the_guide_run(line, tmp_path):
     assert any(" ".join(["harness", *a]).startswith(line) for _, a in _commands()), f"{line!r} is in no code block"
-    res = subprocess.run([sys.executable, "-m", "harness.cli", *shlex.split(line)[1:]], cwd=REPO, capture_output=True,
+    res = subprocess.run([sys.executable, "-m", "harness.cli", *shlex.split(line)[1:]], cwd=tmp_path, capture_output=True,
                          text=True, timeout=300, env={"PATH": "/usr/bin:/bin", "PYOPENGL_PLATFORM": "osmesa",
                                                       "HOME": str(tmp_path)})
     assert res.returncode == 0, res.stderr
