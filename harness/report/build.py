@@ -164,14 +164,19 @@ th, td { border: 1px solid #bbb; padding: 3px 7px; text-align: right; }
 th { background: #eee; } td:first-child, th:first-child { text-align: left; }
 code, pre { background: #f4f4f4; font-size: 12px; } pre { padding: 6px; overflow-x: auto; }
 img { max-width: 100%; border: 1px solid #ddd; margin: 0.3em 0; }
-.meta td { text-align: left; } .bad { color: #a00; }
+.meta td, .verdict td { text-align: left; } .bad { color: #a00; }
 </style></head><body>
 <h1>Campaign report: {{ name }}</h1>
+<h2 id="verdict">Verdict per landing stack</h2>
+<table class="verdict"><thead><tr><th>landing stack</th><th>flown</th><th>successes (Wilson 95%)</th><th>failure probability, 95% upper bound</th><th>how it failed</th><th>failed episodes</th></tr></thead><tbody>
+{% for v in verdicts %}<tr><td>{{ v.stack }}</td><td>{{ v.flown }}</td><td>{{ v.success }}</td><td>{{ v.bound }}</td><td{% if v.modes != "-" %} class="bad"{% endif %}>{{ v.modes }}</td><td>{% for e in v.failed %}<a href="#ep-{{ e }}">{{ e }}</a>{% if not loop.last %}, {% endif %}{% endfor %}{% if v.more %} and {{ v.more }} more{% endif %}{% if not v.failed %}-{% endif %}</td></tr>
+{% endfor %}</tbody></table>
+<p>Each stack alone, never pooled with another. Success: at rest on the pad within the criteria ({{ criteria }}).
+The bound: {% for s in bounds_by_stack %}{{ s }}{% if not loop.last %} {% endif %}{% endfor %}
+Each failed episode's replay command is in <a href="#failed">Failed episodes</a>.</p>
 <table class="meta">
 <tr><td>run directory</td><td><code>{{ run_dir }}</code></td></tr>
 <tr><td>episodes</td><td>{{ n_rows }} stored of {{ n_expected }}: {{ successes }} succeeded, {{ n_failed }} failed ({{ outcome_text }}){% if errors %}, <span class="bad">{{ errors }} harness errors (not counted)</span>{% endif %}</td></tr>
-<tr><td>success by stack</td><td>{% for s in by_stack %}{{ s }}{% if not loop.last %}<br>{% endif %}{% endfor %}</td></tr>
-<tr><td>failure bound by stack</td><td>{% for s in bounds_by_stack %}{{ s }}{% if not loop.last %}<br>{% endif %}{% endfor %}</td></tr>
 <tr><td>success criteria</td><td>{{ criteria }}</td></tr>
 <tr><td>navigation</td><td>{{ navigation }}</td></tr>
 <tr><td>processing latency</td><td{% if not latency_modelled %} class="bad"{% endif %}>{{ latency }}</td></tr>
@@ -188,7 +193,6 @@ CEP50 is the radius about the mean touchdown point holding half the touchdowns.<
 <p>Detection accuracy, two definitions: <b>detection_accuracy_pct</b> (IoU) over frames with the pad visible;
 <b>detection_accuracy_paper_pct</b> (the paper's) over all frames, a frame without the pad correct only without a
 detection (see Table II below for both in full).</p>
-<ul>{% for b in bounds %}<li>{{ b }}</li>{% endfor %}</ul>
 <h2>Table II equivalent: detection accuracy, frame time, CPU (our method: frcnn)</h2>
 <p>Ours from this campaign beside the paper's Table II (dual-core i3-4010U, Gazebo).
 "episodes" counts flown episodes; "harness errors" counts faults of the harness, listed at the end (a stack's
@@ -235,7 +239,7 @@ Replay: <code>{{ f.replay }}</code></p>
 {% for h in site_heats %}<h2>Success and detection accuracy by site and {{ h.column }}</h2>
 <img alt="by site and {{ h.column }}" src="data:image/png;base64,{{ h.png }}">
 {% endfor %}
-<h2>Failed episodes</h2>
+<h2 id="failed">Failed episodes</h2>
 {% if img_tracks %}<img alt="failed trajectories" src="data:image/png;base64,{{ img_tracks }}">{% endif %}
 {% if strips %}<p>Camera frames of the first {{ per_site }} failed episode(s) of each site (at most {{ max_strips }}),
 re-rendered from their telemetry, truth green, detection red, estimate yellow.</p>{% endif %}
@@ -244,7 +248,7 @@ re-rendered from their telemetry, truth green, detection red, estimate yellow.</
 {% endfor %}
 {% if failed %}
 <table><thead><tr><th>episode</th><th>site</th><th>stack</th><th>conditions</th><th>outcome</th><th>why it failed</th><th>landing error, m</th><th>replay</th></tr></thead><tbody>
-{% for f in failed %}<tr><td>{{ f.id }}</td><td>{{ f.site }}</td><td>{{ f.stack }}</td><td>{{ f.conditions }}</td><td class="bad">{{ f.outcome }}</td><td>{{ f.why }}</td><td>{{ f.error }}</td><td><code>{{ f.cmd }}</code></td></tr>
+{% for f in failed %}<tr id="ep-{{ f.id }}"><td>{{ f.id }}</td><td>{{ f.site }}</td><td>{{ f.stack }}</td><td>{{ f.conditions }}</td><td class="bad">{{ f.outcome }}</td><td>{{ f.why }}</td><td>{{ f.error }}</td><td><code>{{ f.cmd }}</code></td></tr>
 {% endfor %}</tbody></table>
 {% else %}<p>No failed episodes.</p>{% endif %}
 {% if stack_errors %}<h2>Exceptions raised by the stack under test</h2>
@@ -383,21 +387,35 @@ def _not_flown_text(t2: pd.DataFrame, t3: pd.DataFrame) -> str:
     return "; ".join(parts)
 
 
-def _by_stack(df: pd.DataFrame) -> tuple[list[str], list[str]]:
-    """Per landing stack: its success (k/n, rate, Wilson 95 %) and its failure
-    bound in words. Never pooled: unlike stacks averaged into one rate say
-    nothing of any of them."""
-    success, bounds = [], []
+#: chosen here: failed episodes linked from a stack's verdict row (the rest are counted; all are listed below)
+VERDICT_LINKS = 5
+
+
+def _by_stack(df: pd.DataFrame) -> tuple[list[dict], list[str]]:
+    """Per landing stack: its verdict row (flown, successes with Wilson's 95 %
+    interval, the failure bound, its failure modes with counts, its failed
+    episodes) and its failure bound in words. Never pooled: unlike stacks
+    averaged into one rate say nothing of any of them."""
+    verdicts, bounds = [], []
     for (d, e, c), g in df.groupby(["detector", "estimator", "controller"], sort=True):
         m = summarize(g)
         label = f"{d} / {e} / {c}"
         if not m["flown"]:
-            success.append(f"{label}: no episode flown")
+            verdicts.append({"stack": label, "flown": 0, "success": "no episode flown", "bound": "-", "modes": "-",
+                             "failed": [], "more": 0})
             continue
-        success.append(f"{label}: {m['successes']}/{m['flown']} ({100 * m['success_rate']:.1f}%, 95% CI "
-                       f"{100 * m['success_lo95']:.1f}-{100 * m['success_hi95']:.1f}%)")
+        flown = g[g["outcome"] != Outcome.HARNESS_ERROR]
+        failed = flown[~flown["success"].fillna(False).astype(bool)]
+        modes = failed["outcome"].value_counts()
+        verdicts.append({
+            "stack": label, "flown": m["flown"],
+            "success": f"{m['successes']}/{m['flown']} ({100 * m['success_rate']:.1f}%, "
+                       f"{100 * m['success_lo95']:.1f}-{100 * m['success_hi95']:.1f}%)",
+            "bound": f"{100 * m['failure_rate_upper95']:.1f}%",
+            "modes": ", ".join(f"{o} {n}" for o, n in modes.items()) or "-",
+            "failed": list(failed["episode_id"][:VERDICT_LINKS]), "more": max(0, len(failed) - VERDICT_LINKS)})
         bounds.append(f"{label}: {_sentence(failure_sentence(m['failures'], m['flown']))}")
-    return success, bounds
+    return verdicts, bounds
 
 
 def _overview(run_dir: Path, manifest: dict, df: pd.DataFrame, overall: dict) -> dict:
@@ -410,7 +428,7 @@ def _overview(run_dir: Path, manifest: dict, df: pd.DataFrame, overall: dict) ->
         n_expected=manifest.get("n_episodes", len(df)),
         successes=overall["successes"], n_failed=overall["failures"], errors=overall["errors"],
         outcome_text=outcome_text,
-        **dict(zip(("by_stack", "bounds_by_stack"), _by_stack(df), strict=True)),
+        **dict(zip(("verdicts", "bounds_by_stack"), _by_stack(df), strict=True)),
         criteria=_criteria_text(manifest),
         **_knowledge_text(df),
         seed=manifest.get("root_seed"), chash=manifest.get("campaign_hash"), version=manifest.get("version"),
@@ -450,15 +468,12 @@ SUMMARY_FIGURES = ("flown", "successes", "errors", "success_rate",
 
 
 def _summary_context(summary: pd.DataFrame, conditions: list[str]) -> dict:
-    """The summary table (stack, grid conditions, then the figures) and one
-    failure-bound sentence per row."""
+    """The summary table (stack, grid conditions, then the figures; each row's
+    failure bound is its failure_rate_upper95 column, the stacks' in words head the report)."""
     show = [*SUMMARY_SHOWN, *conditions, *SUMMARY_FIGURES]
     return dict(
         summary_html=Markup(_table_html(summary[show], pct=("success_rate", "success_lo95", "success_hi95",
                                                              "failure_rate_upper95", "landed_rate"))),
-        bounds=[f"{r['site']}, {r['detector']} / {r['estimator']} / {r['controller']}"
-                f"{''.join(f', {c} {r[c]}' for c in conditions)}: "
-                f"{failure_sentence(int(r['failures']), int(r['flown']))}" for _, r in summary.iterrows()],
     )
 
 

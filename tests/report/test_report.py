@@ -144,8 +144,13 @@ def test_report_files_and_content(run_dir):
     assert "overall success" not in page and f"With {48 - n_ok} failures in 48 episodes" not in page
     for det in ("aruco", "frcnn", "gps"):
         k = int(rows[(rows.detector == det)]["success"].sum())
-        assert f"{det} / kalman / paper: {k}/16 (" in page, det
+        assert f"<tr><td>{det} / kalman / paper</td><td>16</td><td>{k}/16 (" in page, det  # its verdict row
         assert f"{det} / kalman / paper: With {16 - k} failures in 16 episodes, failure probability is below" in page
+    # the verdict comes first, and links each stack's failed episodes to their rows (with the replay command)
+    assert page.index('id="verdict"') < page.index("run directory") < page.index("Summary per site")
+    for r in failed[:3]:
+        assert f'id="ep-{r["episode_id"]}"' in page
+    assert any(f'href="#ep-{r["episode_id"]}"' in page for r in failed)
     # the paper's tables show what this campaign flew: frcnn at L3 and L4 only; errors named as harness errors
     assert "<th>harness errors</th>" in page and "<th>errors</th>" not in page
     assert "left out here" in page and "sites L1, L2, L5" in page
@@ -192,7 +197,8 @@ def test_report_renders_in_chromium(run_dir, tmp_path):
 
 def test_the_report_never_scrolls_sideways_at_1280_px(run_dir, tmp_path):
     """The page's own width at a 1280 px window, measured by the browser: a
-    wide table scrolls in its own box, the page does not."""
+    wide table scrolls in its own box, the page does not; and the verdict
+    per stack is on the first screen."""
     exe = shutil.which("chromium")
     assert exe, "chromium is required (Makefile SYSTEM_PKGS installs it)"
     write_report(run_dir)
@@ -200,7 +206,9 @@ def test_the_report_never_scrolls_sideways_at_1280_px(run_dir, tmp_path):
     probe.write_text((run_dir / "report.html").read_text().replace(
         "</body>", "<script>document.body.setAttribute('data-page-width', document.documentElement.scrollWidth);"
                    "document.body.setAttribute('data-widest-table', Math.max(...Array.from("
-                   "document.querySelectorAll('table')).map(t => t.scrollWidth)));</script></body>"))
+                   "document.querySelectorAll('table')).map(t => t.scrollWidth)));"
+                   "document.body.setAttribute('data-verdict-bottom', "
+                   "Math.ceil(document.querySelector('table.verdict').getBoundingClientRect().bottom));</script></body>"))
     res = subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
                           "--disable-component-update", "--disable-sync", "--no-first-run",
                           f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1280,900", "--dump-dom",
@@ -212,6 +220,8 @@ def test_the_report_never_scrolls_sideways_at_1280_px(run_dir, tmp_path):
     assert page and widest, res.stderr[-2000:]
     assert int(page.group(1)) <= 1280, f"the page is {page.group(1)} px wide at a 1280 px window"
     assert int(widest.group(1)) > 0
+    bottom = re.search(r'data-verdict-bottom="(\d+)"', res.stdout)
+    assert bottom and int(bottom.group(1)) <= 900, "the verdict is not on the first screen of a 1280x900 window"
 
 
 def _verdicts(out: str) -> dict:
