@@ -1,7 +1,9 @@
-"""``harness docs``: the README's figures, generated from committed measurements.
+"""``harness docs``: the figures of the README and of the user's guide
+(``docs/``), generated from committed measurements and from the code.
 
-No figure in the README's "What it measures here" section is typed by hand.
-The section holds generated blocks::
+No figure in them is typed by hand. The README and the guide's pages (its
+"What it measures here" page above all, and the reference pages of
+harness.guide) hold generated blocks::
 
     <!-- generated: NAME -->
     ...
