@@ -778,15 +778,21 @@ def _label(sources: Sources, doc: Path) -> str:
     return doc.name if doc == sources.readme else f"{sources.guide.name}/{doc.relative_to(sources.guide)}"
 
 
-def stale_documents(sources: Sources) -> list[str]:
+def _wanted(blocks: dict[Path, dict[str, str]], sources: Sources) -> dict[str, str]:
+    """Each block name's body, rendered once however many documents hold it."""
+    return render_blocks(sources, {name for current in blocks.values() for name in current})
+
+
+def stale_documents(sources: Sources, blocks: dict[Path, dict[str, str]] | None = None,
+                    wanted: dict[str, str] | None = None) -> list[str]:
     """What differs from its measurements: 'README.md block NAME' (or a guide
     page's) per block, and the model card."""
     from harness.perception.card import render_card
 
-    stale = []
-    for doc, current in document_blocks(sources).items():
-        wanted = render_blocks(sources, current)
-        stale += [f"{_label(sources, doc)} block {name!r}" for name in current if current[name] != wanted[name]]
+    blocks = document_blocks(sources) if blocks is None else blocks
+    wanted = _wanted(blocks, sources) if wanted is None else wanted
+    stale = [f"{_label(sources, doc)} block {name!r}" for doc, current in blocks.items()
+             for name in current if current[name] != wanted[name]]
     card = sources.models / "MODEL_CARD.md"
     if not card.is_file() or card.read_text() != render_card(sources.models):
         stale.append(str(card.relative_to(sources.models.parent)) if card.is_relative_to(sources.models.parent)
@@ -798,10 +804,12 @@ def write_documents(sources: Sources) -> list[str]:
     """Regenerate every document's blocks and the model card in place; returns what changed."""
     from harness.perception.card import write_card
 
-    stale = stale_documents(sources)
-    for doc, current in document_blocks(sources).items():
+    blocks = document_blocks(sources)
+    wanted = _wanted(blocks, sources)
+    stale = stale_documents(sources, blocks, wanted)
+    for doc in blocks:
         text = doc.read_text()
-        new = replace_blocks(text, render_blocks(sources, current))
+        new = replace_blocks(text, wanted)
         if new != text:
             doc.write_text(new)
     write_card(sources.models)

@@ -17,7 +17,6 @@ and colour at the frame's centre against the empty corner.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import os
 import subprocess
 import sys
@@ -27,6 +26,7 @@ import click
 
 from harness import paths
 from harness.errors import HarnessError
+from harness.perception.provenance import file_sha256
 
 #: The probe frame, px, and the seconds a probe may take (a first Mesa start compiles shaders).
 PROBE_W_PX, PROBE_H_PX = 64, 48
@@ -193,10 +193,6 @@ def check_extras() -> list[Check]:
 # -- data ----------------------------------------------------------------------------------------------------
 
 
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
 def installed_hashes() -> dict[Path, str]:
     """sha256 (hex) of each file as the installed wheel's RECORD lists it; empty for a source checkout
     or an editable install (whose RECORD lists no data files)."""
@@ -227,7 +223,7 @@ def check_checkpoints() -> list[Check]:
     out = []
     for f in files:
         name = f"checkpoint {f.relative_to(paths.SHIPPED_MODELS)}"
-        sha = _sha256(f)
+        sha = file_sha256(f)
         expected = record.get(f.resolve())
         if expected is not None and expected != sha:
             out.append(Check("FAIL", name, f"sha256 {sha[:12]} differs from the installed {expected[:12]}",

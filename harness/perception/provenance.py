@@ -24,8 +24,6 @@ import hashlib
 import json
 from pathlib import Path
 
-import torch
-
 from harness import __version__
 from harness.config import to_dict
 from harness.errors import HarnessError
@@ -42,6 +40,8 @@ def _sha256_bytes(data: bytes) -> str:
 
 
 def file_sha256(path: str | Path) -> str:
+    """sha256 (hex) of a file's bytes, read in blocks (the one file hash of the
+    harness: checkpoints' identity, the ONNX cache's names, doctor's install check)."""
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for chunk in iter(lambda: f.read(1 << 20), b""):
@@ -56,6 +56,8 @@ def canonical_sha256(doc) -> str:
 
 def weights_sha256(state_dict: dict) -> str:
     """sha256 of a state dict as stored (names, dtypes, shapes and bytes, in name order)."""
+    import torch
+
     h = hashlib.sha256()
     for name in sorted(state_dict):
         t = state_dict[name].detach().to("cpu").contiguous()

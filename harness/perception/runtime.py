@@ -24,7 +24,6 @@ once per process).
 
 from __future__ import annotations
 
-import hashlib
 import os
 import time
 from pathlib import Path
@@ -33,6 +32,7 @@ import numpy as np
 import torch
 
 from harness.errors import HarnessError
+from harness.perception.provenance import file_sha256
 
 RUNTIMES = ("onnx", "torch")
 
@@ -111,14 +111,6 @@ def _onnxruntime():
     return onnxruntime
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with path.open("rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def _write_atomic(path: Path, data: bytes) -> bool:
     """Write ``data`` to ``path`` via a temporary file and a rename (workers may race); False if it cannot."""
     try:
@@ -149,7 +141,7 @@ def onnx_runner(path: str | Path, height: int = 480, width: int = 640, threads: 
     key = (str(p), st.st_mtime_ns, st.st_size, height, width, threads)
     if use_cache and key in _runners:
         return _runners[key]
-    file = cache_dir() / f"{_sha256(p)}-{width}x{height}-{versions()}.onnx"
+    file = cache_dir() / f"{file_sha256(p)}-{width}x{height}-{versions()}.onnx"
     graph, export_s = None, None
     if use_cache and file.is_file():
         try:

@@ -1,5 +1,7 @@
 """The onnx runtime gives the torch model's detections (harness/perception/runtime.py, onnx_export.py)."""
 
+import hashlib
+
 import numpy as np
 import pytest
 
@@ -78,7 +80,7 @@ def test_export_is_cached_by_checkpoint_hash(tmp_path):
     first = onnx_runner(path)
     assert first.export_s is not None and first.cache_file.is_file()
     assert first.cache_file.parent == tmp_path / "cache" / "onnx"
-    assert runtime._sha256(path) in first.cache_file.name and "640x480" in first.cache_file.name
+    assert hashlib.sha256(path.read_bytes()).hexdigest() in first.cache_file.name and "640x480" in first.cache_file.name
     assert onnx_runner(path) is first  # once per process
     runtime._runners.clear()
     again = onnx_runner(path)  # a new process: read from disk, not exported
