@@ -23,6 +23,7 @@ nav:
   - Your own stack: your-stack.md
   - Your own site and checkpoint: your-site.md
   - Campaigns and parameters: campaigns.md
+  - Moving platforms: moving.md
   - What the stack knows, what the camera sees: camera.md
   - Reading a report: report.md
   - The CI gate: ci-gate.md

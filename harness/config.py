@@ -53,9 +53,13 @@ def spec_field(
     hi_open: bool = False,
     choices: typing.Iterable[Any] | None = None,
     doc: str = "",
+    since: str = "",
 ) -> Any:
-    """A dataclass field with validation limits (inclusive unless *_open)."""
+    """A dataclass field with validation limits (inclusive unless *_open).
+    ``since``: the feature that added it (HASH_SINCE: out of hashes at its default)."""
     meta = {"lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open, "doc": doc}
+    if since:
+        meta[HASH_SINCE] = since
     if choices is not None:
         meta["choices"] = tuple(choices)
     if default_factory is not dataclasses.MISSING:
@@ -302,7 +306,38 @@ def to_dict(spec: Any) -> Any:
     return spec
 
 
+#: A field's metadata key: a field added to a spec after specs were hashed
+#: and recorded (a campaign's hash names its recordings and baselines) is left
+#: out of the hash while it holds its default, so every spec that does not use
+#: it keeps the hash it had.
+HASH_SINCE = "hash_since"
+
+
+def _hashed(spec: Any) -> Any:
+    """``to_dict`` for hashing: fields marked HASH_SINCE are left out at their default."""
+    if dataclasses.is_dataclass(spec) and not isinstance(spec, type):
+        out = {}
+        for f in dataclasses.fields(spec):
+            v = getattr(spec, f.name)
+            if f.metadata.get(HASH_SINCE) and v == _default_of(f):
+                continue
+            out[f.name] = _hashed(v)
+        return out
+    if isinstance(spec, (list, tuple)):
+        return [_hashed(v) for v in spec]
+    if isinstance(spec, dict):
+        return {k: _hashed(v) for k, v in spec.items()}
+    return to_dict(spec)
+
+
+def _default_of(f: dataclasses.Field) -> Any:
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    return f.default_factory() if f.default_factory is not dataclasses.MISSING else dataclasses.MISSING
+
+
 def config_hash(spec: Any) -> str:
-    """A short stable hash of a spec's content, for provenance."""
-    blob = json.dumps(to_dict(spec), sort_keys=True, separators=(",", ":"), default=str)
+    """A short stable hash of a spec's content, for provenance (fields marked
+    HASH_SINCE count only where they are set)."""
+    blob = json.dumps(_hashed(spec), sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:12]

@@ -703,6 +703,125 @@ def render_generalisation(rows, measured: dict, targets: tuple = GEN_TARGETS,
     return "\n".join(lines) + "\n"
 
 
+# -- the moving-platform block (issue #26) -------------------------------------------------------------------
+# The recorded run of scenes/campaigns/moving.toml (``harness docs --record-moving RUN_DIR`` into
+# reports/baselines/moving/) per stack, carrier and condition, and the issue's targets judged from its rows.
+# Speeds are the carrier's at the start (m/s), sea states WMO code 3700, relative touchdown speeds m/s.
+
+MOVING_CAMPAIGN = "moving"
+MOVING_COLUMNS = ("episode_id", "site", "detector", "estimator", "controller", "platform", "platform_speed_mps",
+                  "sea_state", "illumination", "occlusion", "wind_speed_mps", "outcome", "reason", "success",
+                  "verdict_reason", "landing_error_m", "relative_touchdown_mps", "carrier_speed_mps",
+                  "detection_accuracy")
+#: The stack the issue's targets are for: our controller (it tracks the pad's velocity).
+TARGET_CONTROLLER = "improved"
+
+
+@dataclasses.dataclass(frozen=True)
+class MovingTarget:
+    """One of issue 26's targets: the improved stack's success at least
+    ``minimum`` over its episodes on ``platform`` whose ``column`` lies in
+    [lo, hi]; judged on the measured rate, its Wilson interval beside it."""
+
+    text: str
+    platform: str
+    column: str
+    lo: float
+    hi: float
+    minimum: float
+
+
+MOVING_TARGETS = (
+    MovingTarget("truck at up to 5 m/s: on the pad >= 95 %", "truck", "platform_speed_mps", 0.0, 5.0, 0.95),
+    MovingTarget("truck at 10 m/s: on the pad >= 90 %", "truck", "platform_speed_mps", 10.0, 10.0, 0.90),
+    MovingTarget("ship at sea state 3: on the pad with a relative touchdown under 1 m/s >= 90 %", "ship",
+                 "sea_state", 3.0, 3.0, 0.90),
+)
+
+
+def require_moving_columns(rows, path) -> None:
+    missing = [c for c in MOVING_COLUMNS if c not in rows.columns]
+    if missing:
+        raise HarnessError(f"{path}: no column {', '.join(repr(c) for c in missing)}; rerun the moving campaign "
+                           "with this harness")
+
+
+def record_moving(run_dir: Path, out_dir: Path, command: str | None = None) -> Path:
+    """Copy a finished moving run's rows (MOVING_COLUMNS) into ``out_dir`` and write
+    measured.json beside them; another campaign's run is refused before anything is written."""
+    import pandas as pd
+
+    run_dir = Path(run_dir)
+    manifest = _finished_run(run_dir)
+    if manifest.get("campaign") != MOVING_CAMPAIGN:
+        raise HarnessError(f"{run_dir}: a run of campaign {manifest.get('campaign')!r}, not {MOVING_CAMPAIGN!r} "
+                           "(scenes/campaigns/moving.toml)")
+    path = run_dir / "episodes.csv"
+    if not path.is_file():
+        raise HarnessError(f"{path}: missing; write it with `harness report {run_dir}`")
+    rows = pd.read_csv(path)
+    require_moving_columns(rows, path)
+    measured = _run_measured(manifest, command)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows[list(MOVING_COLUMNS)].to_csv(out_dir / "episodes.csv", index=False)
+    return _write_measured(out_dir, measured)
+
+
+def load_moving(folder: Path):
+    """(rows DataFrame, measured dict) of the recorded moving run, checked for the columns needed."""
+    return _load_recorded(folder, "episodes.csv",
+                               "record a finished moving run with `harness docs --record-moving RUN_DIR`",
+                               require_moving_columns)
+
+
+def _moving_cell(rows) -> str:
+    """``k/n (rate %)`` of a group's successes."""
+    k, n = int(rows["success"].sum()), len(rows)
+    return f"{k}/{n} ({_pct(k / n, 0)})" if n else "-"
+
+
+def judge_moving_target(flown, target: MovingTarget) -> tuple[str, str]:
+    sel = flown[(flown["controller"] == TARGET_CONTROLLER) & (flown["platform"] == target.platform)]
+    x = sel[target.column].astype(float)
+    sel = sel[(x >= target.lo - 1e-9) & (x <= target.hi + 1e-9)]
+    if not len(sel):
+        return "no episode", "not measured by this run"
+    k, n = int(sel["success"].sum()), len(sel)
+    lo, hi = _wilson(k, n)
+    measured = f"{k}/{n} ({_pct(k / n)}, 95 % interval {_pct(lo)}-{_pct(hi)})"
+    return measured, "met" if k / n >= target.minimum else "NOT met"
+
+
+def render_moving(rows, measured: dict) -> str:
+    """The block: provenance, success per stack x carrier condition, failures by kind, the targets."""
+    flown = _flown(rows)
+    lines = [f"The moving-platform campaign (`{measured.get('spec', 'scenes/campaigns/moving.toml')}`: {len(rows)} "
+             f"episodes{', ' + measured['conditions'] if measured.get('conditions') else ''}). "
+             f"{_provenance(measured, 'moving/measured.json')}. A success is at rest on the pad, judged on the "
+             "carrier, with a touchdown under 1 m/s relative to it.", ""]
+    for kind, column, label in (("truck", "platform_speed_mps", "truck speed, m/s"),
+                                ("ship", "sea_state", "sea state (WMO)")):
+        sub = flown[flown["platform"] == kind]
+        if not len(sub):
+            continue
+        values = sorted(sub[column].astype(float).unique())
+        lines += [f"| {label} | " + " | ".join(f"{v:g}" for v in values) + " | failures: off pad / crashed / "
+                  "target lost / other | mean relative touchdown, m/s |",
+                  "|---|" + "---|" * (len(values) + 2)]
+        for ctl, g in sub.groupby("controller", sort=True):
+            c = _outcome_counts(g)
+            rel = g["relative_touchdown_mps"].astype(float)
+            lines.append(f"| {ctl} | " + " | ".join(_moving_cell(g[g[column].astype(float) == v]) for v in values)
+                         + f" | {c['off pad']} / {c['crashed/tipped']} / {c['target lost']} / {c['other failure']} "
+                         f"| {_num(rel.mean() if rel.notna().any() else math.nan, '.2f')} |")
+        lines.append("")
+    lines += ["Issue 26's targets (the improved stack), judged from these rows:", ""]
+    for t in MOVING_TARGETS:
+        what, verdict = judge_moving_target(flown, t)
+        lines.append(f"- {t.text}: measured {what}: **{verdict}**")
+    return "\n".join(lines) + "\n"
+
+
 # -- README blocks -------------------------------------------------------------------------------------------
 
 def render_constants(_sources=None) -> str:
@@ -997,6 +1116,8 @@ def render_verify(results: list[dict]) -> str:
 @click.option("--record-generalisation", "record_gen", type=click.Path(file_okay=False, exists=True), default=None,
               metavar="RUN_DIR", help="Record a finished generalisation (or generalisation-calm) campaign run under "
               "BASELINES/generalisation/ (generalisation_calm/).")
+@click.option("--record-moving", "record_mov", type=click.Path(file_okay=False, exists=True), default=None,
+              metavar="RUN_DIR", help="Record a finished moving-platform campaign run under BASELINES/moving/.")
 @click.option("--command", "run_command", default=None,
               help="With --record-paper or --record-generalisation: the command that made the run "
                    "[default: harness campaign SPEC].")
@@ -1015,11 +1136,12 @@ def render_verify(results: list[dict]) -> str:
 @click.option("--models", type=click.Path(file_okay=False), default=str(Sources.models), show_default=True)
 @click.option("--guide", type=click.Path(file_okay=False), default=str(Sources.guide), show_default=True,
               help="the user's guide (MkDocs pages), whose generated blocks are kept too")
-def docs_cmd(check, write, record_run, record_gen, run_command, verify_name, sample, other_numerics, workers, save,
-             readme, baselines, models, guide):
+def docs_cmd(check, write, record_run, record_gen, record_mov, run_command, verify_name, sample, other_numerics,
+             workers, save, readme, baselines, models, guide):
     """The README's figures and the model card, generated from committed measurements."""
-    if sum(map(bool, (check, write, record_run, record_gen, verify_name))) > 1:
-        raise click.UsageError("give one of --check, --write, --record-paper, --record-generalisation, --verify")
+    if sum(map(bool, (check, write, record_run, record_gen, record_mov, verify_name))) > 1:
+        raise click.UsageError("give one of --check, --write, --record-paper, --record-generalisation, "
+                               "--record-moving, --verify")
     sources = Sources(Path(readme), Path(baselines), Path(models), Path(guide))
     if verify_name:
         from harness.bench_all import measurement_metadata
@@ -1050,6 +1172,8 @@ def docs_cmd(check, write, record_run, record_gen, run_command, verify_name, sam
         campaign = _finished_run(Path(record_gen)).get("campaign")
         out = sources.recorded_dir(campaign) if campaign in GEN_RECORDED else sources.generalisation_dir
         click.echo(f"wrote {record_generalisation(Path(record_gen), out, run_command)}")
+    elif record_mov:
+        click.echo(f"wrote {record_moving(Path(record_mov), sources.baselines / 'moving', run_command)}")
     elif write:
         changed = write_documents(sources)
         click.echo("regenerated: " + (", ".join(changed) if changed else "nothing (all up to date)"))

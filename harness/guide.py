@@ -129,8 +129,13 @@ ROW_DOCS = {
     "landing_error_north_m": "its north part, m", "landing_error_east_m": "its east part, m",
     "on_pad": "the CG at rest over the pad's footprint", "pad_margin_m": "distance from the CG to the pad's nearest edge (negative: off), m",
     "heading_error_rad": "heading at rest against the pad's nearest axis, rad",
-    "touchdown_speed_mps": "vertical speed at first skid contact, m/s", "mean_descent_speed_mps": "mean descent speed, m/s",
+    "touchdown_speed_mps": "vertical speed at first skid contact (relative to a moving carrier's deck), m/s", "mean_descent_speed_mps": "mean descent speed, m/s",
     "landing_time_s": "time from the start to rest, s", "rest_height_m": "height of what the skids rest on, m",
+    "relative_touchdown_mps": "speed at first contact relative to the surface touched (on a moving carrier, its pad "
+                              "point), all three axes, m/s",
+    "carrier_speed_mps": "the moving carrier's speed over the ground at touchdown, m/s (none on the ground)",
+    "deck_roll_deg": "the carrier's roll at touchdown, deg (a ship's deck; 0 on a truck)",
+    "deck_pitch_deg": "the carrier's pitch at touchdown, deg",
     "detection_accuracy": "share of frames with the pad visible whose best box has IoU >= 0.5",
     "detection_accuracy_paper": "the paper's accuracy: every frame, a false detection counting against",
     "false_detections": "detections where no pad was in view, or off it", "frames": "camera frames of the episode",
@@ -194,5 +199,23 @@ def _first_comment(path: Path) -> str:
     return re.sub(r"\s+", " ", " ".join(out)).strip() or "-"
 
 
+def render_sea(_sources=None) -> str:
+    """The ship's deck motion per sea state (harness.dynamics.platform_motion.response_table): the
+    sea's significant height and peak period, and the vessel's significant amplitudes."""
+    from harness.dynamics.platform_motion import PATROL_VESSEL, WMO_3700_BANDS_M, response_table
+
+    v = PATROL_VESSEL
+    lines = [f"The {v.length_m:g} m vessel (beam {v.beam_m:g} m; natural periods heave {v.heave_period_s:g} s, roll "
+             f"{v.roll_period_s:g} s, pitch {v.pitch_period_s:g} s; the pad {v.pad_aft_m:g} m aft) at zero speed in "
+             "head seas: significant amplitudes (twice the standard deviation); \"pad\" is the pad's vertical motion.",
+             "", "| sea state | WMO 3700 band, m | Hs, m | Tp, s | heave, m | roll, deg | pitch, deg | pad, m |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in response_table():
+        lo, hi = WMO_3700_BANDS_M[r["sea_state"]]
+        lines.append(f"| {r['sea_state']} | {lo:g}-{hi:g} | {r['hs_m']:.3f} | {r['tp_s']:.2f} | {float(r['heave_m']):.3f} "
+                     f"| {r['roll_deg']:.2f} | {r['pitch_deg']:.2f} | {float(r['pad_m']):.3f} |")
+    return "\n".join(lines) + "\n"
+
+
 RENDERERS = {"ref-parameters": render_parameters, "ref-cli": render_cli, "ref-columns": render_columns,
-             "ref-data": render_data}
+             "ref-data": render_data, "ref-sea": render_sea}

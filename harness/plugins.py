@@ -65,8 +65,13 @@ from harness.types import CameraModel, Detection, Estimate, Frame, FrameTruth, N
 #: The facts about a site a stack may be told in advance, when its site file
 #: declares them: pad_size_m (length along the pad's x, width along its y, m,
 #: as flown: pad_scale applied), pad_kind (white, helipad, box, aruco),
-#: pad_height_m (the pad's top above the ground, m).
-PRIOR_NAMES = ("pad_size_m", "pad_kind", "pad_height_m")
+#: pad_height_m (the pad's top above the ground, m); and of its carrier
+#: (harness.dynamics.platform_spec): carrier_kind (static, truck, ship),
+#: carrier_surface_height_m (the bed's or deck's top above the road or the
+#: mean sea, m: the pad lies on it) and carrier_max_speed_mps (an upper bound
+#: of the carrier's speed, m/s), what its operator knows. Never its motion.
+PRIOR_NAMES = ("pad_size_m", "pad_kind", "pad_height_m", "carrier_kind", "carrier_surface_height_m",
+               "carrier_max_speed_mps")
 
 
 class Priors:
@@ -99,7 +104,7 @@ class Priors:
 
 #: The harness's own random streams (the episode's conditions, the navigation
 #: errors, the latency): a stack's streams are derived beside them, never these.
-HARNESS_STREAMS = ("scenario", "turbulence", "sensor", "latency", "texture", "occluder", "camera")
+HARNESS_STREAMS = ("scenario", "turbulence", "sensor", "latency", "texture", "occluder", "camera", "platform")
 
 
 class RoleStreams:
@@ -149,7 +154,8 @@ class EpisodeContext:
 
     def __getattr__(self, name: str):
         raise AttributeError(f"EpisodeContext has no {name!r}: a stack is given the camera, control_dt_s, streams, "
-                             "site_name, priors and cg_height_m, never the scene or the pad's position")
+                             "site_name, priors and cg_height_m, never the scene, the pad's position or its "
+                             "carrier's motion")
 
 
 @dataclass(frozen=True)

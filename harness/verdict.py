@@ -47,6 +47,9 @@ class SuccessCriteria:
     max_touchdown_mps: limit on the vertical speed at first skid contact, m/s.
     max_heading_deg: optional limit on the heading error to the pad's axes,
     folded by 90 degrees (0..45), deg.
+    max_relative_touchdown_mps: optional limit on the speed at first skid
+    contact relative to what was touched, all three axes, m/s: on a moving
+    carrier the skids' slide over the deck as well as their descent onto it.
     """
 
     on_pad: bool = spec_field(True, doc="the CG at rest must lie over the pad's footprint")
@@ -55,6 +58,9 @@ class SuccessCriteria:
                                           doc="limit on the touchdown vertical speed, m/s")
     max_heading_deg: float | None = spec_field(None, lo=0.0, hi=45.0, lo_open=True,
                                                doc="limit on the heading error to the pad's axes, deg")
+    max_relative_touchdown_mps: float | None = spec_field(
+        None, lo=0.0, lo_open=True, since="moving platforms",
+        doc="limit on the speed at first contact relative to the surface touched (3-D), m/s")
 
 
 def pad_margin_m(pos_ned_m, pad_corners_ned_m) -> float:
@@ -74,11 +80,14 @@ def judge(
     landing_error_m: float | None = None,
     touchdown_speed_mps: float | None = None,
     heading_error_rad: float | None = None,
+    relative_touchdown_mps: float | None = None,
 ) -> tuple[bool, str]:
     """(success, why not): the verdict of one episode; why not is "" on success.
 
-    touchdown_speed_mps: vertical speed at first contact, m/s, down positive.
-    heading_error_rad: already folded into 0..pi/4.
+    touchdown_speed_mps: vertical speed at first contact relative to the
+    surface touched, m/s, down positive. heading_error_rad: already folded
+    into 0..pi/4. relative_touchdown_mps: the speed at first contact relative
+    to the surface touched, m/s.
     """
     if not outcome.landed:
         return False, outcome.lower().replace("_", " ")
@@ -94,6 +103,11 @@ def judge(
         hdg = math.degrees(abs(heading_error_rad)) if heading_error_rad is not None else math.nan
         if not hdg <= criteria.max_heading_deg:
             return False, f"heading error {hdg:.1f} deg over the {criteria.max_heading_deg:g} deg limit"
+    if criteria.max_relative_touchdown_mps is not None:
+        rel = math.nan if relative_touchdown_mps is None else float(relative_touchdown_mps)
+        if not rel <= criteria.max_relative_touchdown_mps:
+            return False, (f"touchdown at {rel:.2f} m/s relative to the surface, over the "
+                           f"{criteria.max_relative_touchdown_mps:g} m/s limit")
     return True, ""
 
 
@@ -120,7 +134,8 @@ def robustness_margin(row: dict, criteria: SuccessCriteria) -> float:
     its own unit (m, m/s; the heading's divided by
     HEADING_MARGIN_DEG_PER_UNIT): ``pad_margin_m`` (with ``on_pad``),
     ``max_error_m - landing_error_m``, ``max_touchdown_mps -
-    touchdown_speed_mps``, ``max_heading_deg - heading error``. An episode
+    touchdown_speed_mps``, ``max_heading_deg - heading error``,
+    ``max_relative_touchdown_mps - relative_touchdown_mps``. An episode
     that did not land scores NOT_LANDED_MARGIN; a harness error has no
     verdict and no margin (nan). One definition beside the verdict, so the
     failure search (harness.search) minimises exactly what the verdict
@@ -149,6 +164,8 @@ def robustness_margin(row: dict, criteria: SuccessCriteria) -> float:
     if criteria.max_heading_deg is not None:
         hdg = math.degrees(abs(num("heading_error_rad")))
         terms.append((criteria.max_heading_deg - hdg) / HEADING_MARGIN_DEG_PER_UNIT)
+    if criteria.max_relative_touchdown_mps is not None:
+        terms.append(criteria.max_relative_touchdown_mps - num("relative_touchdown_mps"))
     if any(not math.isfinite(t) for t in terms):
         return NOT_LANDED_MARGIN  # the verdict fails a missing figure (nan <= limit is false)
     return float(min(terms))

@@ -128,6 +128,13 @@
       <location unit="M"><x>0</x><y>0</y><z>0</z></location>
       <direction><x>0</x><y>0</y><z>1</z></direction>
     </force>
+    <!-- the inertial force of a moving carrier's frame (harness/dynamics/carrier.py): JSBSim then flies
+         in a frame that translates with the pad, whose acceleration a gives every mass the force -m a;
+         its direction and magnitude are set by the harness, zero (no force) otherwise -->
+    <force name="carrier_frame" frame="LOCAL" unit="LBS">
+      <location unit="M"><x>0</x><y>0</y><z>0</z></location>
+      <direction><x>0</x><y>0</y><z>1</z></direction>
+    </force>
     <!-- net rotor reaction torque about body z (down) -->
     <moment name="yaw_torque" frame="BODY" unit="LBSFT">
       <direction><x>0</x><y>0</y><z>1</z></direction>

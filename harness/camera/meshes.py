@@ -210,11 +210,11 @@ def lane_marking(rng: np.random.Generator, east_m: float = 2.6, width_m: float =
 
 
 # --- the meshes of a site's parts -------------------------------------------------
-def ground_meshes(ground: str, tex: TextureStream) -> list[MeshSpec]:
-    """The ground, a square GROUND_HALF_SIZE_M each way of the origin, tiled
-    with its texture; and on a road, the lane marking."""
+def ground_meshes(ground: str, tex: TextureStream, half_size_m: float = GROUND_HALF_SIZE_M) -> list[MeshSpec]:
+    """The ground, a square ``half_size_m`` (GROUND_HALF_SIZE_M) each way of
+    the origin, tiled with its texture; and on a road, the lane marking."""
     tile = textures.GROUND_TILE_M[ground]
-    g = GROUND_HALF_SIZE_M
+    g = half_size_m
     ground_c = np.array([[g, -g, 0.0], [g, g, 0.0], [-g, g, 0.0], [-g, -g, 0.0]])
     ground_uv = np.column_stack([ground_c[:, 1], ground_c[:, 0]]) / tile
     mesh = quad(ground_c, (0, 0, -1), ground_uv, "ground", tex.lazy(textures.ground_texture, ground, LazyTexture.RNG))
@@ -226,11 +226,12 @@ def ground_meshes(ground: str, tex: TextureStream) -> list[MeshSpec]:
 
 
 def pad_meshes(pad: PadSpec, center_ne, length_m: float, width_m: float, yaw_rad: float,
-               tex: TextureStream) -> list[MeshSpec]:
-    """The pad as a box from the ground to its top (the top face is the target)."""
+               tex: TextureStream, base_m: float = 0.0) -> list[MeshSpec]:
+    """The pad as a box from what it lies on (the ground, or a carrier's
+    surface ``base_m`` above it) to its top (the top face is the target)."""
     top_tex = tex.lazy(textures.pad_texture, pad.kind, length_m, width_m, LazyTexture.RNG, pad.aruco_id, pad.color_rgb)
     side_tex = tex.lazy(textures.box_side_texture, pad.color_rgb or PAD_SIDE_RGB[pad.kind], LazyTexture.RNG)
-    return box_meshes("pad", center_ne, length_m, width_m, yaw_rad, 0.0, -pad.top_m, top_tex, side_tex,
+    return box_meshes("pad", center_ne, length_m, width_m, yaw_rad, -base_m, -base_m - pad.top_m, top_tex, side_tex,
                       top_is_pad=True)
 
 

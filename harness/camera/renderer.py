@@ -123,6 +123,7 @@ class Renderer:
         self._pscene = None
         self._cam_node = None
         self._pad_nodes: list = []
+        self._moving_nodes: list = []
         self.last_mask: np.ndarray | None = None
         self._distorted_cameras: dict = {}
         self._readback: tuple[np.ndarray, np.ndarray] | None = None  # _draw's read-back buffers (raw, flipped)
@@ -145,6 +146,7 @@ class Renderer:
         pr = self._pr
         ps = pr.Scene(ambient_light=scene.light.ambient_rgb, bg_color=(0.0, 0.0, 0.0, 0.0))
         self._pad_nodes = []
+        self._moving_nodes = []
         for i, m in enumerate(scene.meshes):
             prim = pr.Primitive(positions=m.positions_m, normals=m.normals, texcoord_0=m.uv,
                                 indices=m.faces, material=self._material(m, 1.0 if m.is_pad else 0.0))
@@ -152,6 +154,8 @@ class Renderer:
             node.harness_order = i  # a fixed draw order (gl_compat.install_draw_order)
             if m.is_pad:
                 self._pad_nodes.append(node)
+            if m.name in scene.moving:
+                self._moving_nodes.append(node)
         sun = pr.DirectionalLight(color=np.ones(3), intensity=float(scene.light.sun_intensity))
         ps.add(sun, pose=_light_pose(scene.light.sun_dir_ned))
         self._sun, self._exposure_scale = sun, 1.0
@@ -222,6 +226,10 @@ class Renderer:
         pose[:3, :3] = R_WC @ frames.CV_TO_GL
         pose[:3, 3] = t_WC
         self._pscene.set_pose(self._cam_node, pose)
+        if self._moving_nodes:  # a pad on a moving carrier: its meshes where the carrier is now
+            T = scene.carrier_matrix(state.t_s)
+            for node in self._moving_nodes:
+                self._pscene.set_pose(node, T)
         # shadow map: the ground under the camera, a bit wider than the view
         alt = max(1.0, -float(t_WC[2]))
         self._shadow_focus.centre_ned_m = np.array([t_WC[0], t_WC[1], 0.0])
@@ -293,7 +301,9 @@ class Renderer:
             R_WC, t_WC = frames.camera_pose_world(state.pos_ned_m, state.euler_rad, self.camera.R_BC,
                                                   self.camera.t_BC_m)
             L, W = scene.pad_size_m
-            vis = mask_area_fraction(mask, pinhole, R_WC, t_WC, float(scene.pad_corners_ned_m[0, 2]), L * W)
+            # on a carrier, the pad's plane now (its centre's height: a deck's tilt of a few degrees is left out)
+            plane_z = float(scene.pad_at(state.t_s)[0][2] if scene.carrier is not None else scene.pad_corners_ned_m[0, 2])
+            vis = mask_area_fraction(mask, pinhole, R_WC, t_WC, plane_z, L * W)
             vis = min(1.0, vis, truth.in_frame_fraction) if cam is not self.camera else min(1.0, vis)
         if cam is not self.camera:
             linear, mask = distortion.apply(linear, mask, cam)

@@ -63,14 +63,42 @@ class Scene:
     meshes: list[MeshSpec]
     occlusion: float = 0.0
     key: str = ""
+    #: a moving carrier (harness.dynamics.carrier.Carrier) or None: then the
+    #: meshes named in ``moving`` are in the carrier's frame and move with it
+    #: (harness.camera.carrier_scene), and the pad's geometry above is at t = 0
+    carrier: object = None
+    moving: frozenset = frozenset()
+    _pad_c: tuple = ()  # the pad's corners, centre and occluder tops in the carrier frame
 
     @property
     def illumination(self) -> float:
         return self.light.illumination
 
+    def carrier_matrix(self, t_s: float) -> np.ndarray:
+        """T_WC at ``t_s``: 4x4, world NED from the carrier's frame."""
+        from harness.camera.carrier_scene import pose_matrix
+
+        return pose_matrix(self.carrier.pose(float(t_s)))
+
+    def pad_at(self, t_s: float) -> tuple[np.ndarray, np.ndarray, float, list]:
+        """(centre (3,), corners of the top (4, 3), yaw rad, occluder tops) of
+        the pad in the world at ``t_s``; on the ground, the built ones."""
+        if self.carrier is None:
+            return self.pad_center_ned_m, self.pad_corners_ned_m, self.pad_yaw_rad, self.occluder_tops_ned_m
+        from harness.camera.carrier_scene import transform
+
+        T = self.carrier_matrix(t_s)
+        corners_c, centre_c, occ_c = self._pad_c
+        yaw = float(self.carrier.pose(float(t_s)).euler_rad[2])
+        return (transform(T, centre_c[None])[0], transform(T, corners_c), yaw, [transform(T, o) for o in occ_c])
+
     def truth(self, camera: CameraModel, state: VehicleState) -> FrameTruth:
-        """Exact ground truth of the pad for a camera on a vehicle in ``state``."""
-        return compute_truth(camera, state, self.pad_corners_ned_m, self.occluder_tops_ned_m)
+        """Exact ground truth of the pad for a camera on a vehicle in ``state``
+        (on a carrier, of the pad where it is at the state's time)."""
+        if self.carrier is None:
+            return compute_truth(camera, state, self.pad_corners_ned_m, self.occluder_tops_ned_m)
+        _, corners, _, occ = self.pad_at(state.t_s)
+        return compute_truth(camera, state, corners, occ)
 
 
 def _occluder_for(occlusion: float, L: float, W: float, rng: np.random.Generator) -> tuple[float, float, float, float]:
@@ -156,6 +184,9 @@ def build_scene(
     pad_scale: float = 1.0,
     rng: np.random.Generator | None = None,
     episode_rng: np.random.Generator | None = None,
+    platform=None,
+    platform_rng: np.random.Generator | None = None,
+    duration_s: float = 120.0,
 ) -> Scene:
     """Build a site's scene (numpy/OpenCV only, no OpenGL).
 
@@ -169,9 +200,12 @@ def build_scene(
     a site is one physical place (its textures and clutter are the same in
     every episode and in the images its detector was fine-tuned on), while
     the occluder is part of the episode's conditions.
+    platform: the pad's carrier (a PlatformSpec; None: on the ground); a
+    moving one's motion comes from ``platform_rng`` (the episode's
+    "platform" stream), its ground is wide enough for ``duration_s`` of its path.
 
     The draws keep one order, on which every scene ever built depends: the
-    texture seed from ``rng``, the occluder, then the clutter.
+    texture seed from ``rng``, the occluder, then the clutter (a carrier's parts last).
     """
     illum = _checked_illumination(site, illumination, occlusion, pad_scale)
     if rng is None:
@@ -184,26 +218,85 @@ def build_scene(
     yaw = math.radians(pad.yaw_deg)
     top = pad.top_m
     centre = np.array([pad.north_m, pad.east_m])
-    pad_corners = np.column_stack([rect_corners(centre, L, W, yaw), np.full(4, -top)])
+    carrier = _carrier(platform, platform_rng, centre, yaw, (L, W), top)
+    # the pad and what lies on it: in the world, or in the carrier's frame (centred, unrotated)
+    at, at_yaw = (centre, yaw) if carrier is None else (np.zeros(2), 0.0)
+    pad_corners = np.column_stack([rect_corners(at, L, W, at_yaw), np.full(4, -top)])
 
     tex = TextureStream(np.random.SeedSequence(int(rng.integers(2**63))))
     occluders = _occluders_on_pad(site, occlusion, pad_scale, L, W, rng if episode_rng is None else episode_rng)
     objects = list(site.distractors) + _clutter(site, centre, L, W, rng)
+    meshes = ground_meshes(site.ground, tex, _ground_half_size_m(carrier, duration_s))
+    on_pad, occ_tops = _pad_and_occluders(pad, at, L, W, at_yaw, top, occluders, tex)
+    look_pads, ms = _objects(objects, pad, tex)
+    meshes += on_pad + ms
+    light = light_for(illum, site.sun_elevation_deg, site.sun_azimuth_deg, site.shadows)
+    key = f"{site.name}|{illum}|{occlusion}|{pad_scale}|{key_seed}"
+    centre3 = np.array([at[0], at[1], -top])
+    if carrier is None:
+        return Scene(site, light, pad_corners, (L, W), yaw, centre3, occ_tops, look_pads, meshes, float(occlusion), key)
+    return _carrier_scene(site, light, carrier, (L, W), pad_corners, centre3, occ_tops, look_pads, meshes, on_pad,
+                          tex, float(occlusion), f"{key}|{platform}")
 
-    meshes = ground_meshes(site.ground, tex) + pad_meshes(pad, centre, L, W, yaw, tex)
-    occ_tops: list[np.ndarray] = []
-    for i, (occ, scale) in enumerate(occluders):  # stacked so they never z-fight
-        ms = occluder_meshes(f"occluder{i}", occ, scale, centre, yaw, top, 1 + i, tex)
-        meshes += ms
-        occ_tops.append(ms[0].positions_m.astype(float))
+
+def _objects(objects, pad, tex) -> tuple[list[np.ndarray], list[MeshSpec]]:
+    """The distractors' and clutter's meshes, and the top faces of the lookalike pads among them."""
     look_pads: list[np.ndarray] = []
+    meshes: list[MeshSpec] = []
     for i, obj in enumerate(objects):
         ms = object_meshes(i, obj, pad, tex)
         if obj.kind == "lookalike":
             look_pads.append(ms[0].positions_m.astype(float))
         meshes += ms
+    return look_pads, meshes
 
-    light = light_for(illum, site.sun_elevation_deg, site.sun_azimuth_deg, site.shadows)
-    key = f"{site.name}|{illum}|{occlusion}|{pad_scale}|{key_seed}"
-    return Scene(site, light, pad_corners, (L, W), yaw, np.array([centre[0], centre[1], -top]), occ_tops,
-                 look_pads, meshes, float(occlusion), key)
+
+def _pad_and_occluders(pad, at, L: float, W: float, at_yaw: float, top: float, occluders,
+                       tex) -> tuple[list[MeshSpec], list[np.ndarray]]:
+    """The pad's meshes and those of the occluders lying on it, with the
+    occluders' top faces: centred at ``at`` at yaw ``at_yaw``."""
+    on_pad = pad_meshes(pad, at, L, W, at_yaw, tex)
+    occ_tops: list[np.ndarray] = []
+    for i, (occ, scale) in enumerate(occluders):  # stacked so they never z-fight
+        ms = occluder_meshes(f"occluder{i}", occ, scale, at, at_yaw, top, 1 + i, tex)
+        on_pad += ms
+        occ_tops.append(ms[0].positions_m.astype(float))
+    return on_pad, occ_tops
+
+
+def _carrier(platform, rng, centre, yaw: float, size, top: float):
+    """The Carrier of a moving platform (harness.dynamics.carrier), or None."""
+    if platform is None or not platform.moving:
+        return None
+    from harness.dynamics.carrier import make_carrier
+
+    return make_carrier(platform, centre, yaw, size, top, rng if rng is not None else np.random.default_rng(0))
+
+
+def _ground_half_size_m(carrier, duration_s: float) -> float:
+    """The ground's half size: the default, or wide enough for a carrier's path
+    (chosen here: the view's 150 m beyond the farthest point of the path)."""
+    from harness.camera.meshes import GROUND_HALF_SIZE_M
+
+    if carrier is None:
+        return GROUND_HALF_SIZE_M
+    from harness.dynamics.carrier import path_extent_m
+
+    return GROUND_HALF_SIZE_M + path_extent_m(carrier, duration_s)
+
+
+def _carrier_scene(site, light, carrier, size, corners_c, centre_c, occ_c, look_pads, meshes, on_pad, tex,
+                   occlusion: float, key: str) -> Scene:
+    """The Scene of a pad on a moving carrier: the pad and its occluders (built
+    in the carrier's frame) and the carrier's parts move; the geometry the
+    Scene holds directly is the pad's at t = 0."""
+    from harness.camera.carrier_scene import carrier_part_meshes, pose_matrix, transform
+
+    parts = carrier_part_meshes(carrier.boxes, tex)
+    T0 = pose_matrix(carrier.pose0)
+    moving = frozenset(m.name for m in on_pad + parts)
+    scene = Scene(site, light, transform(T0, corners_c), size, float(carrier.pose0.euler_rad[2]),
+                  transform(T0, centre_c[None])[0], [transform(T0, o) for o in occ_c], look_pads,
+                  meshes + parts, occlusion, key, carrier=carrier, moving=moving)
+    scene._pad_c = (corners_c, centre_c, occ_c)
+    return scene

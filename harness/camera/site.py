@@ -20,8 +20,9 @@ from pathlib import Path
 
 from harness import paths
 from harness.camera.sensor import CameraSpec
-from harness.camera.textures import GROUND_KINDS, OCCLUDER_KINDS, PAD_KINDS
+from harness.camera.textures import GROUND_KINDS, OCCLUDER_KINDS, PAD_KINDS, SEA_KINDS
 from harness.config import from_dict, read_toml, spec_field
+from harness.dynamics.platform_spec import PlatformSpec
 from harness.errors import HarnessError
 from harness.plugins import PRIOR_NAMES
 
@@ -114,7 +115,8 @@ class SiteSpec:
 
     illumination: 1 (very dark, 400 lx) .. 10 (full sun, 100 klx), see
     harness.camera.light.
-    ground: grass, road (asphalt with a lane marking), dirt or plain (concrete).
+    ground: grass, road (asphalt with a lane marking), dirt, plain (concrete)
+    or sea (open water, for a ship's site).
     sun_elevation_deg / sun_azimuth_deg: where the sun is (azimuth clockwise
     from north). shadows: cast shadows from the sun (slower).
     clutter: number of small random objects (stones, boxes, sheets) scattered
@@ -124,12 +126,15 @@ class SiteSpec:
     which whoever laid the pad knows. Never its position.
     camera: the site's camera sensor ([camera] table, harness.camera.sensor.
     CameraSpec); a campaign's camera parameters override it.
+    platform: the pad's carrier ([platform] table, harness.dynamics.
+    platform_spec.PlatformSpec): static (on the ground), a truck or a ship; a
+    campaign's platform parameters override it.
     """
 
     name: str = ""
     description: str = ""
     illumination: float = spec_field(6.0, lo=1.0, hi=10.0)
-    ground: str = spec_field("grass", choices=GROUND_KINDS)
+    ground: str = spec_field("grass", choices=GROUND_KINDS + SEA_KINDS)
     pad: PadSpec = field(default_factory=PadSpec)
     distractors: list[ObjectSpec] = field(default_factory=list)
     occluders: list[OccluderSpec] = field(default_factory=list)
@@ -140,6 +145,7 @@ class SiteSpec:
     shadows: bool = False
     priors: tuple[str, ...] = spec_field(PRIOR_NAMES, choices=PRIOR_NAMES)
     camera: CameraSpec = field(default_factory=CameraSpec)
+    platform: PlatformSpec = field(default_factory=PlatformSpec)
 
 
 def list_sites() -> list[str]:

@@ -16,11 +16,14 @@ import cv2
 import numpy as np
 
 GROUND_KINDS = ("grass", "road", "dirt", "plain")
+#: Water around a ship (harness.dynamics.carrier): a site's ground, never a
+#: training scene's (perception/dataset.py draws its grounds from GROUND_KINDS).
+SEA_KINDS = ("sea",)
 PAD_KINDS = ("white", "helipad", "box", "aruco")
 OCCLUDER_KINDS = ("cloth", "plank", "leaves")
 
 # metres of ground covered by one repeat of a ground texture
-GROUND_TILE_M = {"grass": 6.0, "road": 6.0, "dirt": 6.0, "plain": 6.0}
+GROUND_TILE_M = {"grass": 6.0, "road": 6.0, "dirt": 6.0, "plain": 6.0, "sea": 12.0}
 
 ARUCO_DICT = cv2.aruco.DICT_4X4_50
 
@@ -61,8 +64,10 @@ def _to_u8(img: np.ndarray) -> np.ndarray:
 
 def ground_texture(kind: str, rng: np.random.Generator, size: int = 1024) -> np.ndarray:
     """A tileable ground texture covering GROUND_TILE_M[kind] metres per side."""
-    if kind not in GROUND_KINDS:
-        raise ValueError(f"unknown ground kind {kind!r}; choose from {', '.join(GROUND_KINDS)}")
+    if kind not in GROUND_KINDS + SEA_KINDS:
+        raise ValueError(f"unknown ground kind {kind!r}; choose from {', '.join(GROUND_KINDS + SEA_KINDS)}")
+    if kind == "sea":
+        return _sea_texture(rng, size)
     if kind == "grass":
         big = _fbm(rng, size, (3, 6, 12))
         fine = _noise(rng, size, size // 4) - 0.5
@@ -106,6 +111,20 @@ def ground_texture(kind: str, rng: np.random.Generator, size: int = 1024) -> np.
         grain = rng.normal(0.0, 1.0, (size, size)).astype(np.float32)
         img = _tint((0.50, 0.49, 0.46), big, 0.06)
         img *= (1.0 + 0.04 * grain)[..., None]
+    return _to_u8(img)
+
+
+def _sea_texture(rng: np.random.Generator, size: int) -> np.ndarray:
+    """Open water seen from above: dark blue-green with swell-scale shading and
+    wind ripples. Drawn flat (the waves move the ship, harness.dynamics.
+    platform_motion, not the rendered surface); chosen here."""
+    big = _fbm(rng, size, (2, 4, 8))
+    ripples = _noise(rng, size, size // 8) - 0.5
+    img = _tint((0.05, 0.16, 0.22), big, 0.25)
+    img *= (1.0 + 0.30 * ripples)[..., None]
+    n = size * size // 400  # sparse glints of wave crests
+    ys, xs = rng.integers(0, size, n), rng.integers(0, size, n)
+    img[ys, xs] *= rng.uniform(1.5, 2.5, n)[:, None].astype(np.float32)
     return _to_u8(img)
 
 

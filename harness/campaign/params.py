@@ -35,6 +35,7 @@ from pydantic import BeforeValidator, Discriminator, Field, Tag, create_model, m
 from harness.camera.sensor import CameraSpec
 from harness.dynamics import ekf2_params
 from harness.dynamics.navigation import NavSpec
+from harness.dynamics.platform_spec import PlatformSpec
 from harness.dynamics.wind import WindSpec
 from harness.episode.spec import EpisodeSpec, StartSpec
 from harness.faults import FaultSpec
@@ -50,6 +51,7 @@ UNIT_SUFFIXES = (("_per_m", "m/m"), ("_mps", "m/s"), ("_dps", "deg/s"), ("_deg",
 UNITS = {
     (EpisodeSpec, "illumination"): "1", (EpisodeSpec, "occlusion"): "1", (EpisodeSpec, "pad_scale"): "1",
     (WindSpec, "power_exponent"): "1", (FaultSpec, "magnitude"): "m | deg",
+    (PlatformSpec, "accel_mps2"): "m/s^2", (PlatformSpec, "sea_state"): "1",
     **{(NavSpec, name): ekf2_params.PX4_V112[px4][2] for name, px4 in ekf2_params.CAMPAIGN_NAMES.items()},
     **{(CameraSpec, f): "1" for f in ("exposure_target", "ae_rate", "max_gain", "noise", "gamma",
                                       "distortion_k1", "distortion_k2")},
@@ -62,6 +64,16 @@ DOCS = {  # EpisodeSpec's and StartSpec's fields carry their docs in their class
     (StartSpec, "north_m"): "start offset north of the pad centre, m",
     (StartSpec, "east_m"): "start offset east of the pad centre, m",
     (StartSpec, "yaw_deg"): "start heading, deg clockwise from north",
+}
+
+
+#: The pad's carrier (harness.dynamics.platform_spec), over the site's [platform] table:
+#: its kind as ``platform``, the truck's path as platform_*, the ship's sea by its own names.
+_PLATFORM_PARAMS = {
+    "platform": (PlatformSpec, "kind", "platform"),
+    **{f"platform_{f}": (PlatformSpec, f, "platform")
+       for f in ("speed_mps", "heading_deg", "turn_rate_dps", "accel_mps2", "max_speed_mps", "surface_height_m")},
+    **{f: (PlatformSpec, f, "platform") for f in ("sea_state", "wave_height_m", "wave_period_s", "wave_heading_deg")},
 }
 
 
@@ -137,6 +149,8 @@ class Param(NamedTuple):
             return "no fault" if self.field == "kind" else f"{shown} (with a fault)"
         if self.where == "camera":
             return f"the site's [camera], else {shown}"
+        if self.where == "platform":
+            return f"the site's [platform], else {shown}"
         if self.default is None:
             if self.field == "ekf2_aid_mask":
                 return "1 with a GNSS receiver, 0 without, +2 with optical flow"
@@ -179,6 +193,7 @@ def _params() -> dict[str, Param]:
         "wind_ref_height_m": (WindSpec, "ref_height_m", "wind"),
         "wind_roughness_m": (WindSpec, "roughness_m", "wind"),
         "wind_power_exponent": (WindSpec, "power_exponent", "wind"),
+        **_PLATFORM_PARAMS,
         "start_alt_m": (StartSpec, "alt_m", "start"),
         "start_north_m": (StartSpec, "north_m", "start"),
         "start_east_m": (StartSpec, "east_m", "start"),
@@ -455,8 +470,9 @@ def check_one_name_per_field(names, source: str, path: str) -> None:
 
 def group_values(values: dict[str, Any]) -> dict[str, dict]:
     """Parameter values by where their field sits in an EpisodeSpec ("" for
-    its own fields; wind, start, nav, latency, fault, camera), field -> value."""
-    parts: dict[str, dict] = {"": {}, "wind": {}, "start": {}, "nav": {}, "latency": {}, "fault": {}, "camera": {}}
+    its own fields; wind, start, nav, latency, fault, camera, platform), field -> value."""
+    parts: dict[str, dict] = {"": {}, "wind": {}, "start": {}, "nav": {}, "latency": {}, "fault": {}, "camera": {},
+                              "platform": {}}
     for name, value in values.items():
         _, fname, where = PARAMS[name]
         parts[where][fname] = value
@@ -471,6 +487,8 @@ def with_params(spec: Any, values: dict[str, Any]) -> Any:
                if parts[g]}
     if parts["camera"]:
         changes["camera"] = {**dict(spec.camera), **parts["camera"]}
+    if parts["platform"]:
+        changes["platform"] = {**dict(spec.platform), **parts["platform"]}
     if parts["fault"]:
         if "kind" not in parts["fault"] and not spec.faults:
             raise ValueError("fault_* parameters need the fault parameter (its kind)")

@@ -78,6 +78,7 @@ def build_episode(spec: CampaignSpec, cell: dict, values: dict, index: int) -> E
         latency=dataclasses.replace(base.latency, **parts["latency"]),
         faults=(FaultSpec(**fault),) if fault else (),
         camera=dict(parts["camera"]),
+        platform=dict(parts["platform"]),
         timeout_s=spec.timeout_s,
         success=spec.success,
         gl=spec.gl,

@@ -50,10 +50,16 @@ def wind_to_ned(wind: WindSpec, height_m: float | None = None) -> tuple[float, f
     return -u * math.cos(a), -u * math.sin(a)
 
 
-def set_mean_wind(fdm, wind: WindSpec, height_m: float) -> None:
+def set_mean_wind(fdm, wind: WindSpec, height_m: float, frame_vel_ned_mps=None) -> None:
     """The mean wind at the vehicle's height (called every control step: the
-    profile makes the wind fall as the vehicle descends)."""
+    profile makes the wind fall as the vehicle descends). ``frame_vel_ned_mps``:
+    the velocity of the frame JSBSim flies in on a moving carrier
+    (harness.dynamics.carrier); the air moves relative to it at the wind less it."""
     vn, ve = wind_to_ned(wind, height_m)
+    if frame_vel_ned_mps is not None:
+        fn, fe, fd = frame_vel_ned_mps
+        vn, ve = vn - fn, ve - fe
+        fdm["atmosphere/wind-down-fps"] = frames.m_to_ft(-fd)
     fdm["atmosphere/wind-north-fps"] = frames.m_to_ft(vn)
     fdm["atmosphere/wind-east-fps"] = frames.m_to_ft(ve)
 

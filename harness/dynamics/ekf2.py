@@ -113,6 +113,9 @@ class Ekf2Navigation:
         self._next_gps_s = 0.0
         self._steps_per_control = None
         self.ekf = None  # made, and warmed up, when bound to the vehicle (its start pose and CG height)
+        #: The vehicle's world velocity at the start on a moving carrier (Flight sets it before binding):
+        #: the warm-up then moves with the carrier at that velocity (``_warm_up``); None: at rest.
+        self.start_velocity_ned_mps: np.ndarray | None = None
         self._last_t: float | None = None
         self._last: NavState | None = None
         self.status: dict = {}
@@ -286,6 +289,11 @@ class Ekf2Navigation:
         total_s = n * self.dt_s
         t = np.arange(1, n + 1) * self.dt_s
         pos, vel, acc = _min_jerk(home, start_pos, (t - WARMUP_GROUND_S) / climb_s, climb_s)
+        v0 = self.start_velocity_ned_mps
+        if v0 is not None:  # on a moving carrier: the same warm-up in a frame moving at the start velocity
+            v0 = np.array([v0[0], v0[1], 0.0])  # (Galilean: the IMU's samples are the same, GNSS sees the motion)
+            pos = pos + (t - total_s)[:, None] * v0
+            vel = vel + v0
         f_ned = acc - np.array([0.0, 0.0, frames.G_MPS2])
         R = _thrust_attitude(f_ned, yaw)
         rates = _body_rates(R, self.dt_s)

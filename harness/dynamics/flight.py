@@ -144,12 +144,21 @@ def _convex_hull(points: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Touchdown:
-    """First skid contact: time (s), CG position (NED, m), velocity (NED, m/s), yaw (rad)."""
+    """First skid contact: time (s), CG position (NED, m), velocity (NED, m/s),
+    yaw (rad); the velocity relative to the surface touched (NED, m/s: the
+    carrier's pad point on a moving carrier, else the world's) and, on a
+    carrier, its pose then (harness.dynamics.platform_motion.PlatformPose)."""
 
     t_s: float
     pos_ned_m: np.ndarray
     vel_ned_mps: np.ndarray
     yaw_rad: float
+    rel_vel_ned_mps: np.ndarray | None = None
+    carrier_pose: object = None
+
+    @property
+    def relative_vel_ned_mps(self) -> np.ndarray:
+        return self.vel_ned_mps if self.rel_vel_ned_mps is None else self.rel_vel_ned_mps
 
 
 @dataclass(frozen=True)
@@ -191,6 +200,7 @@ class Flight:
         streams: Streams | None = None,
         navigation: Navigation | None = None,
         surfaces: tuple[Surface, ...] = (),
+        carrier=None,
     ):
         self.steps_per_control = _check_rates(physics_hz, control_hz)
         self.physics_hz = float(physics_hz)
@@ -199,6 +209,11 @@ class Flight:
         if streams is None:
             raise HarnessError("Flight needs the episode's Streams (streams=...) to seed turbulence")
         self.wind = wind if wind is not None else WindSpec()
+        self.carrier = carrier
+        if carrier is not None:  # JSBSim flies relative to the carrier's frame (harness.dynamics.carrier)
+            if surfaces:
+                raise HarnessError("a flight on a moving carrier takes its surfaces from the carrier, not surfaces=")
+            init_vel_ned_mps = np.asarray(init_vel_ned_mps, float) - carrier.pose0.vel_ned_mps
         self.vehicle = JSBSimVehicle(aircraft, physics_hz, init_pos_ned_m, init_yaw_rad, init_vel_ned_mps)
         self.cg_height_on_ground_m = self.vehicle.cg_height_on_ground_m()
         configure_wind(self.vehicle.fdm, self.wind, streams.int_seed("turbulence"))
@@ -219,15 +234,30 @@ class Flight:
         self._disarmed = False
         self.surfaces = tuple(surfaces)
         self._skids_frd_m = self.vehicle.skid_offsets_frd_m() if self.surfaces else None
-        self._ground_m = 0.0
-        if self.surfaces:
-            n0, e0, _ = self.vehicle.pos_ned_m()
-            self._set_ground(self.ground_height_m(n0, e0))
+        self._init_ground(navigation)
         self.navigation = navigation
         # an EKF navigation steps its IMU after every physics step (harness/dynamics/ekf2.py)
         self._nav_hook = navigation.bind(self.vehicle, self.steps_per_control) if navigation is not None else None
-        self._nav_state = (navigation.estimate(self.vehicle.state(), self._ground_m)
+        self._nav_state = (navigation.estimate(self.vehicle.state(), self._ground_world_m)
                            if navigation is not None else None)
+
+    def _init_ground(self, navigation) -> None:
+        """What the skids stand on at the start (module docstring), and on a
+        moving carrier its frame; EKF2's warm-up then ends moving with the vehicle."""
+        self._ground_m = 0.0
+        self._ground_world_m = 0.0  # the height of what lies below in the world (differs from JSBSim's on a carrier)
+        self._box_below = None  # the carrier's part under the CG
+        self._carrier_pose = None
+        if self.surfaces:
+            n0, e0, _ = self.vehicle.pos_ned_m()
+            self._set_ground(self.ground_height_m(n0, e0))
+            self._ground_world_m = self._ground_m
+        if self.carrier is not None:
+            self._skids_frd_m = self.vehicle.skid_offsets_frd_m()
+            self._advance_frame()
+            self._carrier_ground()
+            if hasattr(navigation, "start_velocity_ned_mps"):
+                navigation.start_velocity_ned_mps = np.array(self.vehicle.vel_ned_mps())
 
     # --- public -----------------------------------------------------------
     @property
@@ -244,7 +274,8 @@ class Flight:
         made after the last step); without a navigation, the truth exactly."""
         if self.navigation is None:
             truth = NavState.from_truth(self.vehicle.state())
-            return truth if self._ground_m == 0.0 else dataclasses.replace(truth, alt_m=truth.alt_m - self._ground_m)
+            g = self._ground_world_m
+            return truth if g == 0.0 else dataclasses.replace(truth, alt_m=truth.alt_m - g)
         return self._nav_state
 
     def ground_height_m(self, north_m: float, east_m: float) -> float:
@@ -258,8 +289,8 @@ class Flight:
 
     @property
     def ground_below_m(self) -> float:
-        """Height above the ground of what the skids stand on now, m."""
-        return self._ground_m
+        """Height above the ground (or the mean sea) of what the skids stand on now, m."""
+        return self._ground_world_m
 
     def _set_ground(self, h: float) -> None:
         if h != self._ground_m:
@@ -279,13 +310,18 @@ class Flight:
         """Advance one control period (physics_hz / control_hz physics steps)."""
         v = self.vehicle
         descending = self._command(setpoint)
-        if self._profiled or self.surfaces:
+        if self.carrier is not None:
+            self._carrier_ground()
+        elif self._profiled or self.surfaces:
             pn, pe, pd = v.pos_ned_m()
             if self._profiled:  # the mean wind at this step's height (harness.dynamics.wind)
                 set_mean_wind(v.fdm, self.wind, -pd)
             if self.surfaces:  # the skids stand on what is below the CG (the module docstring)
                 self._set_ground(self.ground_height_m(pn, pe))
+                self._ground_world_m = self._ground_m
         self._run_physics(descending)
+        if self.carrier is not None:
+            self._advance_frame()
         if self._phase == FlightPhase.FLYING:
             self._update_phase(descending)
         elif self._phase == FlightPhase.LANDED and not self._disarmed and v.spool <= 0.0:
@@ -293,8 +329,34 @@ class Flight:
             self._disarmed = True
         state = v.state()
         if self.navigation is not None:
-            self._nav_state = self.navigation.estimate(state, self._ground_m)
+            self._nav_state = self.navigation.estimate(state, self._ground_world_m)
         return state
+
+    # --- a moving carrier (harness.dynamics.carrier) ------------------------------
+    def _advance_frame(self) -> None:
+        """The carrier's frame at the current time for reading the state, and
+        its acceleration over the next control period (taken at its middle)
+        for JSBSim's inertial force."""
+        c = self.carrier
+        t = self.t_s
+        pose = c.pose(t)
+        mid = c.pose(t + 0.5 * self.control_dt_s)
+        self._carrier_pose = pose
+        self.vehicle.set_frame(c.offset_ned_m(pose), pose.vel_ned_mps, mid.acc_ned_mps2)
+
+    def _carrier_ground(self) -> None:
+        """JSBSim's terrain: the carrier's surface under the CG (or the
+        ground, the sea), in JSBSim's frame; and the air relative to it."""
+        v, c, pose = self.vehicle, self.carrier, self._carrier_pose
+        pn, pe, pd = v.pos_ned_m()
+        h_world, self._box_below = c.surface_height_m(pose, pn, pe)
+        self._ground_world_m = h_world
+        self._set_ground(h_world + float(v.frame_offset_ned_m[2]))
+        set_mean_wind(v.fdm, self.wind, -pd, v.frame_vel_ned_mps)
+
+    def carrier_pose(self):
+        """The carrier's pose now (PlatformPose), or None without one."""
+        return self._carrier_pose if self.carrier is not None else None
 
     def close(self) -> None:
         self.vehicle.close()
@@ -314,7 +376,11 @@ class Flight:
             descending = True
         v.set_velocity_setpoint(float(vel[0]), float(vel[1]), vd, float(setpoint.yaw_rate_rps))
         nav = self.navigation
-        if nav is not None and self._nav_hook is None:  # the velocity loop closes on the estimate of the last step
+        if self.carrier is not None and self._nav_hook is None:
+            # JSBSim's velocity is relative to the carrier's frame: the FCS is given the world's (set_velocity_error)
+            en, ee, ed = nav.velocity_error_ned_mps if nav is not None else (0.0, 0.0, 0.0)
+            v.set_velocity_error(float(en), float(ee), float(ed))
+        elif nav is not None and self._nav_hook is None:  # the velocity loop closes on the estimate of the last step
             err = nav.velocity_error_ned_mps
             if err is not self._vel_error_set:  # a constant error (the same read-only array) is set once
                 en, ee, ed = err
@@ -356,10 +422,27 @@ class Flight:
 
     def _on_first_contact(self, descending: bool) -> None:
         v = self.vehicle
-        vel = np.array(v.vel_ned_mps())
-        self._touchdown = Touchdown(self.t_s, np.array(v.pos_ned_m()), vel, v.state().yaw_rad)
+        if self.carrier is not None:
+            self._touchdown = self._carrier_touchdown()
+        else:
+            vel = np.array(v.vel_ned_mps())
+            self._touchdown = Touchdown(self.t_s, np.array(v.pos_ned_m()), vel, v.state().yaw_rad)
         if descending and not self._ground_mode:
             self._enter_ground_mode()
+
+    def _carrier_touchdown(self) -> Touchdown:
+        """The first contact on a moving carrier, with the carrier's pose at
+        that physics step: the world position and velocity, and the velocity
+        relative to what was touched (the carrier's pad point; the world's
+        ground or sea beside it)."""
+        v = self.vehicle
+        pose = self.carrier.pose(self.t_s)
+        p = np.array(v.pos_in_frame_m()) + self.carrier.offset_ned_m(pose)
+        rel = np.array(v.vel_in_frame_mps())
+        vel = rel + np.asarray(pose.vel_ned_mps, float)
+        if self._box_below is None:
+            rel = vel
+        return Touchdown(self.t_s, p, vel, v.state().yaw_rad, rel, pose)
 
     def _enter_ground_mode(self) -> None:
         self._ground_mode = True
@@ -401,6 +484,45 @@ class Flight:
         return (f"came down on the edge of a {heights.max():.2f} m box: {int((~on_top).sum())} of "
                 f"{N_SKIDS} skid feet over its top, the CG beside it")
 
+    def _off_carrier_crash(self, td: Touchdown) -> bool:
+        """A first contact beside a moving carrier: in the sea it ditched; on
+        the ground, a touchdown faster than CRASH_TOUCHDOWN_SPEED_MPS over it
+        (the skids catch) is a crash. JSBSim's ground moves with the carrier's
+        frame, so the flight is judged at that contact. Returns whether it crashed."""
+        if self._box_below is not None or self._phase != FlightPhase.FLYING:
+            return False
+        speed = float(np.linalg.norm(td.vel_ned_mps))
+        if self.carrier.kind == "ship":
+            self._crash(f"came down in the sea beside the ship at {speed:.2f} m/s")
+            return True
+        if speed > CRASH_TOUCHDOWN_SPEED_MPS:
+            self._crash(f"touched the ground beside the moving {self.carrier.kind} at {speed:.2f} m/s over it")
+            return True
+        return False
+
+    def _tipped_on_carrier(self) -> str:
+        """Why the vehicle at rest on a moving carrier would tip, or '': over
+        the edge of one of its parts (the pad on the bed, the bed's side: the
+        skid feet on another part or off it, the CG outside the hull of those
+        on its own part), or by the deck's tilt and acceleration (Carrier.tip_reason)."""
+        c, pose = self.carrier, self._carrier_pose
+        v = self.vehicle
+        R = frames.R_WB_from_euler(*v.euler_rad())
+        cg = np.array(v.pos_ned_m()[:2])
+        feet = cg + (self._skids_frd_m @ R.T)[:, :2]
+        below = [c.box_below(pose, *f) for f in feet]
+        own = self._box_below
+        on_top = np.array([b is own for b in below])
+        heights = [(b.top_m if b is not None else -math.inf) for b in below]
+        own_top = own.top_m if own is not None else -math.inf
+        step = max(abs(h - own_top) for h in heights)
+        if not on_top.all() and step >= MIN_TIP_STEP_M:
+            if not (on_top.sum() >= 3 and _inside_convex(_convex_hull(feet[on_top]), cg)):
+                where = own.name if own is not None else "ground"
+                return (f"tipped over the edge of the {c.kind}'s {where}: {int((~on_top).sum())} of "
+                        f"{N_SKIDS} skid feet off it")
+        return c.tip_reason(pose) if own is not None else ""
+
     def _update_phase(self, descending: bool) -> None:
         v = self.vehicle
         roll, pitch, _ = v.euler_rad()
@@ -410,18 +532,20 @@ class Flight:
             self._crash("a crash contact (motor pod or top of the body) touched the ground")
         elif tilt > CRASH_TILT_RAD:
             self._crash(f"tilt {math.degrees(tilt):.0f} deg over the {math.degrees(CRASH_TILT_RAD):.0f} deg limit")
-        elif td is not None and td.vel_ned_mps[2] > CRASH_TOUCHDOWN_SPEED_MPS:
+        elif td is not None and td.relative_vel_ned_mps[2] > CRASH_TOUCHDOWN_SPEED_MPS:
             self._crash(
-                f"touchdown at {td.vel_ned_mps[2]:.2f} m/s, over the {CRASH_TOUCHDOWN_SPEED_MPS:.2f} m/s limit"
+                f"touchdown at {td.relative_vel_ned_mps[2]:.2f} m/s, over the {CRASH_TOUCHDOWN_SPEED_MPS:.2f} m/s limit"
             )
+        elif td is not None and self.carrier is not None and self._off_carrier_crash(td):
+            return
         elif self._ground_mode:
             skids = skids_touching(v.contact_code())
-            if skids >= LAND_MIN_SKIDS and abs(v.vel_ned_mps()[2]) < LAND_MAX_VSPEED_MPS:
+            if skids >= LAND_MIN_SKIDS and abs(v.vel_in_frame_mps()[2]) < LAND_MAX_VSPEED_MPS:
                 self._land_dwell_s += self.control_dt_s
             else:
                 self._land_dwell_s = 0.0
             if self._land_dwell_s >= LAND_DWELL_S - 1e-9:
-                tipped = self._tipped()
+                tipped = self._tipped() if self.carrier is None else self._tipped_on_carrier()
                 if tipped:
                     self._crash(tipped)
                     return
@@ -458,7 +582,7 @@ def flight_end(
         return FlightEnd.LANDED, flight.status.reason
     if phase is FlightPhase.CRASHED:
         return FlightEnd.CRASHED, flight.status.reason
-    n, e, d = flight.vehicle.pos_ned_m()
+    n, e, d = flight.vehicle.pos_in_frame_m()  # on a moving carrier: from where the site's centre has moved
     dist = math.hypot(n, e)
     if dist > fly_away_m or -d > fly_away_m:
         return FlightEnd.FLEW_AWAY, f"flew away: {dist:.1f} m from the pad at {-d:.1f} m height (limit {fly_away_m:g} m)"

@@ -260,6 +260,13 @@ class JSBSimVehicle:
         self._spool = n("ap/spool")
         self._motor = [n(f"fcs/motor[{i}]") for i in range(4)]
         self._thrust_total = n("fcs/thrust-total-n")
+        self._frame_force = [n(f"external_reactions/carrier_frame/{a}") for a in ("x", "y", "z", "magnitude")]
+        # a moving carrier's frame (set_frame): its offset from the world (NED, m), velocity (m/s) and
+        # acceleration (m/s^2); zeros, and the world itself, unless a carrier moves
+        self.frame_offset_ned_m = (0.0, 0.0, 0.0)
+        self.frame_vel_ned_mps = (0.0, 0.0, 0.0)
+        self.frame_acc_ned_mps2 = (0.0, 0.0, 0.0)
+        self.frame_moving = False
 
     # --- commands -----------------------------------------------------------
     def set_velocity_setpoint(self, vn_mps: float, ve_mps: float, vd_mps: float, yaw_rate_rps: float) -> None:
@@ -270,11 +277,37 @@ class JSBSimVehicle:
 
     def set_velocity_error(self, vn_mps: float, ve_mps: float, vd_mps: float) -> None:
         """The navigation's velocity error (estimate minus truth, NED, m/s):
-        the autopilot's velocity loop closes on truth plus this."""
+        the autopilot's velocity loop closes on truth plus this (in a moving
+        carrier's frame the FCS reads JSBSim's velocity in that frame, so the
+        frame's velocity is added: it closes on the world estimate)."""
         en, ee, ed = self._nav_err
-        en.set_double_value(vn_mps)
-        ee.set_double_value(ve_mps)
-        ed.set_double_value(vd_mps)
+        fn, fe, fd = self.frame_vel_ned_mps
+        en.set_double_value(vn_mps + fn)
+        ee.set_double_value(ve_mps + fe)
+        ed.set_double_value(vd_mps + fd)
+
+    def set_frame(self, offset_ned_m, vel_ned_mps, acc_ned_mps2) -> None:
+        """Fly in a frame that translates with a moving carrier (its axes stay
+        north, east, down): the frame's offset from the world (NED, m), its
+        velocity (m/s) and acceleration (m/s^2) now (harness/dynamics/carrier.py).
+
+        JSBSim integrates the vehicle relative to the frame; the frame's
+        acceleration a enters as the inertial force -m a at the CG (the
+        ``carrier_frame`` external force), which is exact for a frame that
+        does not rotate. Positions and velocities read here are the world's
+        (frame plus JSBSim's); ``*_in_frame`` ones are JSBSim's own."""
+        self.frame_offset_ned_m = tuple(float(x) for x in offset_ned_m)
+        self.frame_vel_ned_mps = tuple(float(x) for x in vel_ned_mps)
+        a = tuple(float(x) for x in acc_ned_mps2)
+        self.frame_acc_ned_mps2 = a
+        self.frame_moving = True
+        mag = math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+        fx, fy, fz, fm = self._frame_force
+        if mag > 0.0:
+            fx.set_double_value(-a[0] / mag)
+            fy.set_double_value(-a[1] / mag)
+            fz.set_double_value(-a[2] / mag)
+        fm.set_double_value(frames.n_to_lbf(self.mass_kg * mag))
 
     def imu_io(self):
         """What an inertial navigation needs each physics step, as cached
@@ -297,7 +330,37 @@ class JSBSimVehicle:
         scales = (1.0, 1.0, 1.0, g, g, -g, *(frames.ft_to_m(1.0),) * 3, 1.0, 1.0, 1.0)
         setters = [n(f"ap/nav/{name}").set_double_value for name in
                    ("vn-err-mps", "ve-err-mps", "vd-err-mps", "phi-err-rad", "theta-err-rad", "psi-err-rad")]
+        if self.frame_moving:
+            getters, setters = self._imu_io_in_world(getters, setters)
         return tuple(getters), scales, tuple(setters)
+
+    def _imu_io_in_world(self, getters: list, setters: list) -> tuple[list, list]:
+        """imu_io's getters and setters for a vehicle in a moving carrier's
+        frame (``set_frame``): the velocity read is the world's (JSBSim's plus
+        the frame's), the specific force the world's (JSBSim's counts the
+        frame's inertial force -m a as a force: the accelerometer does not
+        feel it, so a is added back, in body axes), and the velocity error
+        written is the world estimate's offset from JSBSim's own velocity."""
+        g = frames.G_MPS2
+        ft = frames.ft_to_m(1.0)
+        phi, theta, psi = getters[9], getters[10], getters[11]
+
+        def f_body() -> np.ndarray:
+            return frames.R_WB_from_euler(phi(), theta(), psi()).T @ np.asarray(self.frame_acc_ned_mps2)
+
+        def force(i: int, raw, scale: float):
+            return lambda: raw() + float(f_body()[i]) / scale
+
+        def vel(i: int, raw):
+            return lambda: raw() + self.frame_vel_ned_mps[i] / ft
+
+        def err(i: int, raw):
+            return lambda e: raw(e + self.frame_vel_ned_mps[i])
+
+        getters = (getters[:3] + [force(i, getters[3 + i], (g, g, -g)[i]) for i in range(3)]
+                   + [vel(i, getters[6 + i]) for i in range(3)] + getters[9:])
+        setters = [err(i, setters[i]) for i in range(3)] + setters[3:]
+        return getters, setters
 
     def set_armed(self, armed: bool) -> None:
         self._armed.set_double_value(1.0 if armed else 0.0)
@@ -335,12 +398,21 @@ class JSBSimVehicle:
         """The contact code now (see ``run_one``)."""
         return self._contact.get_double_value()
 
-    def pos_ned_m(self) -> tuple[float, float, float]:
+    def pos_in_frame_m(self) -> tuple[float, float, float]:
+        """The CG's position in JSBSim's frame (NED, m): the world's unless a carrier moves (``set_frame``)."""
         return (
             (self._lat.get_double_value() - ORIGIN_LAT_RAD) * _M_PER_RAD_NORTH,
             (self._lon.get_double_value() - ORIGIN_LON_RAD) * _M_PER_RAD_EAST,
             -frames.ft_to_m(self._h_agl_ft.get_double_value() + self._terrain_ft.get_double_value()),
         )
+
+    def pos_ned_m(self) -> tuple[float, float, float]:
+        """The CG's position in the world (NED, m)."""
+        p = self.pos_in_frame_m()
+        if not self.frame_moving:
+            return p
+        o = self.frame_offset_ned_m
+        return (p[0] + o[0], p[1] + o[1], p[2] + o[2])
 
     def set_ground_height_m(self, height_m: float) -> None:
         """The height of the surface below the vehicle above the origin's
@@ -358,12 +430,22 @@ class JSBSimVehicle:
             out[i] = frames.in_to_m(np.array([cg[0] - x, y - cg[1], cg[2] - z]))
         return out
 
-    def vel_ned_mps(self) -> tuple[float, float, float]:
+    def vel_in_frame_mps(self) -> tuple[float, float, float]:
+        """The CG's velocity relative to JSBSim's frame (NED, m/s): the
+        world's unless a carrier moves, then relative to the carrier's pad."""
         return (
             frames.ft_to_m(self._vn_fps.get_double_value()),
             frames.ft_to_m(self._ve_fps.get_double_value()),
             frames.ft_to_m(self._vd_fps.get_double_value()),
         )
+
+    def vel_ned_mps(self) -> tuple[float, float, float]:
+        """The CG's velocity in the world (NED, m/s)."""
+        v = self.vel_in_frame_mps()
+        if not self.frame_moving:
+            return v
+        f = self.frame_vel_ned_mps
+        return (v[0] + f[0], v[1] + f[1], v[2] + f[2])
 
     def euler_rad(self) -> tuple[float, float, float]:
         return (self._phi.get_double_value(), self._theta.get_double_value(), self._psi.get_double_value())

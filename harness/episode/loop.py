@@ -122,11 +122,15 @@ def episode_scene(spec: EpisodeSpec, streams: Streams | None = None):
     occluder placed from the episode's "occluder" stream)."""
     from harness.camera.scene import build_scene
     from harness.camera.site import load_site
+    from harness.episode.spec import platform_spec
 
     streams = streams or Streams(episode_seed(spec.root_seed, spec.index))
     site = load_site(spec.site)
+    platform = platform_spec(spec, site)
     scene = build_scene(site, illumination=spec.illumination, occlusion=spec.occlusion,
-                        pad_scale=spec.pad_scale, rng=None, episode_rng=streams.rng("occluder"))
+                        pad_scale=spec.pad_scale, rng=None, episode_rng=streams.rng("occluder"),
+                        platform=platform, platform_rng=streams.rng("platform") if platform.moving else None,
+                        duration_s=spec.timeout_s + SETTLE_S)
     return site, scene
 
 
@@ -158,11 +162,15 @@ def pad_surfaces(scene) -> tuple:
     return (Surface(np.asarray(top[:, :2], float), float(-top[0, 2])),)
 
 
-def site_priors(site, scene) -> plugins.Priors:
+def site_priors(site, scene, platform=None) -> plugins.Priors:
     """The priors a site declares (harness.plugins.PRIOR_NAMES), as flown: the
-    pad's size with the episode's pad_scale applied."""
+    pad's size with the episode's pad_scale applied, the carrier in effect
+    (``platform``, a PlatformSpec; None: the site's own)."""
+    platform = platform if platform is not None else site.platform
     known = {"pad_size_m": tuple(float(v) for v in scene.pad_size_m), "pad_kind": site.pad.kind,
-             "pad_height_m": float(site.pad.top_m)}
+             "pad_height_m": float(site.pad.top_m), "carrier_kind": platform.kind,
+             "carrier_surface_height_m": float(platform.surface_m),
+             "carrier_max_speed_mps": float(platform.speed_bound_mps)}
     return plugins.Priors(site.name, {k: known[k] for k in site.priors})
 
 
@@ -298,7 +306,11 @@ class _Perception:
         frame = Frame(cap.t_s, cap.rendered.image, self.camera)
         w0, c0 = time.perf_counter(), time.process_time()
         if self.reference:
-            view = plugins.ReferenceView(cap.rendered.truth, cap.nav, cap.rendered.state, self.scene.pad_corners_ned_m)
+            # on a moving carrier the GPS baseline's surveyed pad is where the carrier says it is at the frame
+            # (its own exact broadcast, as in cooperative landings); on the ground, where it was laid
+            corners = (self.scene.pad_corners_ned_m if self.scene.carrier is None
+                       else self.scene.pad_at(cap.rendered.state.t_s)[1])
+            view = plugins.ReferenceView(cap.rendered.truth, cap.nav, cap.rendered.state, corners)
             det = _stack_call("detector", self.detector.detect, frame, view)
         else:
             det = _stack_call("detector", self.detector.detect, frame)
@@ -333,6 +345,7 @@ class _Built:
     perception: _Perception
     telemetry: TelemetryRecorder
     ctx: plugins.EpisodeContext
+    platform: object = None  # the pad's carrier in effect (PlatformSpec)
 
 
 def build_episode(spec: EpisodeSpec, record_frames: bool = False) -> _Built:
@@ -344,9 +357,11 @@ def build_episode(spec: EpisodeSpec, record_frames: bool = False) -> _Built:
     from harness.camera.renderer import default_camera, get_renderer
     from harness.dynamics.flight import Flight
     from harness.dynamics.navigation import make_navigation
+    from harness.episode.spec import platform_spec
 
     streams = Streams(episode_seed(spec.root_seed, spec.index))
     site, scene = episode_scene(spec, streams)
+    platform = platform_spec(spec, site)
     illumination = spec.illumination if spec.illumination is not None else site.illumination
     stack = [plugins.build(role, getattr(spec, role), getattr(spec, f"{role}_options"),
                            source=f"episode {spec.root_seed}-{spec.index:05d}", path=role)
@@ -361,26 +376,29 @@ def build_episode(spec: EpisodeSpec, record_frames: bool = False) -> _Built:
         camera = dataclasses.replace(camera, dist_k=(cam_spec.distortion_k1, cam_spec.distortion_k2))
     dt = 1.0 / spec.control_hz
     st = spec.start
+    carrier = scene.carrier
     flight = Flight(
         aircraft=spec.aircraft, physics_hz=spec.physics_hz, control_hz=spec.control_hz,
         init_pos_ned_m=np.array([st.north_m, st.east_m, -st.alt_m]),
-        init_yaw_rad=math.radians(st.yaw_deg), init_vel_ned_mps=np.zeros(3),
+        init_yaw_rad=math.radians(st.yaw_deg),
+        # on a moving carrier the vehicle starts moving with it: its approach brought it there
+        init_vel_ned_mps=np.zeros(3) if carrier is None else np.array([*carrier.pose0.vel_ned_mps[:2], 0.0]),
         wind=spec.wind, streams=streams,
         navigation=make_navigation(spec.nav, streams, faults=spec.faults),
-        surfaces=pad_surfaces(scene),
+        surfaces=pad_surfaces(scene) if carrier is None else (), carrier=carrier,
     )
     try:
         perception = _Perception(spec, detector, scene, camera, renderer, streams, dt,
                                  Sensor(cam_spec, streams.rng("camera")))
         telemetry = TelemetryRecorder(math.ceil((spec.timeout_s + SETTLE_S) * spec.control_hz) + 2)
         ctx = plugins.EpisodeContext(
-            camera=camera, control_dt_s=dt, streams=plugins.RoleStreams(streams), priors=site_priors(site, scene),
+            camera=camera, control_dt_s=dt, streams=plugins.RoleStreams(streams), priors=site_priors(site, scene, platform),
             site_name=site.name or spec.site, cg_height_m=flight.cg_height_on_ground_m,
         )
     except BaseException:
         flight.close()
         raise
-    return _Built(spec, site, scene, illumination, *stack, cam_spec, flight, perception, telemetry, ctx)
+    return _Built(spec, site, scene, illumination, *stack, cam_spec, flight, perception, telemetry, ctx, platform)
 
 
 @dataclass
@@ -531,7 +549,7 @@ def score_episode(ep: _Built, flown: _Flown, stages: StageTimes, wall0: float) -
     spec, perception = ep.spec, ep.perception
     stats, pipe = perception.stats, perception.pipeline
     row = EpisodeRow(
-        **spec_columns(spec, ep.illumination, ep.cam_spec),
+        **spec_columns(spec, ep.illumination, ep.cam_spec, ep.platform),
         **_score(spec, ep.scene, flown.outcome, flown.reason, flown.final, flown.touchdown),
         detection_accuracy=stats.accuracy, detection_accuracy_paper=stats.paper_accuracy,
         false_detections=int(stats.false_detections), frames=int(stats.frames),
@@ -612,27 +630,50 @@ def _score(spec: EpisodeSpec, scene, outcome: Outcome | None, reason: str, final
     """The outcome and landing metrics of a finished flight, and its verdict.
 
     outcome None means the flight landed: on or off the pad is decided here
-    from where the CG came to rest.
+    from where the CG came to rest. On a moving carrier every figure is
+    taken in the carrier's frame: the pad where it is at the end, the
+    touchdown's speed relative to what was touched, the rest height above
+    the carrier's surface.
     """
     m = dict(
         landing_error_m=None, landing_error_north_m=None, landing_error_east_m=None, on_pad=None,
         pad_margin_m=None, heading_error_rad=None, touchdown_speed_mps=None, mean_descent_speed_mps=None,
-        landing_time_s=None, rest_height_m=None,
+        landing_time_s=None, rest_height_m=None, **_carrier_columns(None),
     )
     if touchdown is not None and outcome in (None, Outcome.CRASHED):
-        n = float(final.pos_ned_m[0] - scene.pad_center_ned_m[0])
-        e = float(final.pos_ned_m[1] - scene.pad_center_ned_m[1])
-        margin = pad_margin_m(final.pos_ned_m, scene.pad_corners_ned_m)
+        centre, corners, pad_yaw, _ = scene.pad_at(final.t_s)
+        n = float(final.pos_ned_m[0] - centre[0])
+        e = float(final.pos_ned_m[1] - centre[1])
+        margin = pad_margin_m(final.pos_ned_m, corners)
+        surface_z = 0.0 if scene.carrier is None else float(scene.carrier.pose(final.t_s).pos_ned_m[2])
         m.update(
             landing_error_m=math.hypot(n, e), landing_error_north_m=n, landing_error_east_m=e,
             on_pad=margin >= 0.0, pad_margin_m=margin,
-            heading_error_rad=abs(fold_quarter(final.yaw_rad - scene.pad_yaw_rad)),
-            touchdown_speed_mps=float(touchdown.vel_ned_mps[2]),
+            heading_error_rad=abs(fold_quarter(final.yaw_rad - pad_yaw)),
+            touchdown_speed_mps=float(touchdown.relative_vel_ned_mps[2]),
             landing_time_s=float(touchdown.t_s),
             mean_descent_speed_mps=(spec.start.alt_m - float(-touchdown.pos_ned_m[2])) / max(touchdown.t_s, 1e-9),
-            rest_height_m=float(-final.pos_ned_m[2]),
+            rest_height_m=surface_z - float(final.pos_ned_m[2]),
+            **_carrier_columns(touchdown),
         )
     if outcome is None:
         outcome = landed_outcome(m["pad_margin_m"]) if m["pad_margin_m"] is not None else Outcome.LANDED_OFF_PAD
-    success, why = judge(outcome, spec.success, m["landing_error_m"], m["touchdown_speed_mps"], m["heading_error_rad"])
+    success, why = judge(outcome, spec.success, m["landing_error_m"], m["touchdown_speed_mps"], m["heading_error_rad"],
+                         m["relative_touchdown_mps"])
     return {"outcome": outcome.value, "reason": reason, "success": success, "verdict_reason": why, **m}
+
+
+def _carrier_columns(touchdown) -> dict:
+    """The touchdown's speed relative to the surface touched (3-D, m/s) and,
+    on a moving carrier, the carrier's speed and its deck's roll and pitch
+    then (m/s, deg); None where there is no touchdown or no carrier."""
+    out = dict(relative_touchdown_mps=None, carrier_speed_mps=None, deck_roll_deg=None, deck_pitch_deg=None)
+    if touchdown is None:
+        return out
+    out["relative_touchdown_mps"] = float(np.linalg.norm(touchdown.relative_vel_ned_mps))
+    pose = touchdown.carrier_pose
+    if pose is not None:
+        out.update(carrier_speed_mps=float(np.linalg.norm(pose.vel_ned_mps[:2])),
+                   deck_roll_deg=math.degrees(float(pose.euler_rad[0])),
+                   deck_pitch_deg=math.degrees(float(pose.euler_rad[1])))
+    return out

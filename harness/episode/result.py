@@ -38,7 +38,7 @@ IDENTITY_COLUMNS = ("episode_id", "index", "root_seed", "site", "detector", "est
 _IDENTITY_KINDS = {"index": int, "root_seed": int}
 
 #: Where each parameter's owner sits in an EpisodeSpec, in column order.
-_GROUPS = ("", "wind", "start", "nav", "latency", "camera", "fault")
+_GROUPS = ("", "wind", "start", "nav", "latency", "camera", "platform", "fault")
 #: Column names that are not the parameter's: ``distortion``'s column has
 #: been ``distortion_k1`` since the camera's parameters reached the rows (kept,
 #: so rows compare across versions).
@@ -67,6 +67,7 @@ _METRIC_KINDS = {
     "landing_error_m": float, "landing_error_north_m": float, "landing_error_east_m": float, "on_pad": bool,
     "pad_margin_m": float, "heading_error_rad": float, "touchdown_speed_mps": float, "mean_descent_speed_mps": float,
     "landing_time_s": float, "rest_height_m": float,
+    "relative_touchdown_mps": float, "carrier_speed_mps": float, "deck_roll_deg": float, "deck_pitch_deg": float,
     "detection_accuracy": float, "detection_accuracy_paper": float, "false_detections": int, "frames": int,
     "frames_visible": int, "frames_dropped": int, "detections_lost": int, "est_age_p95_s": float,
     "est_age_max_s": float, "est_error_p95_px": float,
@@ -150,12 +151,19 @@ def episode_id(spec: EpisodeSpec) -> str:
     return f"{spec.root_seed}-{spec.index:05d}"
 
 
-def spec_columns(spec: EpisodeSpec, illumination: float | None = None, camera=None) -> dict:
-    """The spec part of a row (SPEC_COLUMNS). ``illumination`` and ``camera`` (a
-    CameraSpec) are the values in effect (the site's own where the spec leaves
-    them); without ``camera`` the row shows the episode's overrides on the
-    defaults."""
+def spec_columns(spec: EpisodeSpec, illumination: float | None = None, camera=None, platform=None) -> dict:
+    """The spec part of a row (SPEC_COLUMNS). ``illumination``, ``camera`` (a
+    CameraSpec) and ``platform`` (a PlatformSpec) are the values in effect (the
+    site's own where the spec leaves them); without them the row shows the
+    episode's overrides on the defaults."""
     from harness.camera.sensor import CameraSpec
+    from harness.dynamics.platform_spec import PlatformSpec
+
+    if platform is None:
+        try:
+            platform = dataclasses.replace(PlatformSpec(), **spec.platform)
+        except (TypeError, ValueError):
+            platform = PlatformSpec()
 
     if camera is None:
         try:
@@ -164,7 +172,7 @@ def spec_columns(spec: EpisodeSpec, illumination: float | None = None, camera=No
             camera = CameraSpec()
     fault = spec.faults[0] if spec.faults else None  # the first fault of the episode
     parts = {"": spec, "wind": spec.wind, "start": spec.start, "nav": spec.nav, "latency": spec.latency,
-             "camera": camera, "fault": fault}
+             "camera": camera, "platform": platform, "fault": fault}
     row = {
         "episode_id": episode_id(spec), "index": spec.index, "root_seed": spec.root_seed, "site": spec.site,
         "detector": spec.detector, "estimator": spec.estimator, "controller": spec.controller,

@@ -58,6 +58,8 @@ class EpisodeSpec:
     frames, detector dropouts, navigation glitches, a GNSS jump.
     camera: overrides of the site's camera sensor (field -> value of
     harness.camera.sensor.CameraSpec); see ``camera_spec``.
+    platform: overrides of the site's carrier (field -> value of
+    harness.dynamics.platform_spec.PlatformSpec); see ``platform_spec``.
     """
 
     site: str = "L3"
@@ -78,6 +80,7 @@ class EpisodeSpec:
     latency: LatencySpec = field(default_factory=LatencySpec)
     faults: tuple[FaultSpec, ...] = ()
     camera: dict = field(default_factory=dict)
+    platform: dict = spec_field(default_factory=dict, since="moving platforms")
     root_seed: int = spec_field(0, lo=0)
     index: int = spec_field(0, lo=0)
     physics_hz: int = spec_field(240, lo=1, hi=10000)
@@ -109,3 +112,13 @@ def camera_spec(spec: EpisodeSpec, site) -> CameraSpec:
 
     values = {**to_dict(site.camera), **dict(spec.camera)}
     return from_dict(CameraSpec, values, source=site.name or spec.site, path="camera")
+
+
+def platform_spec(spec: EpisodeSpec, site):
+    """The pad's carrier in effect: the site's [platform] with the episode's
+    overrides, less what its kind does not use (PlatformSpec.in_effect); a
+    bad override is a ConfigError naming it."""
+    from harness.dynamics.platform_spec import PlatformSpec
+
+    values = {**to_dict(site.platform), **dict(spec.platform)}
+    return from_dict(PlatformSpec, values, source=site.name or spec.site, path="platform").in_effect()

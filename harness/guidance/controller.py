@@ -15,6 +15,7 @@ Heights: ``h_m`` below is the height of the skids above the ground,
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -226,6 +227,15 @@ class ImprovedController:
     - PD on the tracked offset (the derivative from the tracker's relative
       velocity), plus the tracked velocity error fed forward (the velocity
       loop flies the command minus the error); yaw by PID on theta.
+    - On a moving carrier (the site's ``carrier_kind`` prior): the pad lies on
+      its bed or deck (``carrier_surface_height_m`` above the ground or sea),
+      and the tracker's b holds the pad's velocity plus the navigation's error
+      (harness.guidance.pad_track): its prior is the vehicle's own velocity
+      (the approach matched the carrier's), spread ``carrier_prior_share`` of
+      the speed bound, and it may change at ``carrier_accel_sigma_mps2``; fed
+      forward, the vehicle flies with the pad and the PD closes the offset.
+      Nothing of the carrier's motion is given: only what the camera sees and
+      the navigation says.
     - Continuous descent inside a cone: descend at a speed that falls off with
       the horizontal error (fast high, slow near the ground), hold while the
       error exceeds the cone; final landing below ``final_alt_m`` above the
@@ -308,6 +318,34 @@ class ImprovedController:
                                             "never). Ours (class docstring). Chosen here: such a pad fills the view "
                                             "along its length while its width is well inside it (L1 is 3.6; every "
                                             "other shipped pad is under 1.4, its two axes cut about together)")
+        carrier_accel_sigma_mps2: float = spec_field(1.0, lo=0.0, doc="on a moving carrier (the site's "
+                                                     "carrier_kind prior), how fast the pad's velocity may change, "
+                                                     "m/s^2 (PadTracker). Chosen here: a truck braking or turning "
+                                                     "gently, a deck's surge and heave")
+        carrier_prior_share: float = spec_field(0.25, lo=0.0, lo_open=True, doc="the pad's velocity prior on a "
+                                                "moving carrier: the vehicle's own velocity (its approach matched "
+                                                "the carrier's), spread this share of the carrier_max_speed_mps "
+                                                "prior. Chosen here: a matched approach within a quarter of the "
+                                                "speed bound")
+        carrier_freeze_landing: bool = spec_field(True, doc="on a moving carrier, from the landing commit on "
+                                                  "detections move the tracked pad only, not its velocity (learned "
+                                                  "on the approach). Ours: near the deck a detector's box on a pad "
+                                                  "that outgrows the view can jump, and a jump read as the pad's "
+                                                  "velocity carried the vehicle off a 10 m/s truck's pad "
+                                                  "(development seed 9003, never a reported run)")
+        edge_anchor_sigma_m: float = spec_field(0.05, lo=0.0, doc="on a moving carrier, noise added to a pad "
+                                                "centre found from a cut box's inside edge (_cut_box_offset), m. "
+                                                "Chosen here: the box edge's few pixels and the side's choice")
+        lead_full_alt_m: float = spec_field(3.0, lo=0.0, doc="on a moving carrier, above this height (the "
+                                            "skids above the pad) the vehicle stands off the pad so its camera's "
+                                            "axis points at it (_view_lead_m), m. Chosen here: the pad then fills "
+                                            "a fifth of the view")
+        lead_tilt_tau_s: float = spec_field(3.0, lo=0.0, lo_open=True, doc="on a moving carrier, the time "
+                                            "constant of the mean tilt the stand-off is taken at, s. Chosen here: "
+                                            "slower than the position loop's 1 s, so the two do not chase each other")
+        lead_zero_alt_m: float = spec_field(1.0, lo=0.0, doc="on a moving carrier, below this height it stands "
+                                            "right over the pad, m. Chosen here: a second of descent before the "
+                                            "final landing")
         feed_forward: bool = spec_field(True, doc="command the tracked navigation velocity error on top (the "
                                         "velocity loop flies the command minus it). Ours (class docstring)")
 
@@ -323,6 +361,7 @@ class ImprovedController:
         length_m, width_m = ctx.priors.pad_size_m  # a prior the site declares (harness.plugins)
         self.pad_area_m2 = float(length_m * width_m)
         self.pad_long_m = float(max(length_m, width_m))
+        self.pad_sides_m = (float(length_m), float(width_m))
         aspect = float(max(length_m, width_m) / max(min(length_m, width_m), 1e-6))
         self.long_pad = 0.0 < o.long_pad_aspect <= aspect
         # a long pad's short axis on the ground (unit north, east), from the last
@@ -330,20 +369,32 @@ class ImprovedController:
         self.short_axis: np.ndarray | None = None
         # the pad's top above the ground where the site declares it (a box), m
         self.pad_top_m = float(ctx.priors.pad_height_m) if "pad_height_m" in ctx.priors else 0.0
+        # on a moving carrier (what its site declares): the pad lies on its bed or deck, and moves
+        kind = ctx.priors.carrier_kind if "carrier_kind" in ctx.priors else "static"
+        self.moving = kind != "static"
+        if "carrier_surface_height_m" in ctx.priors:
+            self.pad_top_m += float(ctx.priors.carrier_surface_height_m)
+        bound = float(ctx.priors.carrier_max_speed_mps) if "carrier_max_speed_mps" in ctx.priors else 0.0
         self.f = float(ctx.camera.K[0, 0])
         self.yaw_pid = Pid(o.kp_yaw, 0.05, 0.05, o.max_yaw_rate_rps, ctx.control_dt_s)
-        self.tracker = PadTracker(PadTracker.Options(vel_error_sigma_mps=o.vel_error_sigma_mps,
-                                                     vel_error_tau_s=o.vel_error_tau_s), ctx.control_dt_s)
+        self.tracker = PadTracker(PadTracker.Options(
+            vel_error_sigma_mps=o.vel_error_sigma_mps, vel_error_tau_s=o.vel_error_tau_s,
+            carrier_accel_sigma_mps2=o.carrier_accel_sigma_mps2 if self.moving else 0.0), ctx.control_dt_s)
+        self.carrier_prior_sigma_mps = max(o.vel_error_sigma_mps, o.carrier_prior_share * bound)
         self.landing = False
+        self.mean_tilt: np.ndarray | None = None  # roll, pitch averaged (_view_lead_m)
         self.was_centred = False
         self.hold_alt_m: float | None = None
 
-    def _command(self, nav: NavState, limit_mps: float, kd: float = 0.0) -> np.ndarray:
+    def _command(self, nav: NavState, limit_mps: float, kd: float = 0.0, lead_m=None) -> np.ndarray:
         """Horizontal velocity command towards the tracked pad, m/s (NED): PD on
-        the offset plus the navigation's velocity error fed forward."""
-        if not self.tracker.ready:
-            return np.zeros(2)
+        the offset (less ``lead_m``, where the vehicle should stand off it)
+        plus the navigation's velocity error fed forward."""
+        if not self.tracker.ready:  # nothing seen yet: hold still, or on a carrier fly on with it
+            return np.asarray(nav.vel_ned_mps[:2], float).copy() if self.moving else np.zeros(2)
         r, b = self.tracker.offset_m, self.tracker.vel_error_mps
+        if lead_m is not None:
+            r = r - lead_m
         r_dot = -(np.asarray(nav.vel_ned_mps[:2], float) - b)  # the pad's motion relative to the vehicle
         v = self.opt.kp_pos_per_s * r + kd * r_dot
         speed = float(np.hypot(*v))
@@ -371,6 +422,11 @@ class ImprovedController:
             return
         err = self.pad_offset_ned_m(s.xc_px, s.yc_px, state, h_cam_m)
         sigma = o.meas_sigma_m + o.meas_sigma_per_m * h_cam_m + o.meas_sigma_rel * float(np.hypot(*err))
+        if self.moving and not all(inside):
+            z = self._cut_box_offset(s, state, h_cam_m, inside)
+            if z is not None:
+                self.tracker.update(z, sigma + o.edge_anchor_sigma_m)
+            return
         if self.landing and self.short_axis is not None:
             R_WC = self._R_WC(state)
             u = self.short_axis
@@ -391,6 +447,64 @@ class ImprovedController:
                 if inside[axis] and n > 1e-6:
                     self.tracker.update_along(float(u @ err) / n, u / n, sigma)
 
+    def _cut_box_offset(self, s, state: NavState, h_cam_m: float, inside: tuple[bool, bool]) -> np.ndarray | None:
+        """On a moving carrier, the pad centre's offset (north, east, m) from
+        a box the image edge cuts along one image axis: the box's edge inside
+        the image, moved by half the pad's side along that axis towards the
+        cut. Why: flying with a fast carrier tilts the vehicle, and its
+        downward camera with it, so the pad below sits near the image's edge
+        and a cut box's centre, biased towards the image, would say the pad is
+        nearer than it is (the vehicle lags and lands behind). The side is
+        the one of the pad's known sides (a prior) that the uncut extent is
+        not. None where the box is cut along both axes."""
+        if inside[0] == inside[1]:
+            return None
+        c, sn = abs(math.cos(s.theta_rad)), abs(math.sin(s.theta_rad))
+        ex, ey = 0.5 * (s.w_px * c + s.h_px * sn), 0.5 * (s.w_px * sn + s.h_px * c)
+        cut_y = not inside[1]
+        lo, hi = (s.yc_px - ey, s.yc_px + ey) if cut_y else (s.xc_px - ex, s.xc_px + ex)
+        size = self.ctx.camera.height_px if cut_y else self.ctx.camera.width_px
+        if lo < EDGE_MARGIN_PX + 1.0 and hi > size - 2.0 - EDGE_MARGIN_PX:  # cut at both ends: no edge to go by
+            return None
+        if cut_y:
+            toward = -1.0 if s.yc_px - ey < EDGE_MARGIN_PX + 1.0 else 1.0  # towards the cut edge: up or down
+            x_px, y_px, across_px = s.xc_px, s.yc_px - toward * ey, 2.0 * ex
+        else:
+            toward = -1.0 if s.xc_px - ex < EDGE_MARGIN_PX + 1.0 else 1.0
+            x_px, y_px, across_px = s.xc_px - toward * ex, s.yc_px, 2.0 * ey
+        edge = self.pad_offset_ned_m(x_px, y_px, state, h_cam_m)
+        R_WC = self._R_WC(state)
+        u = toward * (R_WC[:2, 1] if cut_y else R_WC[:2, 0])
+        n = float(np.hypot(*u))
+        if n < 1e-6:
+            return None
+        across_m = across_px * max(h_cam_m, 0.05) / self.f
+        length_m, width_m = self.pad_sides_m
+        side = length_m if abs(across_m - width_m) <= abs(across_m - length_m) else width_m
+        return edge + (u / n) * 0.5 * side
+
+    def _view_lead_m(self, state: NavState, h_cam_m: float, h_m: float) -> np.ndarray:
+        """On a moving carrier, where the vehicle stands off the pad while high
+        (north, east, m): where its camera's optical axis meets the pad's
+        plane. Why: flying with a fast carrier tilts the vehicle, and with it
+        the downward camera, by tens of degrees, so over the pad the pad sits
+        at the image's edge or out of it; standing off by the axis' offset
+        keeps it in the middle of the view. The share of it falls from 1
+        above ``lead_full_alt_m`` to 0 at ``lead_zero_alt_m``, so the vehicle
+        is over the pad for the final landing."""
+        o = self.opt
+        # the tilt it flies at on average (lead_tilt_tau_s), not this step's: the lead must not chase the tilt
+        # its own commands cause
+        a = min(1.0, self.ctx.control_dt_s / o.lead_tilt_tau_s)
+        tilt = np.asarray(state.euler_rad[:2], float)
+        self.mean_tilt = tilt.copy() if self.mean_tilt is None else self.mean_tilt + a * (tilt - self.mean_tilt)
+        share = _clamp((h_m - o.lead_zero_alt_m) / max(o.lead_full_alt_m - o.lead_zero_alt_m, 1e-6), 0.0, 1.0)
+        if share <= 0.0:
+            return np.zeros(2)
+        K = self.ctx.camera.K
+        level = dataclasses.replace(state, euler_rad=np.array([*self.mean_tilt, state.euler_rad[2]]))
+        return share * self.pad_offset_ned_m(float(K[0, 2]), float(K[1, 2]), level, h_cam_m)
+
     def _R_WC(self, state: NavState) -> np.ndarray:
         """The camera's axes in the world (NED) at the navigation's attitude."""
         return R_WB_from_euler(*state.euler_rad) @ self.R_BC
@@ -410,7 +524,7 @@ class ImprovedController:
 
     def _landing(self, estimate: Estimate, state: NavState, h_cam_m: float) -> Setpoint:
         o = self.opt
-        if o.freeze_vel_error_landing:
+        if o.freeze_vel_error_landing or (self.moving and o.carrier_freeze_landing):
             self.tracker.freeze_vel_error()
         self._measure(estimate, state, h_cam_m)
         v = self._command(state, o.land_max_speed_mps)
@@ -430,6 +544,8 @@ class ImprovedController:
 
     def step(self, t_s: float, estimate: Estimate, state: NavState) -> Setpoint:
         o = self.opt
+        if self.moving and not self.tracker.ready:  # the pad moves as the vehicle does, until seen otherwise
+            self.tracker.start_moving(state.vel_ned_mps, self.carrier_prior_sigma_mps)
         self.tracker.predict(state.vel_ned_mps)
         h_cam = state.alt_m - self.pad_top_m  # the CG above the pad's top (the camera is t_BC_m from it)
         h_m = h_cam - self.ctx.cg_height_m  # the skids above the pad's top
@@ -455,9 +571,10 @@ class ImprovedController:
         self.short_axis = axis if axis is not None else self.short_axis
         if not self.tracker.ready:  # a valid estimate that was never accepted cannot happen; be safe
             return Setpoint.hold()
-        v = self._command(state, o.max_speed_xy_mps, kd=o.kd_pos)
+        lead = self._view_lead_m(state, h_cam, h_m) if self.moving else None
+        v = self._command(state, o.max_speed_xy_mps, kd=o.kd_pos, lead_m=lead)
         yaw_rate = self.yaw_pid(s.theta_rad)
-        e = float(np.hypot(*self.tracker.offset_m))
+        e = float(np.hypot(*(self.tracker.offset_m - (lead if lead is not None else 0.0))))
         cone = max(o.cone_min_m, o.cone_m_per_m * h_m)
         self.was_centred = e < cone
         fill = _image_fill(s, self.ctx.camera)

@@ -16,6 +16,9 @@ descent or a vision loss.
 
 State (NED horizontal, m and m/s): r = pad centre minus vehicle position
 (north, east), b = navigation velocity minus true velocity (north, east).
+On a moving carrier the same model holds with b = the pad's velocity plus
+the navigation's error (r's rate is the pad's velocity minus the vehicle's):
+``start_moving`` gives its prior, ``carrier_accel_sigma_mps2`` its changes.
 
     r[k+1] = r[k] - (v_nav - b[k]) dt        (the true motion moves r)
     b[k+1] = b[k] + w,  var w = sigma^2 (1 - phi^2),  phi = exp(-dt / tau)
@@ -64,6 +67,10 @@ class PadTracker:
                                              "Chosen here")
         gate_chi2: float = spec_field(13.8, lo=0.0, lo_open=True, doc="Mahalanobis gate, chi-square 2 dof. "
                                       "Chosen here: p = 0.001")
+        carrier_accel_sigma_mps2: float = spec_field(0.0, lo=0.0, doc="white acceleration noise on b, m/s^2: "
+                                                     "on a moving carrier b also holds the pad's velocity (module "
+                                                     "docstring), which changes as the carrier speeds up, turns or "
+                                                     "heaves; 0 on the ground. Ours: the caller chooses it")
         reinit_after: int = spec_field(10, lo=1, doc="re-initialise r after this many gated measurements in a row "
                                        "(the filter lost the pad; the velocity error is kept). Chosen here: half a "
                                        "second of detections at 20 Hz")
@@ -74,6 +81,7 @@ class PadTracker:
         self.kf: KalmanFilter | None = None
         self.rejected = 0
         self.vel_error_frozen = False
+        self._b0: tuple | None = None  # b's prior for the next track (start_moving)
 
     @property
     def ready(self) -> bool:
@@ -98,7 +106,8 @@ class PadTracker:
         kf.F[:2, 2:] = dt * np.eye(2)
         kf.B = np.vstack([-dt * np.eye(2), np.zeros((2, 2))])
         kf.H = np.hstack([np.eye(2), np.zeros((2, 2))])
-        kf.Q = np.diag([o.motion_sigma_mps**2 * dt] * 2 + [o.vel_error_sigma_mps**2 * (1.0 - phi * phi)] * 2)
+        q_b = o.vel_error_sigma_mps**2 * (1.0 - phi * phi) + o.carrier_accel_sigma_mps2**2 * dt
+        kf.Q = np.diag([o.motion_sigma_mps**2 * dt] * 2 + [q_b] * 2)
         kf.x = np.concatenate([np.asarray(z_m, float), np.zeros(2) if b is None else b])
         kf.P = np.zeros((4, 4))
         kf.P[:2, :2] = sigma_m**2 * np.eye(2)
@@ -133,12 +142,18 @@ class PadTracker:
         if self.kf is not None:
             self.kf.predict(u=np.asarray(vel_nav_ne_mps, float)[:2])
 
+    def start_moving(self, b_mps: np.ndarray, sigma_mps: float) -> None:
+        """Begin the next track with b = ``b_mps`` (m/s, north, east) of spread
+        ``sigma_mps``: on a moving carrier, the pad's velocity the vehicle
+        believes it is flying with (module docstring)."""
+        self._b0 = (np.asarray(b_mps, float)[:2].copy(), float(sigma_mps) ** 2 * np.eye(2))
+
     def update(self, z_m: np.ndarray, sigma_m: float) -> bool:
         """Fuse one measurement of r (m) with 1-sigma ``sigma_m`` (m, per axis);
         False when gated out."""
         z = np.asarray(z_m, float)
         if self.kf is None:
-            self._new(z, sigma_m)
+            self._new(z, sigma_m, *(self._b0 or ()))
             return True
         R = sigma_m**2 * np.eye(2)
         y = z - self.kf.x[:2]

@@ -51,7 +51,7 @@ def pad_contrast(site_name: str, seed: int = 0, views: int = CONTRAST_VIEWS, ren
     from harness.perception.preprocess import clahe_gray
 
     site = load_site(site_name)
-    scene = smod.build_scene(site)
+    scene = smod.build_scene(site, platform=site.platform)
     renderer = renderer or rmod.get_renderer()
     rng = Streams.from_seed(seed).rng(f"contrast:{site_name}")
     spec = SiteViews(alt_min_m=CONTRAST_ALT_M[0], alt_max_m=CONTRAST_ALT_M[1], tilt_std_deg=CONTRAST_TILT_STD_DEG)

@@ -337,7 +337,7 @@ def site_frames(site_name: str, n: int, seed: int, purpose: str, views: SiteView
     from harness.camera.site import load_site
 
     site = load_site(site_name)
-    scene = smod.build_scene(site)
+    scene = smod.build_scene(site, platform=site.platform)  # a pad on a carrier: on its bed or deck, at t = 0
     renderer = renderer or rmod.get_renderer()
     rng = Streams.from_seed(seed).rng(f"{purpose}:{site_name}")
     frames = []

@@ -58,7 +58,7 @@ def unseen_frames(site_name: str, n: int, seed: int = UNSEEN_SEED, renderer=None
         occ = 0.0 if rng.random() < NO_OCCLUDER_SHARE else float(rng.uniform(OCCLUDER_MIN, OCCLUDER_MAX))
         negative = bool(rng.random() < NEGATIVE_SHARE)
         scene = smod.build_scene(site, illumination=illum, occlusion=occ,
-                                 episode_rng=np.random.default_rng(rng.integers(2**63)))
+                                 episode_rng=np.random.default_rng(rng.integers(2**63)), platform=site.platform)
         frame = render_view(renderer, scene, rng, renderer.camera, views, negative)
         out.append(UnseenFrame(frame, illum, occ))
     return out

@@ -27,7 +27,7 @@ from markupsafe import Markup
 
 from harness.campaign.store import RunStore
 from harness.errors import HarnessError
-from harness.report import plots
+from harness.report import moving_plots, plots
 from harness.report.metrics import (
     GROUP_KEYS,
     OUTCOME_COUNTS,
@@ -236,7 +236,10 @@ Replay: <code>{{ f.replay }}</code></p>
 {% else %}<p>No frames: {{ f.no_frames }}.</p>{% endif %}
 {% endfor %}{% if search.not_shrunk %}<p>Not shrunk (the shrink budget ran out first): {{ search.not_shrunk|join(", ") }}.</p>{% endif %}
 {% endif %}
-{% for h in site_heats %}<h2>Success and detection accuracy by site and {{ h.column }}</h2>
+{% if img_moving %}<h2>On moving platforms: against the truck's speed and the sea state</h2>
+<p>Success (Wilson 95 % intervals) and landing error on the carrier (its pad where it is at the end), per stack.</p>
+<img alt="on moving platforms" src="data:image/png;base64,{{ img_moving }}">
+{% endif %}{% for h in site_heats %}<h2>Success and detection accuracy by site and {{ h.column }}</h2>
 <img alt="by site and {{ h.column }}" src="data:image/png;base64,{{ h.png }}">
 {% endfor %}
 <h2 id="failed">Failed episodes</h2>
@@ -487,6 +490,7 @@ def _figures(df: pd.DataFrame, summary: pd.DataFrame, conditions: list[str],
         site_heats=[{"column": c, "png": _b64(png)} for c in ("illumination", "occlusion")
                     if (png := plots.site_condition_heatmaps(df, c)) is not None],
         img_tracks=_b64(plots.failed_trajectories(tracks)) if tracks else "",
+        img_moving=_b64(png) if (png := moving_plots.moving_platform_curves(df)) is not None else "",
     )
 
 

@@ -42,7 +42,13 @@ def test_every_site_builds_and_kinds_are_covered():
         grounds.add(s.ground)
         build_scene(s, rng=np.random.default_rng(1))
     assert kinds == {"white", "helipad", "box", "aruco"}
-    assert grounds == {"grass", "road", "dirt", "plain"}
+    assert grounds == {"grass", "road", "dirt", "plain", "sea"}
+    # every carrier kind has a shipped site, and builds moving
+    carriers = {load_site(n).platform.kind for n in names}
+    assert carriers == {"static", "truck", "ship"}
+    for n in ("truck", "ship"):
+        s = load_site(n)
+        assert build_scene(s, platform=s.platform, platform_rng=np.random.default_rng(1)).carrier is not None
 
 
 def test_unknown_site_names_value_and_lists_known():

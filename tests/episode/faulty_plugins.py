@@ -91,3 +91,23 @@ class BrokenConstructorController:
 
     def step(self, t_s, estimate, nav):
         pass
+
+
+class PlatformPeekingController:
+    """Asks the context for the moving carrier's motion (never given)."""
+
+    def reset(self, ctx):
+        self.motion = ctx.platform
+
+    def step(self, t_s, estimate, nav):
+        raise AssertionError("never reached")
+
+
+class WavePeekingController:
+    """Draws from the harness's "platform" stream, to replay the ship's waves."""
+
+    def reset(self, ctx):
+        self.rng = ctx.streams.rng("platform")
+
+    def step(self, t_s, estimate, nav):
+        raise AssertionError("never reached")
