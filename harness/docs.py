@@ -792,6 +792,17 @@ def judge_moving_target(flown, target: MovingTarget) -> tuple[str, str]:
     return measured, "met" if k / n >= target.minimum else "NOT met"
 
 
+def render_moving_targets(rows, measured: dict) -> str:
+    """The README's short form: provenance and issue 26's targets judged (render_moving has the tables)."""
+    flown = _flown(rows)
+    lines = [f"{_provenance(measured, 'moving/measured.json')}; {len(rows)} episodes. The improved stack against "
+             "issue 26's targets:", ""]
+    for t in MOVING_TARGETS:
+        what, verdict = judge_moving_target(flown, t)
+        lines.append(f"- {t.text}: measured {what}: **{verdict}**")
+    return "\n".join(lines) + "\n"
+
+
 def render_moving(rows, measured: dict) -> str:
     """The block: provenance, success per stack x carrier condition, failures by kind, the targets."""
     flown = _flown(rows)
@@ -853,6 +864,8 @@ RENDERERS = {
     "generalisation-calm": lambda s: render_generalisation_calm(*load_generalisation(s.generalisation_calm_dir)),
     "detector": lambda s: render_detector(load_heldout(s.models)),
     "verify": lambda s: render_verify(load_verifications(s.baselines)),
+    "moving": lambda s: render_moving(*load_moving(s.baselines / "moving")),
+    "moving-targets": lambda s: render_moving_targets(*load_moving(s.baselines / "moving")),
 }
 RENDERERS.update(guide.RENDERERS)
 

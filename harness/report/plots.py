@@ -115,7 +115,8 @@ def success_heatmap(summary: pd.DataFrame, conditions: tuple[str, ...] = ()) -> 
     no flown episode."""
     label = summary["detector"].astype(str) + " / " + summary["controller"].astype(str)
     for c in conditions:
-        label = label + f"\n{c} " + summary[c].astype(str)
+        # a condition a stack's carrier does not have (a truck's sea state) is a dash, not a float NaN
+        label = label + f"\n{c} " + summary[c].map(lambda v: "-" if pd.isna(v) else str(v))
     s = summary.assign(stack=label)
     sites, stacks = sorted(s["site"].unique()), sorted(s["stack"].unique())
     rate = np.full((len(sites), len(stacks)), np.nan)

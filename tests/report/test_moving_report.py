@@ -21,8 +21,8 @@ controllers = ["improved"]
 timeout_s = 60.0
 
 [campaign.params]
-platform_speed_mps = {grid = [2.0, 8.0]}
-sea_state = {choice = [0, 3]}
+platform_speed_mps = {choice = [2.0, 8.0]}
+sea_state = {grid = [0, 3]}   # a grid condition a truck does not have (its summary rows hold none)
 nav = "ideal"
 start_alt_m = 5.0
 """
@@ -50,7 +50,7 @@ def test_a_moving_campaign_reports_against_speed_and_sea_state(tmp_path):
 
 def test_the_failure_search_spans_the_platform_parameters(tmp_path):
     spec = tmp_path / "moving_small.toml"
-    spec.write_text(SPEC.replace('{grid = [2.0, 8.0]}', '{uniform = [0.0, 12.0]}'))
+    spec.write_text(SPEC.replace('{choice = [2.0, 8.0]}', '{uniform = [0.0, 12.0]}'))
     space = SearchSpace(load_campaign(str(spec)))
     assert {"platform_speed_mps", "sea_state"} <= set(space.names)
     # a searched episode of a chosen platform speed and sea state is an ordinary one of those
