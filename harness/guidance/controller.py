@@ -333,6 +333,11 @@ class ImprovedController:
                                                   "that outgrows the view can jump, and a jump read as the pad's "
                                                   "velocity carried the vehicle off a 10 m/s truck's pad "
                                                   "(development seed 9003, never a reported run)")
+        turn_window_s: float = spec_field(3.0, lo=0.0, lo_open=True, doc="on a truck, the span over "
+                                          "which the tracked pad velocity's rate of turn is fitted, s. Chosen here: "
+                                          "a few of the tracker's 1 s time constants")
+        turn_min_speed_mps: float = spec_field(1.0, lo=0.0, doc="on a truck, the tracked speed below "
+                                               "which no turn is fitted (its heading is noise), m/s. Chosen here")
         edge_anchor_sigma_m: float = spec_field(0.05, lo=0.0, doc="on a moving carrier, noise added to a pad "
                                                 "centre found from a cut box's inside edge (_cut_box_offset), m. "
                                                 "Chosen here: the box edge's few pixels and the side's choice")
@@ -372,6 +377,8 @@ class ImprovedController:
         # on a moving carrier (what its site declares): the pad lies on its bed or deck, and moves
         kind = ctx.priors.carrier_kind if "carrier_kind" in ctx.priors else "static"
         self.moving = kind != "static"
+        # a road vehicle turns steadily; a ship's velocity over a landing swings with the waves instead
+        self.on_road = kind == "truck"
         if "carrier_surface_height_m" in ctx.priors:
             self.pad_top_m += float(ctx.priors.carrier_surface_height_m)
         bound = float(ctx.priors.carrier_max_speed_mps) if "carrier_max_speed_mps" in ctx.priors else 0.0
@@ -383,6 +390,8 @@ class ImprovedController:
         self.carrier_prior_sigma_mps = max(o.vel_error_sigma_mps, o.carrier_prior_share * bound)
         self.landing = False
         self.mean_tilt: np.ndarray | None = None  # roll, pitch averaged (_view_lead_m)
+        self.heading_log: list[tuple[float, float]] = []  # the tracked pad velocity's heading (_follow_turn)
+        self.turn_rate_rps = 0.0
         self.was_centred = False
         self.hold_alt_m: float | None = None
 
@@ -483,6 +492,29 @@ class ImprovedController:
         side = length_m if abs(across_m - width_m) <= abs(across_m - length_m) else width_m
         return edge + (u / n) * 0.5 * side
 
+    def _follow_turn(self, t_s: float) -> None:
+        """On a truck (the carrier_kind prior): while the tracked pad velocity is learned,
+        keep its heading's history and rate of turn (a line fitted to the last
+        ``turn_window_s``); once it is frozen for the final landing, turn it
+        at that rate, as a carrier in a steady turn turns its velocity."""
+        o = self.opt
+        if not self.tracker.ready:
+            return
+        if self.tracker.vel_error_frozen:
+            self.tracker.turn_vel_error(self.turn_rate_rps * self.ctx.control_dt_s)
+            return
+        b = self.tracker.vel_error_mps
+        if float(np.hypot(*b)) < o.turn_min_speed_mps:
+            self.heading_log.clear()
+            self.turn_rate_rps = 0.0
+            return
+        self.heading_log.append((t_s, math.atan2(b[1], b[0])))
+        while self.heading_log and t_s - self.heading_log[0][0] > o.turn_window_s:
+            self.heading_log.pop(0)
+        if len(self.heading_log) >= 10:
+            ts, hs = np.array(self.heading_log).T
+            self.turn_rate_rps = float(np.polyfit(ts - ts[0], np.unwrap(hs), 1)[0])
+
     def _view_lead_m(self, state: NavState, h_cam_m: float, h_m: float) -> np.ndarray:
         """On a moving carrier, where the vehicle stands off the pad while high
         (north, east, m): where its camera's optical axis meets the pad's
@@ -546,6 +578,8 @@ class ImprovedController:
         o = self.opt
         if self.moving and not self.tracker.ready:  # the pad moves as the vehicle does, until seen otherwise
             self.tracker.start_moving(state.vel_ned_mps, self.carrier_prior_sigma_mps)
+        if self.on_road:
+            self._follow_turn(t_s)
         self.tracker.predict(state.vel_ned_mps)
         h_cam = state.alt_m - self.pad_top_m  # the CG above the pad's top (the camera is t_BC_m from it)
         h_m = h_cam - self.ctx.cg_height_m  # the skids above the pad's top

@@ -119,6 +119,18 @@ class PadTracker:
         self.kf, self.rejected = None, 0
         self.vel_error_frozen = False
 
+    def turn_vel_error(self, angle_rad: float) -> None:
+        """Turn b (and its covariance) by ``angle_rad`` about the vertical,
+        clockwise seen from above (NED): a carrier turning at a steady rate
+        turns its velocity so while b is frozen (``freeze_vel_error``)."""
+        if self.kf is None or angle_rad == 0.0:
+            return
+        c, s = math.cos(angle_rad), math.sin(angle_rad)
+        R = np.eye(4)
+        R[2:, 2:] = [[c, -s], [s, c]]
+        self.kf.x = R @ self.kf.x
+        self.kf.P = R @ self.kf.P @ R.T
+
     def freeze_vel_error(self) -> None:
         """From now on measurements move r only; b keeps the value learned so far
         (a consider update: b's gain is zero, the covariance updated in Joseph

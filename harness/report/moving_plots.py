@@ -14,9 +14,11 @@ import pandas as pd
 from harness.report.metrics import wilson_interval
 from harness.report.plots import LANDED, _png, _stack, plt
 
-#: Chosen here: truck speeds are binned to the nearest 2.5 m/s for the curves
-#: (a campaign's grid of 0, 2.5, 5 ... lands each value in its own bin).
+#: Chosen here: truck speeds drawn from a distribution are binned to the
+#: nearest 2.5 m/s for the curves; a campaign's grid (at most MAX_UNBINNED
+#: values) is plotted at its own values.
 SPEED_BIN_MPS = 2.5
+MAX_UNBINNED = 8
 
 
 def _panels(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame, pd.Series]]:
@@ -28,7 +30,8 @@ def _panels(df: pd.DataFrame) -> list[tuple[str, pd.DataFrame, pd.Series]]:
     truck = df[kind == "truck"]
     if len(truck):
         x = pd.to_numeric(truck["platform_speed_mps"], errors="coerce")
-        out.append(("truck speed, m/s", truck, (x / SPEED_BIN_MPS).round() * SPEED_BIN_MPS))
+        binned = x if x.nunique() <= MAX_UNBINNED else (x / SPEED_BIN_MPS).round() * SPEED_BIN_MPS
+        out.append(("truck speed, m/s", truck, binned))
     ship = df[kind == "ship"]
     if len(ship) and "sea_state" in ship:
         out.append(("ship: sea state (WMO)", ship, pd.to_numeric(ship["sea_state"], errors="coerce")))

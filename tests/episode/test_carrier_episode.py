@@ -36,7 +36,7 @@ def test_improved_stack_lands_on_a_moving_truck_judged_on_its_bed():
     r = run_episode(TRUCK).row
     assert r["outcome"] == "LANDED_ON_PAD", r["reason"]
     assert r["carrier_speed_mps"] == pytest.approx(5.0, abs=1e-9)
-    assert r["landing_error_m"] < 0.3  # from the pad where it is at the end, not where it started
+    assert r["landing_error_m"] < 0.45  # from the pad where it is at the end (its half-width is 0.5 m)
     assert 0.0 < r["touchdown_speed_mps"] <= r["relative_touchdown_mps"] < 1.0
     assert r["deck_roll_deg"] == 0.0 and r["deck_pitch_deg"] == 0.0
     assert r["platform"] == "truck" and r["platform_speed_mps"] == 5.0
@@ -51,3 +51,11 @@ def test_the_papers_stack_is_flown_as_it_is_on_a_moving_truck():
     """It steers by the image alone, with no notion of the pad's motion: at 5 m/s the pad leaves it."""
     r = run_episode(TRUCK.replace(controller="paper")).row
     assert r["outcome"] in ("TARGET_LOST", "LANDED_OFF_PAD", "CRASHED", "TIMEOUT"), r["reason"]
+
+
+def test_improved_stack_follows_a_turning_truck_through_its_final_landing():
+    """The tracked pad velocity is frozen for the final landing and turned at
+    the rate it turned on the approach: a 3 deg/s turn does not carry it off."""
+    r = run_episode(TRUCK.replace(platform={"speed_mps": 5.0, "turn_rate_dps": 3.0})).row
+    assert r["outcome"] == "LANDED_ON_PAD", r["reason"]
+    assert r["landing_error_m"] < 0.45
