@@ -85,7 +85,7 @@ def render_cmd(site, out_dir, alt_m, illumination, occlusion, seed, backend, hfo
         raise HarnessError(f"--alt must be in 0.5..100 m, got {alt_m}")
     spec = load_site(site)
     scene = build_scene(spec, illumination=illumination, occlusion=occlusion,
-                        rng=Streams.from_seed(seed).rng("texture"))
+                        rng=Streams.from_seed(seed).rng("texture"), platform=spec.platform)  # a carrier at t = 0
     r = get_renderer(backend, hfov_deg=hfov_deg)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

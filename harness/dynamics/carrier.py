@@ -101,9 +101,10 @@ class Carrier:
     """A moving carrier in one episode: its motion, its parts and the frame
     JSBSim flies in (module docstring).
 
-    ``frame(t_s)``: the frame's offset from the world (the pad's displacement
-    since t = 0, NED, m) and velocity at ``t_s``; ``surface_below``: the
-    height of the carrier's (or the ground's) surface under a world point.
+    ``pose(t_s)``: the pad's PlatformPose; ``offset_ned_m(pose)``: the frame's
+    offset from the world (the pad's displacement since t = 0, NED, m);
+    ``surface_height_m``: the height of the carrier's (or the ground's)
+    surface under a world point; ``tip_reason``: the deck's tilt judged.
     """
 
     def __init__(self, motion: PlatformMotion, boxes: tuple[CarrierBox, ...]):

@@ -45,6 +45,16 @@ crash). The navigation's rangefinder and the truth height ``alt_m`` of an
 ideal navigation see the height above that surface. Mean wind
 (harness.dynamics.wind): set each step to the wind at the CG's height on the
 wind's profile.
+
+A moving carrier (``carrier``, harness.dynamics.carrier.Carrier): JSBSim flies
+in a frame that translates with the carrier's pad, the frame's acceleration an
+inertial force (JSBSimVehicle.set_frame, updated every control step, its
+acceleration taken at the period's middle); the terrain is the carrier's part
+under the CG, the air the wind less the frame's velocity; touchdown, the land
+detector and the fly-away distance are taken relative to the frame; a first
+contact beside the carrier (the sea, or the road faster than
+CRASH_TOUCHDOWN_SPEED_MPS over it) is a crash, and a vehicle at rest is judged
+against the carrier's edges and its deck's tilt (``_tipped_on_carrier``).
 """
 
 from __future__ import annotations
@@ -353,10 +363,6 @@ class Flight:
         self._ground_world_m = h_world
         self._set_ground(h_world + float(v.frame_offset_ned_m[2]))
         set_mean_wind(v.fdm, self.wind, -pd, v.frame_vel_ned_mps)
-
-    def carrier_pose(self):
-        """The carrier's pose now (PlatformPose), or None without one."""
-        return self._carrier_pose if self.carrier is not None else None
 
     def close(self) -> None:
         self.vehicle.close()
