@@ -749,22 +749,8 @@ def require_moving_columns(rows, path) -> None:
 def record_moving(run_dir: Path, out_dir: Path, command: str | None = None) -> Path:
     """Copy a finished moving run's rows (MOVING_COLUMNS) into ``out_dir`` and write
     measured.json beside them; another campaign's run is refused before anything is written."""
-    import pandas as pd
-
-    run_dir = Path(run_dir)
-    manifest = _finished_run(run_dir)
-    if manifest.get("campaign") != MOVING_CAMPAIGN:
-        raise HarnessError(f"{run_dir}: a run of campaign {manifest.get('campaign')!r}, not {MOVING_CAMPAIGN!r} "
-                           "(scenes/campaigns/moving.toml)")
-    path = run_dir / "episodes.csv"
-    if not path.is_file():
-        raise HarnessError(f"{path}: missing; write it with `harness report {run_dir}`")
-    rows = pd.read_csv(path)
-    require_moving_columns(rows, path)
-    measured = _run_measured(manifest, command)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    rows[list(MOVING_COLUMNS)].to_csv(out_dir / "episodes.csv", index=False)
-    return _write_measured(out_dir, measured)
+    return _record_rows(run_dir, out_dir, command, (MOVING_CAMPAIGN,), "scenes/campaigns/moving.toml",
+                        MOVING_COLUMNS, require_moving_columns)
 
 
 def load_moving(folder: Path):
@@ -1038,22 +1024,31 @@ def record_generalisation(run_dir: Path, out_dir: Path, command: str | None = No
     """Copy a finished generalisation run's rows, reduced to GEN_COLUMNS, into ``out_dir``/episodes.csv
     and write measured.json beside them; returns measured.json's path. A run of another campaign,
     an unfinished run or rows without a needed column are refused before anything is written."""
+    return _record_rows(run_dir, out_dir, command, tuple(GEN_RECORDED),
+                        "scenes/campaigns/generalisation.toml, generalisation_calm.toml", GEN_COLUMNS,
+                        require_gen_columns)
+
+
+def _record_rows(run_dir: Path, out_dir: Path, command: str | None, campaigns: tuple[str, ...], specs: str,
+                 columns: tuple[str, ...], require) -> Path:
+    """Copy a finished run of one of ``campaigns`` (their files: ``specs``), its episodes.csv reduced
+    to ``columns`` (``require(rows, path)`` checks them), into ``out_dir`` with measured.json beside
+    it; returns measured.json's path. Anything refused is refused before anything is written."""
     import pandas as pd
 
     run_dir = Path(run_dir)
     manifest = _finished_run(run_dir)
-    if manifest.get("campaign") not in GEN_RECORDED:
+    if manifest.get("campaign") not in campaigns:
         raise HarnessError(f"{run_dir}: a run of campaign {manifest.get('campaign')!r}, not "
-                           + " or ".join(repr(c) for c in GEN_RECORDED)
-                           + " (scenes/campaigns/generalisation.toml, generalisation_calm.toml)")
+                           + " or ".join(repr(c) for c in campaigns) + f" ({specs})")
     path = run_dir / "episodes.csv"
     if not path.is_file():
         raise HarnessError(f"{path}: missing; write it with `harness report {run_dir}`")
     rows = pd.read_csv(path)
-    require_gen_columns(rows, path)
+    require(rows, path)
     measured = _run_measured(manifest, command)
     out_dir.mkdir(parents=True, exist_ok=True)
-    rows[list(GEN_COLUMNS)].to_csv(out_dir / "episodes.csv", index=False)
+    rows[list(columns)].to_csv(out_dir / "episodes.csv", index=False)
     return _write_measured(out_dir, measured)
 
 

@@ -112,17 +112,19 @@ class Carrier:
         self.kind = motion.kind
         self.boxes = boxes
         self.pose0 = motion.pose(0.0)
+        self._last: tuple[float, PlatformPose] = (0.0, self.pose0)
 
     def pose(self, t_s: float) -> PlatformPose:
-        return self.motion.pose(t_s)
+        """The pad's pose at ``t_s`` (the last one asked for is kept: a control
+        step's flight, render and truth ask for the same time in turn)."""
+        t, pose = self._last
+        if t_s != t:
+            pose = self.motion.pose(t_s)
+            self._last = (t_s, pose)
+        return pose
 
     def offset_ned_m(self, pose: PlatformPose) -> np.ndarray:
         return np.asarray(pose.pos_ned_m, float) - np.asarray(self.pose0.pos_ned_m, float)
-
-    def to_carrier(self, pose: PlatformPose, p_ned_m) -> np.ndarray:
-        """A world point in the carrier frame at ``pose``."""
-        R = frames.R_WB_from_euler(*pose.euler_rad)
-        return R.T @ (np.asarray(p_ned_m, float) - np.asarray(pose.pos_ned_m, float))
 
     def box_below(self, pose: PlatformPose, north_m: float, east_m: float) -> CarrierBox | None:
         """The highest part of the carrier over a world north-east point, or None."""
