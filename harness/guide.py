@@ -136,6 +136,11 @@ ROW_DOCS = {
     "carrier_speed_mps": "the moving carrier's speed over the ground at touchdown, m/s (none on the ground)",
     "deck_roll_deg": "the carrier's roll at touchdown, deg (a ship's deck; 0 on a truck)",
     "deck_pitch_deg": "the carrier's pitch at touchdown, deg",
+    "landing_targets": "an external stack's LANDING_TARGET messages its autopilot used (none in-process)",
+    "landing_targets_ignored": "its LANDING_TARGET messages the autopilot ignored (a frame or form it does not "
+                               "take, as PX4 or ArduPilot would)",
+    "mavlink_ignored": "its setpoints and commands the autopilot ignored (a frame, mask or command it does not take)",
+    "autopilot_modes": "the external stack's autopilot modes in order (hold>offboard>land, ...)",
     "detection_accuracy": "share of frames with the pad visible whose best box has IoU >= 0.5",
     "detection_accuracy_paper": "the paper's accuracy: every frame, a false detection counting against",
     "false_detections": "detections where no pad was in view, or off it", "frames": "camera frames of the episode",

@@ -271,14 +271,17 @@ BUILTIN: dict[str, dict[str, str]] = {
         "aruco": "harness.perception.baselines:ArucoDetector",
         "gps": "harness.perception.baselines:GpsDetector",
         "oracle": "harness.perception.baselines:OracleDetector",
+        "external": "harness.external.session:ExternalStack",  # a process over MAVLink (campaign.stack)
     },
     "estimator": {
         "kalman": "harness.guidance.kalman:KalmanEstimator",
         "passthrough": "harness.guidance.kalman:PassthroughEstimator",
+        "external": "harness.external.session:ExternalEstimator",
     },
     "controller": {
         "paper": "harness.guidance.controller:PaperController",
         "improved": "harness.guidance.controller:ImprovedController",
+        "external": "harness.external.session:ExternalController",
     },
 }
 

@@ -35,6 +35,15 @@ sites / detectors / estimators / controllers and inherits the rest from
     sites = ["aruco"]
     detectors = ["aruco"]
 
+An external stack (harness.external: a process that talks MAVLink to the
+vehicle and reads its camera as a stream) is named by ``stack`` instead of
+detectors, estimators and controllers, in ``[campaign]`` or in a group, so a
+campaign can fly it beside a built-in stack at the same conditions::
+
+    [[campaign.groups]]
+    sites = ["aruco"]
+    stack = {process = ["python", "examples/external/aruco_precland.py"], autopilot = "px4"}
+
 Distributions (one per parameter): a plain value (fixed), ``{choice = [...]}``,
 ``{uniform = [lo, hi]}``, ``{normal = [mu, sigma], clip = [lo, hi]}`` (``clip``
 defaults to the parameter's own allowed range) or ``{grid = [...]}``. Every
@@ -209,11 +218,17 @@ Sites = Annotated[list[StrictStr], BeforeValidator(_site_list), AfterValidator(_
                   Field(description="site names (scenes/) or paths to site TOMLs")]
 
 
+StackEntry = Annotated[dict[StrictStr, Any], Field(
+    description="an external stack in place of detectors, estimators and controllers: "
+                "{process = [...], autopilot = \"px4\" | \"ardupilot\", ...} (harness.external.session)")]
+
+
 class GroupTable(Table):
     """``[[campaign.groups]]``: one more product; what it leaves out is the campaign's."""
 
-    unknown_hint = "; a group sets sites, detectors, estimators, controllers"
+    unknown_hint = "; a group sets sites, detectors, estimators, controllers, stack"
     sites: Sites | None = None
+    stack: StackEntry | None = None
     detectors: Detectors | None = None
     estimators: Estimators | None = None
     controllers: Controllers | None = None
@@ -239,6 +254,7 @@ class CampaignFields(Table):
     detectors: Detectors = Field(["frcnn"], description="detectors to fly (harness.plugins)")
     estimators: Estimators = Field(["kalman"], description="estimators to fly")
     controllers: Controllers = Field(["paper"], description="controllers to fly")
+    stack: StackEntry | None = None
     timeout_s: Annotated[FiniteFloat, Field(ge=1.0, le=3600.0)] = Field(
         120.0, description="simulated time limit of each episode, s")
     success: SuccessTable = Field(default_factory=SuccessTable, description="what a successful landing is")
@@ -280,11 +296,29 @@ def _impl_specs(entries: list, role: str, source: str, path: str) -> tuple[ImplS
     return tuple(out)
 
 
+def _stack_impls(table, raw: dict, source: str, path: str) -> dict | None:
+    """The roles of a table's external ``stack`` (all three "external", its
+    options the detector's), or None where it names none. A stack beside
+    detectors, estimators or controllers in the same table is an error."""
+    if table.stack is None:
+        return None
+    both = [key for key in ROLES if key in raw]
+    if both:
+        raise ConfigError(source, f"{path}.{both[0]}", "an external stack replaces detectors, estimators and "
+                                                     "controllers: set stack or them, not both")
+    cls = resolve_class("detector", "external", source, f"{path}.stack")
+    validate_options(cls, dict(table.stack), source, f"{path}.stack")
+    ext = ImplSpec("external", dict(table.stack))
+    return {"detectors": (ext,), "estimators": (ImplSpec("external"),), "controllers": (ImplSpec("external"),)}
+
+
 def campaign_from_dict(data: dict, source: str = "<spec>") -> CampaignSpec:
     """Build and validate a CampaignSpec from a parsed TOML document."""
     table = validate(campaign_table(), data, source).campaign
     _check_sites(table.sites, source, "campaign.sites")
-    impls = {key: _impl_specs(getattr(table, key), role, source, f"campaign.{key}") for key, role in ROLES.items()}
+    impls = _stack_impls(table, data["campaign"], source, "campaign")
+    if impls is None:
+        impls = {key: _impl_specs(getattr(table, key), role, source, f"campaign.{key}") for key, role in ROLES.items()}
     groups = []
     for i, g in enumerate(table.groups):
         p = f"campaign.groups[{i}]"
@@ -292,8 +326,9 @@ def campaign_from_dict(data: dict, source: str = "<spec>") -> CampaignSpec:
         if g.sites is not None:
             sites = g.sites
             _check_sites(sites, source, f"{p}.sites")
-        mine = {key: impls[key] if getattr(g, key) is None else _impl_specs(getattr(g, key), role, source, f"{p}.{key}")
-                for key, role in ROLES.items()}
+        mine = _stack_impls(g, data["campaign"]["groups"][i], source, p) or {
+            key: impls[key] if getattr(g, key) is None else _impl_specs(getattr(g, key), role, source, f"{p}.{key}")
+            for key, role in ROLES.items()}
         groups.append(StackGroup(tuple(sites), mine["detectors"], mine["estimators"], mine["controllers"]))
     order = [k for k in data["campaign"].get("params", {}) if k in PARAMS]
     check_one_name_per_field(order, source, "campaign.params")

@@ -42,6 +42,8 @@ from harness.camera.sensor import Sensor
 from harness.episode.result import EpisodeRow, provenance_columns, spec_columns
 from harness.episode.spec import EpisodeSpec, camera_spec
 from harness.episode.telemetry import TelemetryRecorder
+from harness.external.session import EXTERNAL_COLUMNS
+from harness.external.session import StackFault as ExternalFault
 from harness.faults import CAMERA_FAULTS
 from harness.guidance.states import fold_quarter
 from harness.seeding import Streams, episode_seed
@@ -148,6 +150,10 @@ def _stack_call(role: str, fn, *args, **kwargs):
     """fn(*args) of the stack under test; whatever it raises is the stack's fault."""
     try:
         return fn(*args, **kwargs)
+    except ExternalFault as e:  # an external stack's failure: what its process printed, not our traceback
+        fault = StackFault("stack", str(e), e.tail or None)
+        fault.args = (f"external stack: {e}",)
+        raise fault from e
     except Exception as e:
         raise StackFault(role, f"{type(e).__name__}: {e}", traceback.format_exc()) from e
 
@@ -346,6 +352,15 @@ class _Built:
     telemetry: TelemetryRecorder
     ctx: plugins.EpisodeContext
     platform: object = None  # the pad's carrier in effect (PlatformSpec)
+    external: object = None  # an external stack's session (harness.external.session.ExternalStack)
+
+    def close(self) -> None:
+        """Close the flight and an external stack's process and sockets."""
+        try:
+            if self.external is not None:
+                self.external.close()
+        finally:
+            self.flight.close()
 
 
 def build_episode(spec: EpisodeSpec, record_frames: bool = False) -> _Built:
@@ -368,6 +383,7 @@ def build_episode(spec: EpisodeSpec, record_frames: bool = False) -> _Built:
              for role in ("detector", "estimator", "controller")]
     for obj in stack:
         plugins.preflight(obj, site.name or spec.site)
+    external = _external_stack(spec, stack)
     detector = stack[0]
     renderer = get_renderer(backend=spec.gl) if (detector.needs_image or record_frames) else None
     cam_spec = camera_spec(spec, site)
@@ -387,6 +403,8 @@ def build_episode(spec: EpisodeSpec, record_frames: bool = False) -> _Built:
         navigation=make_navigation(spec.nav, streams, faults=spec.faults),
         surfaces=pad_surfaces(scene) if carrier is None else (), carrier=carrier,
     )
+    if external is not None:
+        external.bind(flight, bool(flight.navigation is not None and getattr(spec.nav, "rangefinder", False)))
     try:
         perception = _Perception(spec, detector, scene, camera, renderer, streams, dt,
                                  Sensor(cam_spec, streams.rng("camera")))
@@ -398,7 +416,24 @@ def build_episode(spec: EpisodeSpec, record_frames: bool = False) -> _Built:
     except BaseException:
         flight.close()
         raise
-    return _Built(spec, site, scene, illumination, *stack, cam_spec, flight, perception, telemetry, ctx, platform)
+    return _Built(spec, site, scene, illumination, *stack, cam_spec, flight, perception, telemetry, ctx, platform,
+                  external)
+
+
+def _external_stack(spec: EpisodeSpec, stack: list):
+    """The session of an external stack (all three roles "external"), its
+    faces put in the estimator's and controller's places; None for a stack
+    of plug-ins. "external" in some roles only is bad input."""
+    names = (spec.detector, spec.estimator, spec.controller)
+    if "external" not in names:
+        return None
+    if set(names) != {"external"}:
+        from harness.errors import HarnessError
+
+        raise HarnessError("an external stack is the whole stack: name it with campaign.stack, not as one role")
+    session = stack[0]
+    stack[1], stack[2] = session.estimator_role, session.controller_role
+    return session
 
 
 @dataclass
@@ -469,6 +504,8 @@ def step_episode(ep: _Built, state: VehicleState, record_frames: bool, stage_s: 
     nav = flight.nav_state
     shown = perception.capture(state, nav) if record_frames else None
     res = perception.step(t, nav, lambda: shown or perception.capture(state, nav))
+    if ep.external is not None:
+        ep.external.release(res)
     det = _stamped(res.detection, res.capture_t_s)
     c0 = clock()
     est = _check_estimate(_stack_call("estimator", ep.estimator.update, t, det, nav), ep.estimator.update)
@@ -533,7 +570,7 @@ def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOut
     try:
         flown = fly_episode(ep, record_frames, stages, wall0)
     finally:
-        ep.flight.close()
+        ep.close()
     return score_episode(ep, flown, stages, wall0)
 
 
@@ -551,6 +588,7 @@ def score_episode(ep: _Built, flown: _Flown, stages: StageTimes, wall0: float) -
     row = EpisodeRow(
         **spec_columns(spec, ep.illumination, ep.cam_spec, ep.platform),
         **_score(spec, ep.scene, flown.outcome, flown.reason, flown.final, flown.touchdown),
+        **(ep.external.columns() if ep.external is not None else dict.fromkeys(EXTERNAL_COLUMNS)),
         detection_accuracy=stats.accuracy, detection_accuracy_paper=stats.paper_accuracy,
         false_detections=int(stats.false_detections), frames=int(stats.frames),
         frames_visible=int(stats.frames_visible), frames_dropped=int(pipe.n_dropped),

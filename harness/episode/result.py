@@ -68,6 +68,7 @@ _METRIC_KINDS = {
     "pad_margin_m": float, "heading_error_rad": float, "touchdown_speed_mps": float, "mean_descent_speed_mps": float,
     "landing_time_s": float, "rest_height_m": float,
     "relative_touchdown_mps": float, "carrier_speed_mps": float, "deck_roll_deg": float, "deck_pitch_deg": float,
+    "landing_targets": int, "landing_targets_ignored": int, "mavlink_ignored": int, "autopilot_modes": str,
     "detection_accuracy": float, "detection_accuracy_paper": float, "false_detections": int, "frames": int,
     "frames_visible": int, "frames_dropped": int, "detections_lost": int, "est_age_p95_s": float,
     "est_age_max_s": float, "est_error_p95_px": float,

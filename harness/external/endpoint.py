@@ -1,0 +1,220 @@
+"""The vehicle's MAVLink endpoint: MAVLink 2 over UDP on localhost (pymavlink).
+
+Like PX4 SITL's link for offboard APIs, the vehicle sends to the stack's
+port (``port``: the stack listens there, ``udpin``) from a port of its own,
+where it reads what the stack sends back. It speaks as system 1, component 1
+(the autopilot), in simulated time: every ``time_boot_ms`` and ``time_usec``
+is the episode's simulated time since boot, SYSTEM_TIME's Unix time is a
+fixed epoch (``EPOCH_US``) plus it, and TIMESYNC is answered with it.
+
+What it sends comes from the navigation estimate (NavState) and the
+autopilot's own state, never from the truth: HEARTBEAT, SYS_STATUS,
+ATTITUDE, ATTITUDE_QUATERNION, LOCAL_POSITION_NED, GLOBAL_POSITION_INT,
+ALTITUDE, DISTANCE_SENSOR (a rangefinder fitted), EXTENDED_SYS_STATE,
+HOME_POSITION, SYSTEM_TIME, STATUSTEXT, each at its interval (``STREAMS``,
+changed by MAV_CMD_SET_MESSAGE_INTERVAL), at most once a control step.
+"""
+
+from __future__ import annotations
+
+import math
+import select
+import socket
+
+import numpy as np
+from pymavlink.dialects.v20 import common as mavlink
+from scipy.spatial.transform import Rotation
+
+from harness.dynamics.vehicle import geodetic_of_ned
+from harness.external import autopilot as ap
+from harness.external.modes import heartbeat_fields
+from harness.types import NavState
+
+#: SYSTEM_TIME's Unix time at boot, us. Chosen here: a fixed instant
+#: (2026-01-01T00:00:00Z), so that a rerun sends the same bytes.
+EPOCH_US = 1_767_225_600_000_000
+
+M = mavlink
+#: Default interval of each stream, s (None: on request only). Chosen here:
+#: near PX4's onboard-link rates, capped at the 20 Hz control rate, the
+#: fastest the harness can say anything new.
+STREAMS = {
+    M.MAVLINK_MSG_ID_HEARTBEAT: 1.0, M.MAVLINK_MSG_ID_SYS_STATUS: 1.0, M.MAVLINK_MSG_ID_ATTITUDE: 0.05,
+    M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: 0.05, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 0.05,
+    M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 0.05, M.MAVLINK_MSG_ID_ALTITUDE: 0.1,
+    M.MAVLINK_MSG_ID_DISTANCE_SENSOR: 0.05, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 0.2,
+    M.MAVLINK_MSG_ID_HOME_POSITION: 2.0, M.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
+}
+_CMD_SET_INTERVAL, _CMD_REQUEST_MESSAGE, _CMD_REQUEST_CAPS, _CMD_GET_HOME = 511, 512, 520, 410
+# SYS_STATUS sensor bits: gyro, accel, mag, baro, GPS, rate / attitude / yaw / z / xy control, motors, AHRS
+_SENSORS = 1 | 2 | 4 | 8 | 32 | 1024 | 2048 | 4096 | 8192 | 16384 | 32768 | 0x200000
+# AUTOPILOT_VERSION capabilities: MISSION_FLOAT, PARAM_FLOAT, COMMAND_INT, SET_POSITION_TARGET_LOCAL_NED, MAVLINK2
+_CAPS = 1 | 2 | 8 | 128 | 8192
+_LANDED_STATE = {"ground": 1, "air": 2, "takeoff": 3, "landing": 4}
+#: The harness's rangefinder range as DISTANCE_SENSOR gives it, cm (PX4's EKF2_RNG_A_HMAX 5 m, as fitted)
+_RANGE_CM = (10, 500)
+
+
+class _Out:
+    """The file pymavlink writes to: one datagram to the stack's port."""
+
+    def __init__(self, sock: socket.socket, addr: tuple[str, int]):
+        self.sock, self.addr = sock, addr
+
+    def write(self, buf: bytes) -> None:
+        try:
+            self.sock.sendto(buf, self.addr)
+        except OSError:  # nobody listening yet (ICMP port unreachable): the stack has not bound its port
+            pass
+
+
+class Endpoint:
+    """The vehicle's side of the link. ``port``: the UDP port the stack
+    listens on; ``kind``: the autopilot it speaks as ("px4" or "ardupilot").
+    ``heard``: a message has come from the stack. ``bad_bytes``: what did not
+    parse as MAVLink."""
+
+    def __init__(self, port: int, kind: str, rangefinder: bool = False):
+        self.kind, self.rangefinder = kind, rangefinder
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.setblocking(False)
+        self.mav = M.MAVLink(_Out(self.sock, ("127.0.0.1", int(port))), srcSystem=1, srcComponent=1)
+        self.mav.robust_parsing = True
+        self.heard = False
+        self.bad_bytes = 0
+        self.intervals = dict(STREAMS)
+        if not rangefinder:
+            self.intervals[M.MAVLINK_MSG_ID_DISTANCE_SENSOR] = None
+        self._due: dict[int, float] = {}
+
+    def close(self) -> None:
+        self.sock.close()
+
+    # --- receiving ------------------------------------------------------------
+
+    def receive(self, wait_s: float = 0.0) -> list:
+        """Every message waiting, after waiting up to ``wait_s`` (wall clock) for the first."""
+        if wait_s > 0.0:
+            select.select([self.sock], [], [], wait_s)
+        out = []
+        while True:
+            try:
+                data = self.sock.recv(65535)
+            except (BlockingIOError, InterruptedError):
+                break
+            except ConnectionRefusedError:  # an ICMP error of an earlier send: the stack's port was closed
+                continue
+            for msg in self.mav.parse_buffer(data) or ():
+                if msg.get_type() == "BAD_DATA":
+                    self.bad_bytes += len(msg.get_msgbuf() or b"")
+                    continue
+                self.heard = True
+                out.append(msg)
+        return out
+
+    # --- sending --------------------------------------------------------------
+
+    def publish(self, nav: NavState, pilot: ap.Autopilot) -> None:
+        """The streams due at ``nav.t_s``, then any STATUSTEXT the autopilot has to say."""
+        t = nav.t_s
+        for mid, interval in self.intervals.items():
+            if interval is None or interval <= 0:
+                continue
+            due = self._due.get(mid, 0.0)
+            if t + 1e-9 >= due:
+                self.send(mid, nav, pilot)
+                self._due[mid] = max(due + interval, t) if due else t + interval
+        for text in pilot.statustext:
+            self.mav.statustext_send(4 if "lost" in text or "unsupported" in text else 6, text[:50].encode())
+        pilot.statustext.clear()
+
+    def send(self, mid: int, nav: NavState, pilot: ap.Autopilot) -> bool:
+        """Send message ``mid`` now; False: not one this vehicle sends."""
+        t = nav.t_s
+        ms, us = int(round(t * 1e3)), int(round(t * 1e6))
+        mav, (roll, pitch, yaw) = self.mav, (float(a) for a in nav.euler_rad)
+        p, v, w = (np.asarray(a, float) for a in (nav.pos_ned_m, nav.vel_ned_mps, nav.rates_frd_rps))
+        if mid == M.MAVLINK_MSG_ID_HEARTBEAT:
+            f = heartbeat_fields(self.kind, pilot.mode, pilot.armed)
+            mav.heartbeat_send(f["type"], f["autopilot"], f["base_mode"], f["custom_mode"], f["system_status"])
+        elif mid == M.MAVLINK_MSG_ID_SYS_STATUS:
+            mav.sys_status_send(_SENSORS, _SENSORS, _SENSORS, 0, 65535, -1, -1, 0, 0, 0, 0, 0, 0)
+        elif mid == M.MAVLINK_MSG_ID_ATTITUDE:
+            mav.attitude_send(ms, roll, pitch, yaw, *w)
+        elif mid == M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION:
+            mav.attitude_quaternion_send(ms, *_quaternion(roll, pitch, yaw), *w)
+        elif mid == M.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
+            mav.local_position_ned_send(ms, *p, *v)
+        elif mid == M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+            lat, lon, alt = geodetic_of_ned(p)
+            mav.global_position_int_send(ms, int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1e3)),
+                                         int(round(-p[2] * 1e3)), *(int(round(c * 100)) for c in v),
+                                         int(round(math.degrees(yaw) % 360.0 * 100)) % 36000)
+        elif mid == M.MAVLINK_MSG_ID_ALTITUDE:
+            h = -float(p[2])
+            mav.altitude_send(us, h, h, h, h, float(nav.alt_m), float(nav.alt_m))
+        elif mid == M.MAVLINK_MSG_ID_DISTANCE_SENSOR:
+            slant_cm = 100.0 * float(nav.alt_m) / max(math.cos(roll) * math.cos(pitch), 0.1)
+            cur = int(min(round(slant_cm), _RANGE_CM[1] + 1))
+            mav.distance_sensor_send(ms, _RANGE_CM[0], _RANGE_CM[1], cur, 0, 0, 25, 255)  # laser, pointing down
+        elif mid == M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE:
+            state = "ground" if pilot.landed else ("landing" if pilot.mode in ("land", "precland") else "air")
+            mav.extended_sys_state_send(0, _LANDED_STATE[state])
+        elif mid == M.MAVLINK_MSG_ID_HOME_POSITION:
+            lat, lon, alt = geodetic_of_ned(np.zeros(3))
+            mav.home_position_send(int(round(lat * 1e7)), int(round(lon * 1e7)), 0, 0.0, 0.0, 0.0,
+                                   [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, us)
+        elif mid == M.MAVLINK_MSG_ID_SYSTEM_TIME:
+            mav.system_time_send(EPOCH_US + us, ms)
+        elif mid == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            mav.autopilot_version_send(_CAPS, 0, 0, 0, 0, b"\0" * 8, b"\0" * 8, b"\0" * 8, 0, 0, 0)
+        else:
+            return False
+        return True
+
+    # --- what the stack asks --------------------------------------------------
+
+    def handle(self, msg, nav: NavState, pilot: ap.Autopilot) -> None:
+        """Act on one message from the stack: commands answered with COMMAND_ACK, setpoints and
+        landing targets to the autopilot, TIMESYNC answered; anything else is not for the autopilot."""
+        kind = msg.get_type()
+        if kind in ("COMMAND_LONG", "COMMAND_INT"):
+            if msg.target_system not in (0, 1):
+                return
+            params = ((msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
+                      if kind == "COMMAND_LONG" else
+                      (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z))
+            result = self._stream_command(int(msg.command), params, nav, pilot)
+            if result is None:
+                result = pilot.command(int(msg.command), params, nav)
+            self.mav.command_ack_send(int(msg.command), result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
+        elif kind == "SET_POSITION_TARGET_LOCAL_NED":
+            if msg.target_system in (0, 1):
+                pilot.offboard_setpoint(msg, nav)
+        elif kind == "LANDING_TARGET":
+            pilot.landing_target(msg, nav)
+        elif kind == "TIMESYNC" and msg.tc1 == 0:
+            self.mav.timesync_send(int(round(nav.t_s * 1e9)), msg.ts1)
+
+    def _stream_command(self, cmd: int, p: tuple, nav: NavState, pilot: ap.Autopilot) -> int | None:
+        """The MAV_RESULT of a command about messages; None: not one."""
+        if cmd == _CMD_SET_INTERVAL:
+            mid, us = int(p[0]), float(p[1])
+            if mid not in STREAMS:
+                return ap.UNSUPPORTED
+            if mid == M.MAVLINK_MSG_ID_DISTANCE_SENSOR and not self.rangefinder:
+                return ap.DENIED
+            self.intervals[mid] = STREAMS[mid] if us == 0 else (None if us < 0 else us / 1e6)
+            self._due.pop(mid, None)
+            return ap.ACCEPTED
+        if cmd in (_CMD_REQUEST_MESSAGE, _CMD_REQUEST_CAPS, _CMD_GET_HOME):
+            mid = {_CMD_REQUEST_CAPS: M.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
+                   _CMD_GET_HOME: M.MAVLINK_MSG_ID_HOME_POSITION}.get(cmd, int(p[0]))
+            return ap.ACCEPTED if self.send(mid, nav, pilot) else ap.UNSUPPORTED
+        return None
+
+
+def _quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
+    """(w, x, y, z) of the body-to-NED rotation (ATTITUDE_QUATERNION's order)."""
+    return tuple(float(c) for c in Rotation.from_euler("ZYX", [yaw, pitch, roll]).as_quat(scalar_first=True))

@@ -1,0 +1,109 @@
+"""The stack's process: started per episode, never outliving it.
+
+The process is started with the episode's ports in its environment, in a
+session of its own (so its process group can be signalled as one), with
+``PR_SET_PDEATHSIG`` set to SIGKILL (Linux): if the harness process that
+started it dies, SIGKILL included, the kernel kills the stack too. ``close``
+sends SIGTERM to the group, waits ``TERM_GRACE_S``, then SIGKILL. Its
+standard output and error go to a log file; ``tail`` gives the last lines
+for a STACK_ERROR's reason. A stack that forks must make its own children
+die with it (the kernel's guard covers the process the harness started).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+#: how long a stack has to exit after SIGTERM before it is killed, s. Chosen
+#: here: enough for a Python stack to close its sockets, short beside an episode.
+TERM_GRACE_S = 2.0
+PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
+_PYTHONS = ("python", "python3", f"python3.{sys.version_info.minor}")
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
+
+
+def resolve_argv(argv: tuple[str, ...]) -> list[str]:
+    """The command as it is run: "python" (or python3) is the harness's own
+    interpreter, so a stack written in Python imports what the harness's
+    environment has; another program is looked up on PATH."""
+    first = argv[0]
+    if first in _PYTHONS:
+        return [sys.executable, *argv[1:]]
+    return [shutil.which(first) or first, *argv[1:]]
+
+
+def command_problem(argv: tuple[str, ...]) -> str | None:
+    """Why ``argv`` cannot be started (None: it can): for a spec's preflight."""
+    if not argv or not argv[0]:
+        return "the process is an empty command"
+    exe = resolve_argv(argv)[0]
+    if os.sep not in exe and shutil.which(exe) is None:
+        return f"{argv[0]!r} is not a program on PATH"
+    if os.sep in exe and not os.access(exe, os.X_OK):
+        return f"{exe!r} is not an executable file"
+    if exe == sys.executable and len(argv) >= 2 and argv[1] not in ("-m", "-c") and not argv[1].startswith("-"):
+        if not Path(argv[1]).is_file():
+            return f"no such script: {argv[1]}"
+    return None
+
+
+class StackProcess:
+    """One running stack. ``env``: added to the harness's environment."""
+
+    def __init__(self, argv: tuple[str, ...], env: dict[str, str], log_path: Path, cwd: str | None = None):
+        self.log_path = log_path
+        self._log = open(log_path, "wb")
+        try:
+            self.proc = subprocess.Popen(
+                resolve_argv(argv), env={**os.environ, **env}, cwd=cwd, stdin=subprocess.DEVNULL,
+                stdout=self._log, stderr=subprocess.STDOUT, start_new_session=True, preexec_fn=_die_with_parent)
+        except BaseException:
+            self._log.close()
+            raise
+        self.pid = self.proc.pid
+
+    def returncode(self) -> int | None:
+        """The exit status, None while it runs."""
+        return self.proc.poll()
+
+    def tail(self, lines: int = 12) -> str:
+        """The last ``lines`` lines of what it printed."""
+        self._log.flush()
+        try:
+            text = self.log_path.read_bytes()[-16384:].decode("utf-8", "replace")
+        except OSError:
+            return ""
+        return "\n".join(text.splitlines()[-lines:])
+
+    def close(self) -> int | None:
+        """Stop it (SIGTERM to its group, then SIGKILL) and reap it; its exit status."""
+        try:
+            if self.proc.poll() is None:
+                _signal_group(self.pid, signal.SIGTERM)
+                try:
+                    self.proc.wait(TERM_GRACE_S)
+                except subprocess.TimeoutExpired:
+                    pass
+            _signal_group(self.pid, signal.SIGKILL)  # whatever of its group is left
+            return self.proc.wait()
+        finally:
+            self._log.close()
+
+
+def _signal_group(pid: int, sig: int) -> None:
+    try:
+        os.killpg(pid, sig)
+    except (ProcessLookupError, PermissionError):
+        pass

@@ -1,0 +1,300 @@
+"""An external stack in the episode loop: one process, the three roles' places.
+
+A campaign's ``stack = {process = [...]}`` flies as the detector, estimator
+and controller named "external" (harness.plugins.BUILTIN). The detector's
+place is ``ExternalStack``, the session itself; the estimator's and the
+controller's are its two faces (``estimator_role``, ``controller_role``),
+bound to it when the episode is built (``bind``). Per control step:
+
+1. telemetry: the endpoint sends the streams due (harness.external.endpoint),
+   from the navigation estimate;
+2. the camera: when the perception pipeline offers a frame
+   (harness.perception.timing: the plug-in path's latency, frame policy and
+   camera faults), ``detect`` sends it on the raw stream and waits (wall
+   clock, up to ``answer_timeout_s``) for the stack's answer, keeping what
+   it sent meanwhile; simulated time stands still while it waits;
+3. ``release``: when the pipeline releases that frame's result (its
+   latency later, in simulated time) what the stack sent about it reaches
+   the autopilot, so a deterministic stack gives the same rows on a rerun
+   however fast the host is;
+4. the controller's face: what the stack sent outside a frame's answer
+   (heartbeats, commands of a stack without video) reaches the autopilot
+   now, and the autopilot's mode gives the Setpoint the FCS flies.
+
+Without video (``video = "none"``) there is no frame to answer: the loop is
+paced at ``realtime_factor`` times the wall clock, as a stack that runs on
+its own timers (MAVSDK's offboard loop) expects, and its rows are as
+repeatable as its timing is.
+
+A stack that does not connect within ``connect_timeout_s``, does not answer
+a frame in time, exits with a non-zero status, or breaks the stream's
+framing ends the episode as STACK_ERROR with the last lines it printed. A
+stack that exits with status 0 has left the vehicle to its autopilot.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import socket
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from harness.config import spec_field
+from harness.external.autopilot import Autopilot
+from harness.external.endpoint import Endpoint
+from harness.external.modes import AUTOPILOTS
+from harness.external.process import StackProcess, command_problem
+from harness.external.video import FrameServer, StreamClosed, camera_info
+from harness.types import Estimate, FlightPhase, NavState, Setpoint
+
+VIDEO_MODES = ("raw", "none")
+#: The row's columns of an external stack (None for a stack of plug-ins)
+EXTERNAL_COLUMNS = ("landing_targets", "landing_targets_ignored", "mavlink_ignored", "autopilot_modes")
+
+
+class StackFault(Exception):
+    """The external stack failed (harness.episode.loop turns it into STACK_ERROR)."""
+
+    def __init__(self, message: str, tail: str = ""):
+        super().__init__(message)
+        self.tail = tail
+
+
+def free_udp_port() -> int:
+    """A UDP port on localhost that nothing holds now, for the stack to listen on."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class ExternalStack:
+    """The session of one episode's external stack (see the module docstring)."""
+
+    reference = False
+
+    @dataclass(frozen=True)
+    class Options:
+        process: tuple[str, ...] = spec_field((), doc="the stack's command line, started per episode; "
+                                                      "empty: connect to a stack already running")
+        autopilot: str = spec_field("px4", choices=AUTOPILOTS, doc="the autopilot the vehicle speaks as")
+        video: str = spec_field("raw", choices=VIDEO_MODES,
+                                doc="raw: frames over TCP, answered (lockstep); none: no camera, real-time pacing")
+        mavlink_port: int = spec_field(0, lo=0, hi=65535, doc="UDP port the stack listens on; 0: a free one")
+        video_port: int = spec_field(0, lo=0, hi=65535, doc="TCP port of the raw frames; 0: a free one")
+        answer_timeout_s: float = spec_field(20.0, lo=0.1, hi=600.0,
+                                             doc="wall time a stack has to answer a frame, s")
+        connect_timeout_s: float = spec_field(60.0, lo=0.1, hi=600.0, doc="wall time a stack has to connect, s")
+        realtime_factor: float = spec_field(1.0, lo=0.1, hi=100.0,
+                                            doc="without video: simulated seconds per wall second")
+        frame_policy: str = spec_field("drop", choices=("drop", "latest"),
+                                       doc="frames offered while the stack is busy: dropped or the latest kept")
+        env: dict[str, str] = spec_field(default_factory=dict, doc="more environment variables for the process")
+
+        def __post_init__(self):
+            if self.video_port and self.process:
+                raise ValueError("video_port is for a stack already running (process = [])")
+
+    def __init__(self, options: ExternalStack.Options | None = None):
+        self.options = options or ExternalStack.Options()
+        self.needs_image = self.options.video == "raw"
+        self.frame_policy = self.options.frame_policy
+        self.estimator_role = _EstimatorFace()
+        self.controller_role = _ControllerFace(self)
+        self.flight = None
+        self.pilot: Autopilot | None = None
+        self.proc: StackProcess | None = None
+        self.video: FrameServer | None = None
+        self.endpoint: Endpoint | None = None
+        self._dir: Path | None = None
+        self._answers: dict[float, list] = {}
+        self._published_t: float | None = None
+        self._wall0 = 0.0
+
+    # --- the harness's side ---------------------------------------------------
+
+    def preflight(self, site_name: str) -> None:
+        if self.options.process:
+            why = command_problem(self.options.process)
+            if why is not None:
+                raise ValueError(why)
+
+    def bind(self, flight, rangefinder: bool) -> None:
+        """Attach the episode's flight (its navigation and land detector) before ``reset``."""
+        self.flight, self._rangefinder = flight, rangefinder
+
+    def reset(self, ctx) -> None:
+        """Start the endpoint, the stream and the process, and wait for the stack to connect."""
+        o = self.options
+        self._dir = Path(tempfile.mkdtemp(prefix="harness-stack-"))
+        port = o.mavlink_port or free_udp_port()
+        self.endpoint = Endpoint(port, o.autopilot, self._rangefinder)
+        nav = self.flight.nav_state
+        self.pilot = Autopilot(o.autopilot, nav)
+        env = {"HARNESS_MAVLINK_PORT": str(port), "HARNESS_MAVLINK_URL": f"udpin://127.0.0.1:{port}",
+               "HARNESS_AUTOPILOT": o.autopilot, "HARNESS_STACK_SEED": str(ctx.streams.int_seed("stack")),
+               "HARNESS_CAMERA_INFO": str(camera_info(ctx.camera, self._dir / "camera.json")),
+               "HARNESS_PRIORS": json.dumps(_priors(ctx.priors)), **o.env}
+        if self.needs_image:
+            self.video = FrameServer(o.video_port)
+            env["HARNESS_VIDEO_PORT"] = str(self.video.port)
+        if o.process:
+            self.proc = StackProcess(o.process, env, self._dir / "stack.log")
+        self._connect(nav)
+        self._wall0 = time.monotonic()
+
+    def _connect(self, nav: NavState) -> None:
+        deadline = time.monotonic() + self.options.connect_timeout_s
+        while not self.endpoint.heard:
+            self._check_alive()
+            if time.monotonic() > deadline:
+                raise StackFault(f"the stack did not connect over MAVLink within {self.options.connect_timeout_s:g} s "
+                                 "(no message from it)", self._tail())
+            self.endpoint.publish(nav, self.pilot)
+            for msg in self.endpoint.receive(0.05):
+                self.endpoint.handle(msg, nav, self.pilot)
+            self.endpoint._due.clear()  # until it listens, every stream is sent again
+        if self.video is not None:
+            while not self.video.accept(0.05):
+                self._check_alive()
+                if time.monotonic() > deadline:
+                    raise StackFault("the stack did not connect to the video stream within "
+                                     f"{self.options.connect_timeout_s:g} s", self._tail())
+
+    def _tail(self) -> str:
+        return self.proc.tail() if self.proc is not None else ""
+
+    def _check_alive(self) -> None:
+        rc = self.proc.returncode() if self.proc is not None else None
+        if rc not in (None, 0):
+            raise StackFault(f"the stack process exited with status {rc}", self._tail())
+
+    def _publish(self, nav: NavState) -> None:
+        if self._published_t != nav.t_s:
+            self._published_t = nav.t_s
+            self.endpoint.publish(nav, self.pilot)
+
+    # --- the detector's place -------------------------------------------------
+
+    def detect(self, frame) -> None:
+        """Send the frame, wait for the stack's answer and keep what it sent with it."""
+        nav = self.flight.nav_state
+        self._publish(nav)
+        kept: list = []
+        if self.proc is not None and self.proc.returncode() == 0:
+            return None  # the stack has finished: nobody reads the camera
+        try:
+            seq = self.video.send(frame.t_s, frame.image)
+            deadline = time.monotonic() + self.options.answer_timeout_s
+            if not self.video.wait_ack(seq, deadline, lambda: kept.extend(self._poll())):
+                raise StackFault(f"the stack did not answer the frame captured at t = {frame.t_s:.2f} s within "
+                                 f"{self.options.answer_timeout_s:g} s (wall clock)", self._tail())
+        except StreamClosed as e:
+            self._check_alive()
+            if self.proc is None or self.proc.returncode() != 0:
+                raise StackFault(str(e), self._tail()) from None
+        kept.extend(self.endpoint.receive())
+        self._answers[frame.t_s] = kept
+        return None
+
+    def _poll(self) -> list:
+        self._check_alive()
+        return self.endpoint.receive()
+
+    def release(self, res) -> None:
+        """The perception pipeline's step result: what the stack sent about a released frame reaches the autopilot."""
+        if res.released is None:
+            return
+        t_cap = res.released.capture_t_s
+        nav = self.flight.nav_state
+        for t in [t for t in self._answers if t <= t_cap]:
+            msgs = self._answers.pop(t)
+            if t == t_cap:
+                for msg in msgs:
+                    self.endpoint.handle(msg, nav, self.pilot)
+
+    def control(self, nav: NavState) -> Setpoint:
+        """The controller's place: the rest of what the stack sent, then the autopilot's setpoint."""
+        self._publish(nav)
+        if not self.needs_image:  # paced by the wall clock: wait until this step's simulated time is due
+            due = self._wall0 + nav.t_s / self.options.realtime_factor
+            while True:
+                left = due - time.monotonic()
+                for msg in self.endpoint.receive(max(0.0, min(left, 0.02))):
+                    self.endpoint.handle(msg, nav, self.pilot)
+                self._check_alive()
+                if left <= 0:
+                    break
+        else:
+            self._check_alive()
+            for msg in self.endpoint.receive():
+                self.endpoint.handle(msg, nav, self.pilot)
+        landed = self.flight.status.phase is FlightPhase.LANDED
+        return self.pilot.setpoint(nav, landed)
+
+    def columns(self) -> dict:
+        """The row's columns of an external stack."""
+        c = self.pilot.counters if self.pilot is not None else None
+        return {"landing_targets": None if c is None else c.landing_targets,
+                "landing_targets_ignored": None if c is None else c.landing_targets_ignored,
+                "mavlink_ignored": None if c is None else c.ignored,
+                "autopilot_modes": None if self.pilot is None else ">".join(self.pilot.modes)}
+
+    def close(self) -> None:
+        """Stop the process and close the sockets; nothing of the stack is left."""
+        try:
+            if self.proc is not None:
+                self.proc.close()
+        finally:
+            for part in (self.video, self.endpoint):
+                if part is not None:
+                    part.close()
+            if self._dir is not None:
+                shutil.rmtree(self._dir, ignore_errors=True)
+
+
+def _priors(priors) -> dict:
+    """The site's priors as JSON values (what the stack may know, as a plug-in would)."""
+    from harness.plugins import PRIOR_NAMES
+
+    return {n: list(getattr(priors, n)) if isinstance(getattr(priors, n), tuple) else getattr(priors, n)
+            for n in PRIOR_NAMES if n in priors}
+
+
+class _EstimatorFace:
+    """The estimator's place: the estimate is the stack's own, inside its process."""
+
+    def reset(self, ctx) -> None:
+        pass
+
+    def update(self, t_s: float, detection, nav: NavState) -> Estimate:
+        return Estimate(None, accepted=True)  # the harness cannot see whether the stack sees the pad
+
+
+class _ControllerFace:
+    """The controller's place: the autopilot flying what the stack asked for."""
+
+    def __init__(self, session: ExternalStack):
+        self.session = session
+
+    def reset(self, ctx) -> None:
+        pass
+
+    def step(self, t_s: float, estimate: Estimate, nav: NavState) -> Setpoint:
+        return self.session.control(nav)
+
+
+class ExternalEstimator(_EstimatorFace):
+    """The name "external" in the estimator's role: replaced by the session's face when the episode is built."""
+
+
+class ExternalController:
+    """The name "external" in the controller's role: replaced by the session's face when the episode is built."""
+
+    def reset(self, ctx) -> None:
+        pass
+
+    def step(self, t_s: float, estimate: Estimate, nav: NavState) -> Setpoint:
+        raise RuntimeError("the external controller flies only with the external detector (campaign.stack)")
