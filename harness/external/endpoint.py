@@ -50,6 +50,7 @@ _CMD_SET_INTERVAL, _CMD_REQUEST_MESSAGE, _CMD_REQUEST_CAPS, _CMD_GET_HOME = 511,
 _SENSORS = 1 | 2 | 4 | 8 | 32 | 1024 | 2048 | 4096 | 8192 | 16384 | 32768 | 0x200000
 # AUTOPILOT_VERSION capabilities: MISSION_FLOAT, PARAM_FLOAT, COMMAND_INT, SET_POSITION_TARGET_LOCAL_NED, MAVLINK2
 _CAPS = 1 | 2 | 8 | 128 | 8192
+_REQUESTABLE = frozenset(STREAMS) | {M.MAVLINK_MSG_ID_AUTOPILOT_VERSION}
 _LANDED_STATE = {"ground": 1, "air": 2, "takeoff": 3, "landing": 4}
 #: The harness's rangefinder range as DISTANCE_SENSOR gives it, cm (PX4's EKF2_RNG_A_HMAX 5 m, as fitted)
 _RANGE_CM = (10, 500)
@@ -154,7 +155,7 @@ class Endpoint:
         elif mid == M.MAVLINK_MSG_ID_ALTITUDE:
             h = -float(p[2])
             mav.altitude_send(us, h, h, h, h, float(nav.alt_m), float(nav.alt_m))
-        elif mid == M.MAVLINK_MSG_ID_DISTANCE_SENSOR:
+        elif mid == M.MAVLINK_MSG_ID_DISTANCE_SENSOR and self.rangefinder:
             slant_cm = 100.0 * float(nav.alt_m) / max(math.cos(roll) * math.cos(pitch), 0.1)
             cur = int(min(round(slant_cm), _RANGE_CM[1] + 1))
             mav.distance_sensor_send(ms, _RANGE_CM[0], _RANGE_CM[1], cur, 0, 0, 25, 255)  # laser, pointing down
@@ -185,10 +186,17 @@ class Endpoint:
             params = ((msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
                       if kind == "COMMAND_LONG" else
                       (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z))
-            result = self._stream_command(int(msg.command), params, nav, pilot)
-            if result is None:
-                result = pilot.command(int(msg.command), params, nav)
-            self.mav.command_ack_send(int(msg.command), result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
+            cmd = int(msg.command)
+            requested = self._requested(cmd, params)
+            if requested is not None:  # acknowledged, then sent, as PX4 does
+                result = ap.ACCEPTED if requested in _REQUESTABLE else ap.UNSUPPORTED
+            else:
+                result = self._stream_command(cmd, params)
+                if result is None:
+                    result = pilot.command(cmd, params, nav)
+            self.mav.command_ack_send(cmd, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
+            if requested is not None and result == ap.ACCEPTED:
+                self.send(requested, nav, pilot)
         elif kind == "SET_POSITION_TARGET_LOCAL_NED":
             if msg.target_system in (0, 1):
                 pilot.offboard_setpoint(msg, nav)
@@ -197,8 +205,15 @@ class Endpoint:
         elif kind == "TIMESYNC" and msg.tc1 == 0:
             self.mav.timesync_send(int(round(nav.t_s * 1e9)), msg.ts1)
 
-    def _stream_command(self, cmd: int, p: tuple, nav: NavState, pilot: ap.Autopilot) -> int | None:
-        """The MAV_RESULT of a command about messages; None: not one."""
+    @staticmethod
+    def _requested(cmd: int, p: tuple) -> int | None:
+        """The message id a request command asks for; None: not a request."""
+        if cmd == _CMD_REQUEST_MESSAGE:
+            return int(p[0])
+        return {_CMD_REQUEST_CAPS: M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, _CMD_GET_HOME: M.MAVLINK_MSG_ID_HOME_POSITION}.get(cmd)
+
+    def _stream_command(self, cmd: int, p: tuple) -> int | None:
+        """The MAV_RESULT of MAV_CMD_SET_MESSAGE_INTERVAL; None: another command."""
         if cmd == _CMD_SET_INTERVAL:
             mid, us = int(p[0]), float(p[1])
             if mid not in STREAMS:
@@ -208,10 +223,6 @@ class Endpoint:
             self.intervals[mid] = STREAMS[mid] if us == 0 else (None if us < 0 else us / 1e6)
             self._due.pop(mid, None)
             return ap.ACCEPTED
-        if cmd in (_CMD_REQUEST_MESSAGE, _CMD_REQUEST_CAPS, _CMD_GET_HOME):
-            mid = {_CMD_REQUEST_CAPS: M.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
-                   _CMD_GET_HOME: M.MAVLINK_MSG_ID_HOME_POSITION}.get(cmd, int(p[0]))
-            return ap.ACCEPTED if self.send(mid, nav, pilot) else ap.UNSUPPORTED
         return None
 
 

@@ -183,8 +183,8 @@ class ExternalStack:
         nav = self.flight.nav_state
         self._publish(nav)
         kept: list = []
-        if self.proc is not None and self.proc.returncode() == 0:
-            return None  # the stack has finished: nobody reads the camera
+        if self.video is None or (self.proc is not None and self.proc.returncode() == 0):
+            return None  # no camera stream, or the stack has finished: nobody reads the camera
         try:
             seq = self.video.send(frame.t_s, frame.image)
             deadline = time.monotonic() + self.options.answer_timeout_s

@@ -1,0 +1,148 @@
+"""The vehicle's MAVLink endpoint and autopilot against a real pymavlink client, no episode:
+what it streams, how it answers commands, and which setpoints and landing targets it refuses."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink import mavutil  # noqa: E402
+
+from harness.external.autopilot import ACCEPTED, DENIED, TEMPORARILY_REJECTED, UNSUPPORTED, Autopilot  # noqa: E402
+from harness.external.endpoint import Endpoint  # noqa: E402
+from harness.external.modes import Mode, custom_mode, mode_of  # noqa: E402
+from harness.external.precland import MAV_FRAME_BODY_FRD, MAV_FRAME_LOCAL_NED  # noqa: E402
+from harness.external.session import free_udp_port  # noqa: E402
+from harness.types import NavState  # noqa: E402
+
+
+def nav_at(t: float, pos=(1.0, -2.0, -5.0), yaw: float = 0.3) -> NavState:
+    return NavState(t, np.array(pos, float), np.zeros(3), np.array([0.0, 0.0, yaw]), np.zeros(3), -pos[2], False)
+
+
+class Link:
+    """A stack's side (pymavlink, udpin) and the vehicle's (Endpoint + Autopilot) on localhost."""
+
+    def __init__(self, kind: str = "px4"):
+        port = free_udp_port()
+        self.client = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=1, source_component=191)
+        self.vehicle = Endpoint(port, kind)
+        self.pilot = Autopilot(kind, nav_at(0.0))
+        self.t = 0.0
+
+    def step(self, dt: float = 0.05) -> None:
+        """One control step of the vehicle: publish, then act on what arrived."""
+        self.t += dt
+        nav = nav_at(self.t)
+        self.vehicle.publish(nav, self.pilot)
+        for msg in self.vehicle.receive(0.02):
+            self.vehicle.handle(msg, nav, self.pilot)
+
+    def expect(self, kind: str, tries: int = 20):
+        for _ in range(tries):
+            self.step()
+            msg = self.client.recv_match(type=kind, blocking=True, timeout=0.05)
+            if msg is not None:
+                return msg
+        raise AssertionError(f"no {kind} from the vehicle")
+
+    def command(self, cmd: int, *params: float) -> int:
+        p = [*params, *[0.0] * (7 - len(params))]
+        self.client.mav.command_long_send(1, 1, cmd, 0, *p)
+        ack = self.expect("COMMAND_ACK")
+        assert ack.command == cmd
+        return ack.result
+
+    def close(self) -> None:
+        self.client.close()
+        self.vehicle.close()
+
+
+@pytest.fixture
+def link():
+    ln = Link()
+    ln.expect("HEARTBEAT")  # the client now knows the vehicle's address
+    ln.client.mav.heartbeat_send(18, 8, 0, 0, 4)
+    yield ln
+    ln.close()
+
+
+def test_streams_speak_px4_from_the_estimate(link):
+    hb = link.expect("HEARTBEAT")
+    assert hb.autopilot == mavutil.mavlink.MAV_AUTOPILOT_PX4 and hb.base_mode & 128  # armed
+    assert mode_of("px4", hb.custom_mode) is Mode.HOLD
+    pos = link.expect("LOCAL_POSITION_NED")
+    assert (pos.x, pos.y, pos.z) == pytest.approx((1.0, -2.0, -5.0))
+    assert link.expect("ATTITUDE").yaw == pytest.approx(0.3)
+    assert link.expect("EXTENDED_SYS_STATE").landed_state == 2  # in air
+    assert abs(link.expect("SYSTEM_TIME").time_boot_ms - link.t * 1e3) <= 100  # simulated time, not wall
+
+
+def test_commands_are_answered_as_px4_would(link):
+    assert link.command(400, 1) == ACCEPTED  # arm: already armed in the air
+    assert link.command(400, 0) == DENIED  # disarm in flight
+    # offboard needs a setpoint stream first (PX4's commander), then it is accepted
+    assert link.command(176, 1, 6, 0) == TEMPORARILY_REJECTED
+    link.client.mav.set_position_target_local_ned_send(0, 1, 1, MAV_FRAME_LOCAL_NED, 0b100111000111,
+                                                       0, 0, 0, 0.5, 0, 0, 0, 0, 0, 0.0, 0)
+    link.step()
+    assert link.command(176, 1, 6, 0) == ACCEPTED
+    assert link.pilot.mode is Mode.OFFBOARD
+    sp = link.pilot.setpoint(nav_at(link.t), landed=False)
+    assert sp.vel_ned_mps[0] == pytest.approx(0.5) and not sp.land
+    assert link.command(21) == ACCEPTED and link.pilot.mode is Mode.LAND  # NAV_LAND: PX4's plain AUTO.LAND
+    assert link.command(176, 1, 4, 9) == ACCEPTED and link.pilot.mode is Mode.PRECLAND
+    assert link.command(31337) == UNSUPPORTED
+    assert link.pilot.counters.ignored == 1
+    assert link.pilot.modes == ["hold", "offboard", "land", "precland"]
+
+
+def test_a_landing_target_in_the_wrong_frame_is_ignored_and_counted(link):
+    def target(frame: int, valid: int = 1):
+        link.client.mav.landing_target_send(int(link.t * 1e6), 0, frame, 0.0, 0.0, 5.0, 0.0, 0.0, 0.4, -0.3, 0.0,
+                                            [1, 0, 0, 0], 2, valid)
+        link.step()
+
+    target(MAV_FRAME_BODY_FRD)  # ArduPilot's frame: PX4 refuses it
+    target(MAV_FRAME_LOCAL_NED, valid=0)  # no position: PX4 uses positions only
+    assert link.pilot.target is None
+    assert link.pilot.counters.landing_targets_ignored == 2 and link.pilot.counters.landing_targets == 0
+    assert link.expect("STATUSTEXT").text.startswith("landing target: coordinate frame 12 unsupported")
+    target(MAV_FRAME_LOCAL_NED)
+    assert link.pilot.counters.landing_targets == 1
+    assert link.pilot.target.pos_ned_m == pytest.approx([0.4, -0.3, 0.0])
+
+
+def test_ardupilot_takes_body_frd_with_a_distance():
+    ln = Link("ardupilot")
+    try:
+        hb = ln.expect("HEARTBEAT")
+        assert hb.autopilot == mavutil.mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA and hb.custom_mode == custom_mode(
+            "ardupilot", Mode.HOLD) == 5  # LOITER
+        for frame, dist in ((MAV_FRAME_LOCAL_NED, 5.0), (MAV_FRAME_BODY_FRD, 0.0), (MAV_FRAME_BODY_FRD, 5.0)):
+            ln.client.mav.landing_target_send(0, 0, frame, 0.0, 0.0, dist, 0, 0, 0.0, 0.0, 5.0, [1, 0, 0, 0], 2, 1)
+            ln.step()
+        c = ln.pilot.counters
+        assert (c.landing_targets, c.landing_targets_ignored) == (1, 2)
+        # straight down the body's z from 5 m up: the target is under the vehicle
+        assert ln.pilot.target.pos_ned_m == pytest.approx([1.0, -2.0, 0.0])
+        assert ln.command(176, 1, 9) == ACCEPTED and ln.pilot.mode is Mode.PRECLAND  # LAND
+    finally:
+        ln.close()
+
+
+def test_message_interval_and_requests(link):
+    assert link.command(511, mavutil.mavlink.MAVLINK_MSG_ID_ATTITUDE, -1) == ACCEPTED
+    link.step()
+    while link.client.recv_match(blocking=False) is not None:
+        pass
+    for _ in range(10):
+        link.step()
+        msg = link.client.recv_match(type="ATTITUDE", blocking=False)
+        assert msg is None
+    assert link.command(512, mavutil.mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION) == ACCEPTED
+    assert link.expect("AUTOPILOT_VERSION").capabilities & 8192  # MAVLink 2
+    assert link.command(511, mavutil.mavlink.MAVLINK_MSG_ID_DISTANCE_SENSOR, 50000) == DENIED  # none fitted

@@ -1,0 +1,194 @@
+"""External stacks flown in campaigns: the example ArUco stack beside the built-in one at the
+same conditions, its replay, a LANDING_TARGET in PX4's wrong frame, a stack that hangs or dies,
+MAVSDK's offboard landing, a killed campaign, and bad specs."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pandas as pd
+import psutil
+import pytest
+
+from harness.campaign.runner import run_campaign
+from harness.campaign.spec import campaign_from_dict, load_campaign
+from harness.config import ConfigError
+from harness.episode.result import TIMING_COLUMNS
+
+ROOT = Path(__file__).resolve().parents[2]
+ARUCO_STACK = str(ROOT / "examples" / "external" / "aruco_precland.py")
+MAVSDK_STACK = str(ROOT / "examples" / "external" / "mavsdk_offboard.py")
+pytestmark = pytest.mark.slow
+
+
+def campaign(stack: dict, *, episodes: int = 1, timeout_s: float = 60.0, beside_aruco: bool = False,
+             params: dict | None = None, root_seed: int = 27) -> dict:
+    c = {"name": "ext", "root_seed": root_seed, "episodes": episodes, "sites": ["aruco"], "timeout_s": timeout_s,
+         "params": params or {"start_north_m": {"uniform": [-1.5, 1.5]}, "start_east_m": {"uniform": [-1.5, 1.5]},
+                              "start_alt_m": 5.0, "wind_speed_mps": {"choice": [0, 2]},
+                              "wind_from_deg": {"uniform": [0, 360]}}}
+    if beside_aruco:  # the built-in ArUco stack instead, at the same seed: the same conditions episode by episode
+        c.update(detectors=["aruco"], controllers=["paper"])
+    else:
+        c["stack"] = stack
+    return {"campaign": c}
+
+
+def fly(tmp_path: Path, doc: dict, name: str = "run") -> pd.DataFrame:
+    run = run_campaign(campaign_from_dict(doc, "test.toml"), tmp_path / name, executor="serial", progress=False)
+    return run.table.sort_values("index").reset_index(drop=True)
+
+
+@pytest.fixture(scope="module")
+def beside(tmp_path_factory):
+    """An episode of the built-in ArUco stack and the same conditions for the external one."""
+    out = tmp_path_factory.mktemp("beside")
+    ext = fly(out, campaign({"process": ["python", ARUCO_STACK]}), "external")
+    builtin = fly(out, campaign({}, beside_aruco=True), "builtin")
+    return out, pd.concat([ext, builtin], ignore_index=True)
+
+
+def test_the_external_stack_lands_where_the_builtin_one_does(beside):
+    _, df = beside
+    ext, builtin = df[df.detector == "external"], df[df.detector == "aruco"]
+    assert len(ext) == len(builtin) == 1
+    for col in ("start_north_m", "start_east_m", "wind_speed_mps", "wind_from_deg"):  # the same conditions
+        assert ext[col].tolist() == builtin[col].tolist()
+    assert ext.success.all() and builtin.success.all(), df[["detector", "outcome", "reason"]]
+    assert (ext.landing_targets > 20).all() and (ext.landing_targets_ignored == 0).all()
+    assert ext.autopilot_modes.tolist() == ["hold>precland"]
+    assert builtin.landing_targets.isna().all()  # not an external stack's column
+
+
+def test_a_rerun_gives_the_same_rows(beside, tmp_path):
+    out, df = beside
+    ext = df[df.detector == "external"].iloc[:1]
+    doc = campaign({"process": ["python", ARUCO_STACK]})
+    spec = campaign_from_dict(doc, "test.toml")
+    from harness.campaign.sampler import sample_episodes
+    from harness.episode.loop import run_episode
+
+    again = run_episode(next(e for e in sample_episodes(spec) if e.index == int(ext["index"].iloc[0]))).row
+    stored = ext.iloc[0].to_dict()
+    for col, v in again.items():
+        if col in TIMING_COLUMNS:
+            continue
+        assert stored[col] == v or (pd.isna(stored[col]) and v is None), col
+
+
+def test_px4_ignores_a_landing_target_in_body_ned_and_counts_it(tmp_path):
+    doc = campaign({"process": ["python", ARUCO_STACK, "--frame", "body_ned"]}, timeout_s=12.0)
+    row = fly(tmp_path, doc).iloc[0]
+    assert row.landing_targets == 0 and row.landing_targets_ignored > 20
+    assert row.autopilot_modes == "hold>precland"  # the mode switch went through; no target ever did
+    assert not row.success
+
+
+def test_a_stack_that_hangs_is_a_stack_error_with_its_last_words(tmp_path):
+    hang = tmp_path / "hang.py"
+    hang.write_text(textwrap.dedent(f"""\
+        import os, socket, sys, time
+        os.environ["MAVLINK20"] = "1"
+        from pymavlink import mavutil
+        link = mavutil.mavlink_connection("udpin:127.0.0.1:" + os.environ["HARNESS_MAVLINK_PORT"])
+        link.wait_heartbeat(timeout=30)
+        link.mav.heartbeat_send(18, 8, 0, 0, 4)
+        video = socket.create_connection(("127.0.0.1", int(os.environ["HARNESS_VIDEO_PORT"])))
+        print("stuck in my detector", file=sys.stderr, flush=True)
+        time.sleep(600)
+        """))
+    doc = campaign({"process": ["python", str(hang)], "answer_timeout_s": 1.0})
+    t0 = time.monotonic()
+    row = fly(tmp_path, doc).iloc[0]
+    assert time.monotonic() - t0 < 30
+    assert row.outcome == "STACK_ERROR" and "did not answer the frame" in row.reason
+    assert "stuck in my detector" in row.traceback
+    assert not _stacks_running(str(hang))
+
+
+def test_a_stack_that_exits_with_an_error_is_a_stack_error(tmp_path):
+    doc = campaign({"process": ["python", "-c", "import sys; print('no camera for me', file=sys.stderr); sys.exit(3)"]})
+    row = fly(tmp_path, doc).iloc[0]
+    assert row.outcome == "STACK_ERROR" and "exited with status 3" in row.reason
+    assert "no camera for me" in row.traceback
+
+
+def test_mavsdk_flies_an_offboard_landing(tmp_path):
+    """MAVSDK (its native library) connects, arms, starts offboard, flies to the pad and lands."""
+    pytest.importorskip("mavsdk")
+    doc = campaign({"process": ["python", MAVSDK_STACK], "video": "none", "realtime_factor": 2.0},
+                   params={"start_north_m": 2.0, "start_east_m": -1.5, "start_alt_m": 4.0, "nav": "ideal"})
+    row = fly(tmp_path, doc).iloc[0]
+    assert row.autopilot_modes == "hold>offboard>land", row.reason
+    assert row.success and row.landing_error_m < 0.5, (row.outcome, row.landing_error_m, row.traceback)
+    assert row.mavlink_ignored == 0
+
+
+def _stacks_running(needle: str) -> list:
+    out = []
+    for p in psutil.process_iter(["cmdline"]):
+        try:
+            if any(needle in part for part in p.info["cmdline"] or ()):
+                out.append(p)
+        except psutil.Error:
+            continue
+    return out
+
+
+def test_killing_the_campaign_leaves_no_stack_process(tmp_path):
+    spec = tmp_path / "kill.toml"
+    marker = str(tmp_path / "kill_stack.py")
+    Path(marker).write_text(Path(ARUCO_STACK).read_text())
+    spec.write_text(textwrap.dedent(f"""\
+        [campaign]
+        name = "kill"
+        episodes = 4
+        sites = ["aruco"]
+        stack = {{process = ["python", "{marker}"]}}
+        """))
+    proc = subprocess.Popen([sys.executable, "-m", "harness.cli", "campaign", str(spec), "--out",
+                             str(tmp_path / "run"), "--workers", "2"], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, env={**os.environ, "PYOPENGL_PLATFORM": "osmesa"})
+    deadline = time.monotonic() + 120
+    while not _stacks_running(marker):
+        assert proc.poll() is None and time.monotonic() < deadline, "no stack process started"
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    deadline = time.monotonic() + 20
+    while _stacks_running(marker) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not _stacks_running(marker)
+
+
+@pytest.mark.parametrize("stack, message", [
+    ({"process": ["python", ARUCO_STACK], "autopilt": "px4"}, "campaign.stack.autopilt: unknown key"),
+    ({"process": ["python", ARUCO_STACK], "autopilot": "inav"}, "campaign.stack.autopilot"),
+    ({"process": ["no-such-program-here"]}, "not a program on PATH"),
+    ({"process": ["python", "/nowhere/stack.py"]}, "no such script"),
+])
+def test_bad_stacks_are_one_config_error(stack, message):
+    with pytest.raises(ConfigError, match=message.replace(".", r"\.")):
+        campaign_from_dict(campaign(stack), "test.toml")
+
+
+def test_a_stack_beside_roles_in_one_table_is_refused():
+    doc = campaign({"process": ["python", ARUCO_STACK]})
+    doc["campaign"]["detectors"] = ["aruco"]
+    with pytest.raises(ConfigError, match="set stack or them, not both"):
+        campaign_from_dict(doc, "test.toml")
+
+
+def test_the_shipped_external_campaigns_pair_up():
+    ext = load_campaign(ROOT / "scenes" / "campaigns" / "external.toml")
+    base = load_campaign(ROOT / "scenes" / "campaigns" / "external_baseline.toml")
+    assert [g.detectors[0].name for g in ext.stack_groups] == ["external"]
+    assert [g.detectors[0].name for g in base.stack_groups] == ["aruco"]
+    assert (ext.root_seed, ext.episodes, ext.sites, ext.params) == (base.root_seed, base.episodes, base.sites,
+                                                                    base.params)
