@@ -29,6 +29,9 @@ def _columns(rows: list[tuple[str, ...]]) -> list[str]:
 
 
 def _campaign_value(spec: CampaignSpec, key: str) -> str:
+    if key == "stack":  # loaded as the three roles named "external"
+        ext = spec.detectors[0] if spec.detectors[0].name == "external" else None
+        return "none" if ext is None else " ".join(ext.options.get("process", ())) or "a stack already running"
     value = getattr(spec, key)
     if key in ("detectors", "estimators", "controllers"):
         return ", ".join(i.name for i in value)

@@ -218,9 +218,9 @@ Sites = Annotated[list[StrictStr], BeforeValidator(_site_list), AfterValidator(_
                   Field(description="site names (scenes/) or paths to site TOMLs")]
 
 
-StackEntry = Annotated[dict[StrictStr, Any], Field(
-    description="an external stack in place of detectors, estimators and controllers: "
-                "{process = [...], autopilot = \"px4\" | \"ardupilot\", ...} (harness.external.session)")]
+StackEntry = dict[StrictStr, Any]
+_STACK_DOC = ("an external stack (a process over MAVLink) in place of detectors, estimators and controllers: "
+              "{process = [...], autopilot = \"px4\" | \"ardupilot\", ...} (harness.external.session)")
 
 
 class GroupTable(Table):
@@ -228,7 +228,7 @@ class GroupTable(Table):
 
     unknown_hint = "; a group sets sites, detectors, estimators, controllers, stack"
     sites: Sites | None = None
-    stack: StackEntry | None = None
+    stack: StackEntry | None = Field(None, description=_STACK_DOC)
     detectors: Detectors | None = None
     estimators: Estimators | None = None
     controllers: Controllers | None = None
@@ -254,7 +254,7 @@ class CampaignFields(Table):
     detectors: Detectors = Field(["frcnn"], description="detectors to fly (harness.plugins)")
     estimators: Estimators = Field(["kalman"], description="estimators to fly")
     controllers: Controllers = Field(["paper"], description="controllers to fly")
-    stack: StackEntry | None = None
+    stack: StackEntry | None = Field(None, description=_STACK_DOC)
     timeout_s: Annotated[FiniteFloat, Field(ge=1.0, le=3600.0)] = Field(
         120.0, description="simulated time limit of each episode, s")
     success: SuccessTable = Field(default_factory=SuccessTable, description="what a successful landing is")

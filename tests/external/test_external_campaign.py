@@ -92,7 +92,7 @@ def test_px4_ignores_a_landing_target_in_body_ned_and_counts_it(tmp_path):
 
 def test_a_stack_that_hangs_is_a_stack_error_with_its_last_words(tmp_path):
     hang = tmp_path / "hang.py"
-    hang.write_text(textwrap.dedent(f"""\
+    hang.write_text(textwrap.dedent("""\
         import os, socket, sys, time
         os.environ["MAVLINK20"] = "1"
         from pymavlink import mavutil
