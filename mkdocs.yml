@@ -21,6 +21,7 @@ validation:
 nav:
   - Getting started: index.md
   - Your own stack: your-stack.md
+  - External stacks over MAVLink: external.md
   - Your own site and checkpoint: your-site.md
   - Campaigns and parameters: campaigns.md
   - Moving platforms: moving.md
