@@ -819,6 +819,71 @@ def render_moving(rows, measured: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+# -- the external-stack block (issue #27) ----------------------------------------------------------------------
+# The recorded runs of scenes/campaigns/external.toml (the example stack in its own process, over MAVLink) and
+# external_baseline.toml (the built-in ArUco stack at the same seed and parameters), ``harness docs
+# --record-external RUN_DIR`` each, into reports/baselines/external/<campaign>/; paired by episode index.
+
+EXTERNAL_RECORDED = {"external": "external/external", "external_baseline": "external/external_baseline"}
+EXTERNAL_COLUMNS = ("episode_id", "index", "site", "detector", "estimator", "controller", "illumination",
+                    "start_north_m", "start_east_m", "wind_speed_mps", "outcome", "reason", "success",
+                    "landing_error_m", "landing_time_s", "touchdown_speed_mps", "landing_targets",
+                    "landing_targets_ignored", "autopilot_modes")
+
+
+def require_external_columns(rows, path) -> None:
+    missing = [c for c in EXTERNAL_COLUMNS if c not in rows.columns]
+    if missing:
+        raise HarnessError(f"{path}: no column {', '.join(repr(c) for c in missing)}; rerun the external campaigns "
+                           "with this harness")
+
+
+def record_external(run_dir: Path, baselines: Path, command: str | None = None) -> Path:
+    """Record a finished run of external.toml or external_baseline.toml under ``baselines``."""
+    campaign = _finished_run(Path(run_dir)).get("campaign")
+    out = baselines / EXTERNAL_RECORDED.get(campaign, "external/external")
+    return _record_rows(run_dir, out, command, tuple(EXTERNAL_RECORDED),
+                        "scenes/campaigns/external.toml, external_baseline.toml", EXTERNAL_COLUMNS,
+                        require_external_columns)
+
+
+def load_external(baselines: Path) -> dict:
+    """{campaign: (rows, measured)} of both recorded external runs."""
+    hint = "record finished runs of external.toml and external_baseline.toml with `harness docs --record-external`"
+    return {c: _load_recorded(baselines / sub, "episodes.csv", hint, require_external_columns)
+            for c, sub in EXTERNAL_RECORDED.items()}
+
+
+def render_external(recorded: dict) -> str:
+    """The block: each run's provenance, success and landing figures, and the pairs' agreement with the exact
+    two-sided test of the discordant pairs (scipy's binomial test)."""
+    from scipy.stats import binomtest
+
+    ext, ext_m = recorded["external"]
+    base, base_m = recorded["external_baseline"]
+    lines = [f"The example external stack (`scenes/campaigns/external.toml`): {_provenance(ext_m, 'external')}. "
+             f"The built-in ArUco stack at the same seed and parameters (`external_baseline.toml`): "
+             f"{_provenance(base_m, 'external_baseline')}.", "",
+             "| stack | episodes | on the pad | landing error (m) | landing time (s) | LANDING_TARGET used / ignored |",
+             "|---|---|---|---|---|---|"]
+    for label, rows in (("`aruco_precland.py`, its own process, PX4 AUTO.PRECLAND", ext),
+                        ("built-in `aruco` / `kalman` / `paper`", base)):
+        landed = rows[rows["landing_error_m"].notna()]
+        k, n = int(rows["success"].fillna(False).astype(bool).sum()), len(rows)
+        used = rows["landing_targets"]
+        targets = "-" if used.isna().all() else f"{int(used.sum())} / {int(rows['landing_targets_ignored'].sum())}"
+        lines.append(f"| {label} | {n} | {k}/{n} ({_pct(k / n, 0)}) | {_num(landed['landing_error_m'].mean(), '.2f')} "
+                     f"| {_num(landed['landing_time_s'].mean(), '.1f')} | {targets} |")
+    pairs = ext.merge(base, on="index", suffixes=("_ext", "_base"))
+    a, b = (pairs[f"success_{s}"].fillna(False).astype(bool) for s in ("ext", "base"))
+    only_ext, only_base = int((a & ~b).sum()), int((b & ~a).sum())
+    p = binomtest(only_ext, only_ext + only_base).pvalue if only_ext + only_base else 1.0
+    lines += ["", f"Paired by episode ({len(pairs)} pairs, the same start, wind and light): both on the pad "
+                  f"{int((a & b).sum())}, the external stack only {only_ext}, the built-in only {only_base} "
+                  f"(exact two-sided test of the discordant pairs: p = {p:.2g})."]
+    return "\n".join(lines) + "\n"
+
+
 # -- README blocks -------------------------------------------------------------------------------------------
 
 def render_constants(_sources=None) -> str:
@@ -852,6 +917,7 @@ RENDERERS = {
     "verify": lambda s: render_verify(load_verifications(s.baselines)),
     "moving": lambda s: render_moving(*load_moving(s.baselines / "moving")),
     "moving-targets": lambda s: render_moving_targets(*load_moving(s.baselines / "moving")),
+    "external": lambda s: render_external(load_external(s.baselines)),
 }
 RENDERERS.update(guide.RENDERERS)
 
@@ -1126,6 +1192,9 @@ def render_verify(results: list[dict]) -> str:
               "BASELINES/generalisation/ (generalisation_calm/).")
 @click.option("--record-moving", "record_mov", type=click.Path(file_okay=False, exists=True), default=None,
               metavar="RUN_DIR", help="Record a finished moving-platform campaign run under BASELINES/moving/.")
+@click.option("--record-external", "record_ext", type=click.Path(file_okay=False, exists=True), default=None,
+              metavar="RUN_DIR", help="Record a finished run of external.toml or external_baseline.toml under "
+              "BASELINES/external/.")
 @click.option("--command", "run_command", default=None,
               help="With --record-paper or --record-generalisation: the command that made the run "
                    "[default: harness campaign SPEC].")
@@ -1144,12 +1213,12 @@ def render_verify(results: list[dict]) -> str:
 @click.option("--models", type=click.Path(file_okay=False), default=str(Sources.models), show_default=True)
 @click.option("--guide", type=click.Path(file_okay=False), default=str(Sources.guide), show_default=True,
               help="the user's guide (MkDocs pages), whose generated blocks are kept too")
-def docs_cmd(check, write, record_run, record_gen, record_mov, run_command, verify_name, sample, other_numerics,
-             workers, save, readme, baselines, models, guide):
+def docs_cmd(check, write, record_run, record_gen, record_mov, record_ext, run_command, verify_name, sample,
+             other_numerics, workers, save, readme, baselines, models, guide):
     """The README's figures and the model card, generated from committed measurements."""
-    if sum(map(bool, (check, write, record_run, record_gen, record_mov, verify_name))) > 1:
+    if sum(map(bool, (check, write, record_run, record_gen, record_mov, record_ext, verify_name))) > 1:
         raise click.UsageError("give one of --check, --write, --record-paper, --record-generalisation, "
-                               "--record-moving, --verify")
+                               "--record-moving, --record-external, --verify")
     sources = Sources(Path(readme), Path(baselines), Path(models), Path(guide))
     if verify_name:
         from harness.bench_all import measurement_metadata
@@ -1182,6 +1251,8 @@ def docs_cmd(check, write, record_run, record_gen, record_mov, run_command, veri
         click.echo(f"wrote {record_generalisation(Path(record_gen), out, run_command)}")
     elif record_mov:
         click.echo(f"wrote {record_moving(Path(record_mov), sources.baselines / 'moving', run_command)}")
+    elif record_ext:
+        click.echo(f"wrote {record_external(Path(record_ext), sources.baselines, run_command)}")
     elif write:
         changed = write_documents(sources)
         click.echo("regenerated: " + (", ".join(changed) if changed else "nothing (all up to date)"))

@@ -192,3 +192,37 @@ def test_the_shipped_external_campaigns_pair_up():
     assert [g.detectors[0].name for g in base.stack_groups] == ["aruco"]
     assert (ext.root_seed, ext.episodes, ext.sites, ext.params) == (base.root_seed, base.episodes, base.sites,
                                                                     base.params)
+
+
+def test_the_example_lands_through_ardupilot_in_body_frd(tmp_path):
+    doc = campaign({"process": ["python", ARUCO_STACK], "autopilot": "ardupilot"},
+                   params={"start_north_m": 1.0, "start_east_m": -1.0, "start_alt_m": 5.0})
+    row = fly(tmp_path, doc).iloc[0]
+    assert row.success and row.landing_targets > 20 and row.landing_targets_ignored == 0
+    assert row.autopilot_modes == "hold>precland"  # ArduPilot's LAND, its precision landing
+
+
+def test_a_stack_already_running_is_connected_to(tmp_path):
+    """process = []: the harness sends to the stack's fixed port and serves the stream on a fixed one."""
+    import socket
+
+    from harness.camera.renderer import default_camera
+    from harness.external.session import free_udp_port
+    from harness.external.video import camera_info
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        video_port = s.getsockname()[1]
+    mav_port = free_udp_port()
+    env = {**os.environ, "HARNESS_MAVLINK_PORT": str(mav_port), "HARNESS_VIDEO_PORT": str(video_port),
+           "HARNESS_CAMERA_INFO": str(camera_info(default_camera(), tmp_path / "camera.json"))}
+    stack = subprocess.Popen([sys.executable, ARUCO_STACK], env=env, stderr=subprocess.PIPE)
+    try:
+        doc = campaign({"mavlink_port": mav_port, "video_port": video_port},
+                       params={"start_north_m": 0.5, "start_east_m": 0.5, "start_alt_m": 4.0})
+        row = fly(tmp_path, doc).iloc[0]
+        assert row.success and row.landing_targets > 10, row.reason
+        assert stack.wait(20) == 0  # it saw the stream close and ended on its own
+    finally:
+        stack.kill()
+        stack.wait()
