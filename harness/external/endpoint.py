@@ -12,7 +12,9 @@ autopilot's own state, never from the truth: HEARTBEAT, SYS_STATUS,
 ATTITUDE, ATTITUDE_QUATERNION, LOCAL_POSITION_NED, GLOBAL_POSITION_INT,
 ALTITUDE, DISTANCE_SENSOR (a rangefinder fitted), EXTENDED_SYS_STATE,
 HOME_POSITION, SYSTEM_TIME, STATUSTEXT, each at its interval (``STREAMS``,
-changed by MAV_CMD_SET_MESSAGE_INTERVAL), at most once a control step.
+changed by MAV_CMD_SET_MESSAGE_INTERVAL), at most once a control step; on
+request (MAV_CMD_REQUEST_MESSAGE), AUTOPILOT_VERSION and, from the camera's
+component (MAV_COMP_ID_CAMERA), CAMERA_INFORMATION.
 """
 
 from __future__ import annotations
@@ -50,7 +52,12 @@ _CMD_SET_INTERVAL, _CMD_REQUEST_MESSAGE, _CMD_REQUEST_CAPS, _CMD_GET_HOME = 511,
 _SENSORS = 1 | 2 | 4 | 8 | 32 | 1024 | 2048 | 4096 | 8192 | 16384 | 32768 | 0x200000
 # AUTOPILOT_VERSION capabilities: MISSION_FLOAT, PARAM_FLOAT, COMMAND_INT, SET_POSITION_TARGET_LOCAL_NED, MAVLINK2
 _CAPS = 1 | 2 | 8 | 128 | 8192
-_REQUESTABLE = frozenset(STREAMS) | {M.MAVLINK_MSG_ID_AUTOPILOT_VERSION}
+_REQUESTABLE = frozenset(STREAMS) | {M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, M.MAVLINK_MSG_ID_CAMERA_INFORMATION}
+_CMD_REQUEST_CAMERA_INFO = 521
+#: CAMERA_INFORMATION's pixel pitch, mm. Chosen here: the camera is a pinhole
+#: in pixels; a pitch only turns K's focal length into MAVLink's millimetres
+#: (3 um, a small VGA sensor's). K itself is in HARNESS_CAMERA_INFO.
+PIXEL_PITCH_MM = 0.003
 _LANDED_STATE = {"ground": 1, "air": 2, "takeoff": 3, "landing": 4}
 #: The harness's rangefinder range as DISTANCE_SENSOR gives it, cm (PX4's EKF2_RNG_A_HMAX 5 m, as fitted)
 _RANGE_CM = (10, 500)
@@ -75,13 +82,15 @@ class Endpoint:
     ``heard``: a message has come from the stack. ``bad_bytes``: what did not
     parse as MAVLink."""
 
-    def __init__(self, port: int, kind: str, rangefinder: bool = False):
+    def __init__(self, port: int, kind: str, rangefinder: bool = False, camera=None, camera_uri: str = ""):
         self.kind, self.rangefinder = kind, rangefinder
+        self.camera, self.camera_uri = camera, camera_uri
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
         self.sock.setblocking(False)
         self.mav = M.MAVLink(_Out(self.sock, ("127.0.0.1", int(port))), srcSystem=1, srcComponent=1)
         self.mav.robust_parsing = True
+        self.camera_mav = M.MAVLink(self.mav.file, srcSystem=1, srcComponent=M.MAV_COMP_ID_CAMERA)
         self.heard = False
         self.bad_bytes = 0
         self.intervals = dict(STREAMS)
@@ -168,11 +177,21 @@ class Endpoint:
                                    [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, us)
         elif mid == M.MAVLINK_MSG_ID_SYSTEM_TIME:
             mav.system_time_send(EPOCH_US + us, ms)
+        elif mid == M.MAVLINK_MSG_ID_CAMERA_INFORMATION and self.camera is not None:
+            self._camera_information(ms)
         elif mid == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
             mav.autopilot_version_send(_CAPS, 0, 0, 0, 0, b"\0" * 8, b"\0" * 8, b"\0" * 8, 0, 0, 0)
         else:
             return False
         return True
+
+    def _camera_information(self, ms: int) -> None:
+        cam = self.camera
+        w, h, fx = int(cam.width_px), int(cam.height_px), float(cam.K[0][0])
+        name = lambda text: list(text.encode()[:32].ljust(32, b"\0"))  # noqa: E731
+        self.camera_mav.camera_information_send(
+            ms, name("harness"), name(f"pinhole {w}x{h}"), 0, fx * PIXEL_PITCH_MM, w * PIXEL_PITCH_MM,
+            h * PIXEL_PITCH_MM, w, h, 0, 0, 0, self.camera_uri.encode()[:140])
 
     # --- what the stack asks --------------------------------------------------
 
@@ -181,7 +200,7 @@ class Endpoint:
         landing targets to the autopilot, TIMESYNC answered; anything else is not for the autopilot."""
         kind = msg.get_type()
         if kind in ("COMMAND_LONG", "COMMAND_INT"):
-            if msg.target_system not in (0, 1):
+            if msg.target_system not in (0, 1) or msg.target_component not in (0, 1, M.MAV_COMP_ID_CAMERA):
                 return
             params = ((msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
                       if kind == "COMMAND_LONG" else
@@ -210,7 +229,8 @@ class Endpoint:
         """The message id a request command asks for; None: not a request."""
         if cmd == _CMD_REQUEST_MESSAGE:
             return int(p[0])
-        return {_CMD_REQUEST_CAPS: M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, _CMD_GET_HOME: M.MAVLINK_MSG_ID_HOME_POSITION}.get(cmd)
+        return {_CMD_REQUEST_CAPS: M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, _CMD_GET_HOME: M.MAVLINK_MSG_ID_HOME_POSITION,
+                _CMD_REQUEST_CAMERA_INFO: M.MAVLINK_MSG_ID_CAMERA_INFORMATION}.get(cmd)
 
     def _stream_command(self, cmd: int, p: tuple) -> int | None:
         """The MAV_RESULT of MAV_CMD_SET_MESSAGE_INTERVAL; None: another command."""

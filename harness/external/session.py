@@ -130,12 +130,13 @@ class ExternalStack:
         o = self.options
         self._dir = Path(tempfile.mkdtemp(prefix="harness-stack-"))
         port = o.mavlink_port or free_udp_port()
-        self.endpoint = Endpoint(port, o.autopilot, self._rangefinder)
+        info = camera_info(ctx.camera, self._dir / "camera.json")
+        self.endpoint = Endpoint(port, o.autopilot, self._rangefinder, ctx.camera, info.as_uri())
         nav = self.flight.nav_state
         self.pilot = Autopilot(o.autopilot, nav)
         env = {"HARNESS_MAVLINK_PORT": str(port), "HARNESS_MAVLINK_URL": f"udpin://127.0.0.1:{port}",
                "HARNESS_AUTOPILOT": o.autopilot, "HARNESS_STACK_SEED": str(ctx.streams.int_seed("stack")),
-               "HARNESS_CAMERA_INFO": str(camera_info(ctx.camera, self._dir / "camera.json")),
+               "HARNESS_CAMERA_INFO": str(info),
                "HARNESS_PRIORS": json.dumps(_priors(ctx.priors)), **o.env}
         if self.needs_image:
             self.video = FrameServer(o.video_port)

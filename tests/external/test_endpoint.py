@@ -27,9 +27,12 @@ class Link:
     """A stack's side (pymavlink, udpin) and the vehicle's (Endpoint + Autopilot) on localhost."""
 
     def __init__(self, kind: str = "px4"):
+        from harness.camera.renderer import default_camera
+
         port = free_udp_port()
         self.client = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=1, source_component=191)
-        self.vehicle = Endpoint(port, kind)
+        self.camera = default_camera()
+        self.vehicle = Endpoint(port, kind, camera=self.camera, camera_uri="file:///tmp/camera.json")
         self.pilot = Autopilot(kind, nav_at(0.0))
         self.t = 0.0
 
@@ -146,3 +149,13 @@ def test_message_interval_and_requests(link):
     assert link.command(512, mavutil.mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION) == ACCEPTED
     assert link.expect("AUTOPILOT_VERSION").capabilities & 8192  # MAVLink 2
     assert link.command(511, mavutil.mavlink.MAVLINK_MSG_ID_DISTANCE_SENSOR, 50000) == DENIED  # none fitted
+
+
+def test_camera_information_comes_from_the_camera_component(link):
+    assert link.command(512, mavutil.mavlink.MAVLINK_MSG_ID_CAMERA_INFORMATION) == ACCEPTED
+    info = link.expect("CAMERA_INFORMATION")
+    assert info.get_srcComponent() == mavutil.mavlink.MAV_COMP_ID_CAMERA
+    assert (info.resolution_h, info.resolution_v) == (link.camera.width_px, link.camera.height_px)
+    # the focal length over the sensor width is K's fx over the image width, whatever the pitch
+    assert info.focal_length / info.sensor_size_h == pytest.approx(link.camera.K[0][0] / link.camera.width_px, 1e-5)
+    assert info.cam_definition_uri == "file:///tmp/camera.json"
