@@ -139,6 +139,8 @@ ROW_DOCS = {
     "landing_targets": "an external stack's LANDING_TARGET messages its autopilot used (none in-process)",
     "landing_targets_ignored": "its LANDING_TARGET messages the autopilot ignored (a frame or form it does not "
                                "take, as PX4 or ArduPilot would)",
+    "landing_target_error_m": "median horizontal error of the targets it used, relative to the vehicle, against "
+                              "the true pad's at the frame's capture, m (the harness's measure, from the truth)",
     "mavlink_ignored": "its setpoints and commands the autopilot ignored (a frame, mask or command it does not take)",
     "autopilot_modes": "the external stack's autopilot modes in order (hold>offboard>land, ...)",
     "detection_accuracy": "share of frames with the pad visible whose best box has IoU >= 0.5",

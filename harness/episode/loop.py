@@ -404,7 +404,8 @@ def build_episode(spec: EpisodeSpec, record_frames: bool = False) -> _Built:
         surfaces=pad_surfaces(scene) if carrier is None else (), carrier=carrier,
     )
     if external is not None:
-        external.bind(flight, bool(flight.navigation is not None and getattr(spec.nav, "rangefinder", False)))
+        external.bind(flight, bool(flight.navigation is not None and getattr(spec.nav, "rangefinder", False)),
+                      lambda t: scene.pad_at(t)[0])
     try:
         perception = _Perception(spec, detector, scene, camera, renderer, streams, dt,
                                  Sensor(cam_spec, streams.rng("camera")))
@@ -584,17 +585,11 @@ def score_episode(ep: _Built, flown: _Flown, stages: StageTimes, wall0: float) -
         stages.loop_s = finish0 - flown.loop0
     telemetry = ep.telemetry.frame()
     spec, perception = ep.spec, ep.perception
-    stats, pipe = perception.stats, perception.pipeline
     row = EpisodeRow(
         **spec_columns(spec, ep.illumination, ep.cam_spec, ep.platform),
         **_score(spec, ep.scene, flown.outcome, flown.reason, flown.final, flown.touchdown),
         **(ep.external.columns() if ep.external is not None else dict.fromkeys(EXTERNAL_COLUMNS)),
-        detection_accuracy=stats.accuracy, detection_accuracy_paper=stats.paper_accuracy,
-        false_detections=int(stats.false_detections), frames=int(stats.frames),
-        frames_visible=int(stats.frames_visible), frames_dropped=int(pipe.n_dropped),
-        detections_lost=int(pipe.n_lost), **_estimate_quality(telemetry), **navigation_error(telemetry),
-        mean_frame_ms=stats.mean_ms,
-        cpu_percent=100.0 * perception.cpu_s / perception.det_wall_s if perception.det_wall_s > 0 else None,
+        **_perception_columns(ep, telemetry), **navigation_error(telemetry),
         sim_time_s=float(flown.final.t_s), wall_time_s=time.perf_counter() - wall0,
         **provenance_columns(spec, flown.stack_tb),
     ).as_dict()
@@ -611,6 +606,27 @@ def score_episode(ep: _Built, flown: _Flown, stages: StageTimes, wall0: float) -
     stages.clock_reads = 11 * steps + int(getattr(ep.flight.navigation, "clock_reads", 0))
     stages.finish_s = time.perf_counter() - finish0
     return EpisodeOutput(row, telemetry, flown.frames, stages)
+
+
+#: The columns of what a stack detected and estimated, which the harness cannot see inside an external stack's
+#: process (None there), and its CPU share, which is the harness's own process's time.
+_UNSEEN_IN_A_PROCESS = ("detection_accuracy", "detection_accuracy_paper", "false_detections", "est_age_p95_s",
+                        "est_age_max_s", "est_error_p95_px", "cpu_percent")
+
+
+def _perception_columns(ep: _Built, telemetry: pd.DataFrame) -> dict:
+    """The row's detection, estimate and timing columns."""
+    perception = ep.perception
+    stats, pipe = perception.stats, perception.pipeline
+    out = dict(
+        detection_accuracy=stats.accuracy, detection_accuracy_paper=stats.paper_accuracy,
+        false_detections=int(stats.false_detections), frames=int(stats.frames),
+        frames_visible=int(stats.frames_visible), frames_dropped=int(pipe.n_dropped),
+        detections_lost=int(pipe.n_lost), **_estimate_quality(telemetry), mean_frame_ms=stats.mean_ms,
+        cpu_percent=100.0 * perception.cpu_s / perception.det_wall_s if perception.det_wall_s > 0 else None)
+    if ep.external is not None:
+        out.update(dict.fromkeys(_UNSEEN_IN_A_PROCESS))
+    return out
 
 
 def navigation_error(tel: pd.DataFrame) -> dict:

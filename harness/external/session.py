@@ -42,6 +42,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from harness.config import spec_field
 from harness.external.autopilot import Autopilot
 from harness.external.endpoint import Endpoint
@@ -52,7 +54,8 @@ from harness.types import Estimate, FlightPhase, NavState, Setpoint
 
 VIDEO_MODES = ("raw", "none")
 #: The row's columns of an external stack (None for a stack of plug-ins)
-EXTERNAL_COLUMNS = ("landing_targets", "landing_targets_ignored", "mavlink_ignored", "autopilot_modes")
+EXTERNAL_COLUMNS = ("landing_targets", "landing_targets_ignored", "landing_target_error_m", "mavlink_ignored",
+                    "autopilot_modes")
 
 
 class StackFault(Exception):
@@ -109,7 +112,8 @@ class ExternalStack:
         self.video: FrameServer | None = None
         self.endpoint: Endpoint | None = None
         self._dir: Path | None = None
-        self._answers: dict[float, list] = {}
+        self._answers: dict[float, tuple] = {}  # capture time -> (messages, nav position, true position)
+        self._target_err: list[float] = []
         self._published_t: float | None = None
         self._wall0 = 0.0
 
@@ -121,9 +125,13 @@ class ExternalStack:
             if why is not None:
                 raise ValueError(why)
 
-    def bind(self, flight, rangefinder: bool) -> None:
-        """Attach the episode's flight (its navigation and land detector) before ``reset``."""
-        self.flight, self._rangefinder = flight, rangefinder
+    def bind(self, flight, rangefinder: bool, pad_centre_at) -> None:
+        """Attach the episode's flight (its navigation and land detector) before ``reset``;
+        ``pad_centre_at(t_s)``: the pad's true centre (NED, m), for the row's target error only: the
+        horizontal error of the target relative to the vehicle (the target less the navigation's position
+        at capture) against the truth's (the pad less the true position), so the navigation's own error,
+        which moves target and vehicle alike, is not counted against the stack's perception."""
+        self.flight, self._rangefinder, self._pad_centre_at = flight, rangefinder, pad_centre_at
 
     def reset(self, ctx) -> None:
         """Start the endpoint, the stream and the process, and wait for the stack to connect."""
@@ -150,6 +158,9 @@ class ExternalStack:
         deadline = time.monotonic() + self.options.connect_timeout_s
         while not self.endpoint.heard:
             self._check_alive()
+            if self.proc is not None and self.proc.returncode() == 0:
+                raise StackFault("the stack process exited (status 0) before it said anything over MAVLink",
+                                 self._tail())
             if time.monotonic() > deadline:
                 raise StackFault(f"the stack did not connect over MAVLink within {self.options.connect_timeout_s:g} s "
                                  "(no message from it)", self._tail())
@@ -197,7 +208,8 @@ class ExternalStack:
             if self.proc is None or self.proc.returncode() != 0:
                 raise StackFault(str(e), self._tail()) from None
         kept.extend(self.endpoint.receive())
-        self._answers[frame.t_s] = kept
+        truth = self.flight.state
+        self._answers[frame.t_s] = (kept, np.asarray(nav.pos_ned_m, float), np.asarray(truth.pos_ned_m, float))
         return None
 
     def _poll(self) -> list:
@@ -211,10 +223,16 @@ class ExternalStack:
         t_cap = res.released.capture_t_s
         nav = self.flight.nav_state
         for t in [t for t in self._answers if t <= t_cap]:
-            msgs = self._answers.pop(t)
-            if t == t_cap:
-                for msg in msgs:
-                    self.endpoint.handle(msg, nav, self.pilot)
+            msgs, nav_pos, true_pos = self._answers.pop(t)
+            if t != t_cap:
+                continue
+            used = self.pilot.counters.landing_targets
+            for msg in msgs:
+                self.endpoint.handle(msg, nav, self.pilot)
+            if self.pilot.counters.landing_targets > used:  # scored as the stack saw it: relative to the vehicle
+                seen = self.pilot.target.pos_ned_m[:2] - nav_pos[:2]
+                true = self._pad_centre_at(t)[:2] - true_pos[:2]
+                self._target_err.append(float(np.hypot(*(seen - true))))
 
     def control(self, nav: NavState) -> Setpoint:
         """The controller's place: the rest of what the stack sent, then the autopilot's setpoint."""
@@ -238,8 +256,10 @@ class ExternalStack:
     def columns(self) -> dict:
         """The row's columns of an external stack."""
         c = self.pilot.counters if self.pilot is not None else None
+        err = self._target_err
         return {"landing_targets": None if c is None else c.landing_targets,
                 "landing_targets_ignored": None if c is None else c.landing_targets_ignored,
+                "landing_target_error_m": float(np.median(err)) if err else None,
                 "mavlink_ignored": None if c is None else c.ignored,
                 "autopilot_modes": None if self.pilot is None else ">".join(self.pilot.modes)}
 

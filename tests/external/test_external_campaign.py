@@ -63,7 +63,11 @@ def test_the_external_stack_lands_where_the_builtin_one_does(beside):
     assert ext.success.all() and builtin.success.all(), df[["detector", "outcome", "reason"]]
     assert (ext.landing_targets > 20).all() and (ext.landing_targets_ignored == 0).all()
     assert ext.autopilot_modes.tolist() == ["hold>precland"]
+    assert (ext.landing_target_error_m < 0.3).all()  # its targets, scored against the truth by the harness
     assert builtin.landing_targets.isna().all()  # not an external stack's column
+    # what the harness cannot see inside the process is not reported as if it could
+    assert ext.detection_accuracy.isna().all() and ext.cpu_percent.isna().all() and (ext.frames > 0).all()
+    assert builtin.detection_accuracy.notna().all()
 
 
 def test_a_rerun_gives_the_same_rows(beside, tmp_path):
@@ -110,6 +114,13 @@ def test_a_stack_that_hangs_is_a_stack_error_with_its_last_words(tmp_path):
     assert row.outcome == "STACK_ERROR" and "did not answer the frame" in row.reason
     assert "stuck in my detector" in row.traceback
     assert not _stacks_running(str(hang))
+
+
+def test_a_stack_that_exits_before_connecting_is_a_stack_error_at_once(tmp_path):
+    t0 = time.monotonic()
+    row = fly(tmp_path, campaign({"process": ["python", "-c", "print('nothing to do')"]})).iloc[0]
+    assert row.outcome == "STACK_ERROR" and "before it said anything" in row.reason
+    assert time.monotonic() - t0 < 20 and "nothing to do" in row.traceback
 
 
 def test_a_stack_that_exits_with_an_error_is_a_stack_error(tmp_path):
