@@ -101,6 +101,10 @@ class Endpoint:
     def close(self) -> None:
         self.sock.close()
 
+    def restart_streams(self) -> None:
+        """Send every stream again at the next ``publish`` (while the stack is not yet listening)."""
+        self._due.clear()
+
     # --- receiving ------------------------------------------------------------
 
     def receive(self, wait_s: float = 0.0) -> list:

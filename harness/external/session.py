@@ -167,7 +167,7 @@ class ExternalStack:
             self.endpoint.publish(nav, self.pilot)
             for msg in self.endpoint.receive(0.05):
                 self.endpoint.handle(msg, nav, self.pilot)
-            self.endpoint._due.clear()  # until it listens, every stream is sent again
+            self.endpoint.restart_streams()  # until it listens, every stream is sent again
         if self.video is not None:
             while not self.video.accept(0.05):
                 self._check_alive()
