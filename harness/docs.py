@@ -828,7 +828,7 @@ EXTERNAL_RECORDED = {"external": "external/external", "external_baseline": "exte
 EXTERNAL_COLUMNS = ("episode_id", "index", "site", "detector", "estimator", "controller", "illumination",
                     "start_north_m", "start_east_m", "wind_speed_mps", "outcome", "reason", "success",
                     "landing_error_m", "landing_time_s", "touchdown_speed_mps", "landing_targets",
-                    "landing_targets_ignored", "autopilot_modes")
+                    "landing_targets_ignored", "landing_target_error_m", "autopilot_modes")
 
 
 def require_external_columns(rows, path) -> None:
@@ -864,21 +864,26 @@ def render_external(recorded: dict) -> str:
     lines = [f"The example external stack (`scenes/campaigns/external.toml`): {_provenance(ext_m, 'external')}. "
              f"The built-in ArUco stack at the same seed and parameters (`external_baseline.toml`): "
              f"{_provenance(base_m, 'external_baseline')}.", "",
-             "| stack | episodes | on the pad | landing error (m) | landing time (s) | LANDING_TARGET used / ignored |",
-             "|---|---|---|---|---|---|"]
+             "| stack | episodes | on the pad | landing error (m) | landing time (s) | LANDING_TARGET used / ignored "
+             "| target error (m) |", "|---|---|---|---|---|---|---|"]
     for label, rows in (("`aruco_precland.py`, its own process, PX4 AUTO.PRECLAND", ext),
                         ("built-in `aruco` / `kalman` / `paper`", base)):
         landed = rows[rows["landing_error_m"].notna()]
         k, n = int(rows["success"].fillna(False).astype(bool).sum()), len(rows)
         used = rows["landing_targets"]
         targets = "-" if used.isna().all() else f"{int(used.sum())} / {int(rows['landing_targets_ignored'].sum())}"
+        err = rows["landing_target_error_m"].astype(float)
         lines.append(f"| {label} | {n} | {k}/{n} ({_pct(k / n, 0)}) | {_num(landed['landing_error_m'].mean(), '.2f')} "
-                     f"| {_num(landed['landing_time_s'].mean(), '.1f')} | {targets} |")
+                     f"| {_num(landed['landing_time_s'].mean(), '.1f')} | {targets} "
+                     f"| {_num(err.median(), '.2f') if err.notna().any() else '-'} |")
     pairs = ext.merge(base, on="index", suffixes=("_ext", "_base"))
     a, b = (pairs[f"success_{s}"].fillna(False).astype(bool) for s in ("ext", "base"))
     only_ext, only_base = int((a & ~b).sum()), int((b & ~a).sum())
     p = binomtest(only_ext, only_ext + only_base).pvalue if only_ext + only_base else 1.0
-    lines += ["", f"Paired by episode ({len(pairs)} pairs, the same start, wind and light): both on the pad "
+    lines += ["", "Landing error and time are means over landed episodes; the target error is the median over "
+                  "episodes of each episode's median error of the targets the autopilot used, relative to the "
+                  "vehicle, against the true pad's (`landing_target_error_m`).",
+              "", f"Paired by episode ({len(pairs)} pairs, the same start, wind and light): both on the pad "
                   f"{int((a & b).sum())}, the external stack only {only_ext}, the built-in only {only_base} "
                   f"(exact two-sided test of the discordant pairs: p = {p:.2g})."]
     return "\n".join(lines) + "\n"
