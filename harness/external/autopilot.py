@@ -110,10 +110,11 @@ class Counters:
 class Autopilot:
     """One episode's autopilot (``kind``: "px4" or "ardupilot"), starting
     armed, in the air, holding ``nav0``'s position and heading (PX4
-    AUTO.LOITER, ArduPilot LOITER), as a vehicle handed to the stack."""
+    AUTO.LOITER, ArduPilot LOITER), as a vehicle handed to the stack.
+    ``rangefinder``: one is fitted (ArduPilot's angle-only targets need it)."""
 
-    def __init__(self, kind: str, nav0: NavState):
-        self.kind, self.loop = kind, LOOP[kind]
+    def __init__(self, kind: str, nav0: NavState, rangefinder: bool = False):
+        self.kind, self.loop, self.rangefinder = kind, LOOP[kind], rangefinder
         self.armed, self.landed = True, False
         self.counters = Counters()
         self.modes: list[str] = []
@@ -207,7 +208,7 @@ class Autopilot:
         if self.kind == "px4":
             target, why = px4_target(msg, nav.t_s)
         else:
-            target, why = ardupilot_target(msg, nav.t_s, nav)
+            target, why = ardupilot_target(msg, nav.t_s, nav, self.rangefinder)
         if target is None:
             self.counters.ignore("landing_target", why)
             if "frame" in why:

@@ -15,8 +15,10 @@ ignored, is each autopilot's own rule (``px4_target`` and ``ardupilot_target``):
   of sight); another frame is refused ("Plnd: Frame not supported"); a
   message without a position is read from its angles (angle_x, angle_y, in
   the image's axes). The line of sight, rotated to NED by the attitude
-  estimate, meets the ground at the distance given, or at the height above
-  the ground where no distance is.
+  estimate, meets the ground at the distance given, or, with a rangefinder
+  fitted, at the height above the ground it measures (without one, angles
+  without a distance are not used: LANDING_TARGET_TIMEOUT_MS then ends the
+  landing on the target).
 
 ``PX4PrecLand`` is PX4's precision-landing mode (navigator/precland.cpp,
 v1.12): start, horizontal approach at the altitude it was entered at,
@@ -68,8 +70,11 @@ def px4_target(msg, t_s: float) -> tuple[Target | None, str]:
     return Target(_stamp_s(msg.time_usec, t_s), pos), ""
 
 
-def ardupilot_target(msg, t_s: float, nav: NavState) -> tuple[Target | None, str]:
-    """(the Target, "") of a LANDING_TARGET ArduPilot uses, or (None, why it is ignored)."""
+def ardupilot_target(msg, t_s: float, nav: NavState, rangefinder: bool = False) -> tuple[Target | None, str]:
+    """(the Target, "") of a LANDING_TARGET ArduPilot uses, or (None, why it is ignored). Angles without a
+    distance need a rangefinder (AC_PrecLand's construct_pos_meas_using_rangefinder): ``rangefinder``."""
+    if not getattr(msg, "position_valid", 0) and not msg.distance > 0 and not rangefinder:
+        return None, "angles without a distance need a rangefinder"
     if getattr(msg, "position_valid", 0):
         if msg.frame != MAV_FRAME_BODY_FRD:
             return None, f"frame {msg.frame} not supported (ArduPilot takes MAV_FRAME_BODY_FRD)"

@@ -141,7 +141,7 @@ class ExternalStack:
         info = camera_info(ctx.camera, self._dir / "camera.json")
         self.endpoint = Endpoint(port, o.autopilot, self._rangefinder, ctx.camera, info.as_uri())
         nav = self.flight.nav_state
-        self.pilot = Autopilot(o.autopilot, nav)
+        self.pilot = Autopilot(o.autopilot, nav, self._rangefinder)
         env = {"HARNESS_MAVLINK_PORT": str(port), "HARNESS_MAVLINK_URL": f"udpin://127.0.0.1:{port}",
                "HARNESS_AUTOPILOT": o.autopilot, "HARNESS_STACK_SEED": str(ctx.streams.int_seed("stack")),
                "HARNESS_CAMERA_INFO": str(info),

@@ -128,8 +128,13 @@ def test_ardupilot_takes_body_frd_with_a_distance():
         for frame, dist in ((MAV_FRAME_LOCAL_NED, 5.0), (MAV_FRAME_BODY_FRD, 0.0), (MAV_FRAME_BODY_FRD, 5.0)):
             ln.client.mav.landing_target_send(0, 0, frame, 0.0, 0.0, dist, 0, 0, 0.0, 0.0, 5.0, [1, 0, 0, 0], 2, 1)
             ln.step()
+        # the image's angles with no distance: ArduPilot needs a rangefinder for those, and none is fitted
+        ln.client.mav.landing_target_send(0, 0, MAV_FRAME_BODY_FRD, 0.1, 0.0, 0.0, 0, 0, 0, 0, 0, [1, 0, 0, 0], 2, 0)
+        ln.step()
         c = ln.pilot.counters
-        assert (c.landing_targets, c.landing_targets_ignored) == (1, 2)
+        assert (c.landing_targets, c.landing_targets_ignored) == (1, 3)
+        assert "angles without a distance need a rangefinder: 1" in [f"{k.split(': ', 1)[1]}: {v}"
+                                                                     for k, v in c.ignored_why.items()]
         # straight down the body's z from 5 m up: the target is under the vehicle
         assert ln.pilot.target.pos_ned_m == pytest.approx([1.0, -2.0, 0.0])
         assert ln.command(176, 1, 9) == ACCEPTED and ln.pilot.mode is Mode.PRECLAND  # LAND
