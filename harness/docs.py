@@ -556,11 +556,16 @@ GEN_TARGETS = (
 )
 
 
-def require_gen_columns(rows, path) -> None:
-    missing = [c for c in GEN_COLUMNS if c not in rows.columns]
+def _require_columns(rows, path, columns: tuple[str, ...], rerun: str) -> None:
+    """A recorded table's columns are all there, or one HarnessError naming the missing ones and what to rerun."""
+    missing = [c for c in columns if c not in rows.columns]
     if missing:
-        raise HarnessError(f"{path}: no column {', '.join(repr(c) for c in missing)}; rerun the generalisation "
-                           "campaign with this harness")
+        raise HarnessError(f"{path}: no column {', '.join(repr(c) for c in missing)}; rerun the {rerun} with this "
+                           "harness")
+
+
+def require_gen_columns(rows, path) -> None:
+    _require_columns(rows, path, GEN_COLUMNS, "generalisation campaign")
 
 
 def load_generalisation(gen_dir: Path):
@@ -740,10 +745,7 @@ MOVING_TARGETS = (
 
 
 def require_moving_columns(rows, path) -> None:
-    missing = [c for c in MOVING_COLUMNS if c not in rows.columns]
-    if missing:
-        raise HarnessError(f"{path}: no column {', '.join(repr(c) for c in missing)}; rerun the moving campaign "
-                           "with this harness")
+    _require_columns(rows, path, MOVING_COLUMNS, "moving campaign")
 
 
 def record_moving(run_dir: Path, out_dir: Path, command: str | None = None) -> Path:
@@ -832,10 +834,7 @@ EXTERNAL_COLUMNS = ("episode_id", "index", "site", "detector", "estimator", "con
 
 
 def require_external_columns(rows, path) -> None:
-    missing = [c for c in EXTERNAL_COLUMNS if c not in rows.columns]
-    if missing:
-        raise HarnessError(f"{path}: no column {', '.join(repr(c) for c in missing)}; rerun the external campaigns "
-                           "with this harness")
+    _require_columns(rows, path, EXTERNAL_COLUMNS, "external campaigns")
 
 
 def record_external(run_dir: Path, baselines: Path, command: str | None = None) -> Path:
