@@ -14,6 +14,18 @@ first ``COMPARE_FRAMES`` are returned whole, so the figures say whether a
 configuration shows exactly what the default shows (``identical_frames``,
 ``max_abs_diff``; the PBR shader differs by design, EGL's pyrender path
 renders with 4x multisampling).
+
+Where a default frame's time goes (``stages_ms``, the default configuration's
+means over the timed frames): ``gl`` (the shadow and colour passes and the
+read-back: llvmpipe's rasterisation), ``rgba_to_image`` (the rest of
+``render_rgba``: pose upload, RGBA to RGB and the pad mask), ``truth`` (the
+analytic truth), ``visible_fraction`` (the rendered mask's area on the pad's
+plane), ``develop`` (the camera model: exposure, noise, blur, gamma) and
+``other``. The baseline of the render target is ``warp_ms``: OpenCV's
+``warpPerspective`` of the site's own ground texture into a frame of the same
+size through the ground plane's homography at the same poses, in the same
+process (what a textured plane costs without a renderer); ``ratio_to_warp``
+is the frame's time over it.
 """
 
 from __future__ import annotations
@@ -50,9 +62,62 @@ def _bench_poses(n: int) -> list:
     ]
 
 
+class _StageClock:
+    """Wraps methods and functions of the render path, while in ``with``, to
+    add each one's wall time to ``s[stage]`` (the wrapped callables are put back
+    after). Why: the split of a frame's time without touching the renderer."""
+
+    def __init__(self, targets: dict[str, tuple[object, str]]):
+        self.targets, self.s, self._orig = targets, dict.fromkeys(targets, 0.0), {}
+
+    def __enter__(self):
+        for stage, (owner, attr) in self.targets.items():
+            # a class's plain function, or a module's or instance's callable (an instance's bound method)
+            orig = owner.__dict__[attr] if isinstance(owner, type) else getattr(owner, attr)
+            self._orig[stage] = orig if attr in vars(owner) else None
+
+            def timed(*args, _orig=orig, _stage=stage, **kwargs):
+                t0 = time.perf_counter()
+                try:
+                    return _orig(*args, **kwargs)
+                finally:
+                    self.s[_stage] += time.perf_counter() - t0
+
+            setattr(owner, attr, timed)
+        return self
+
+    def __exit__(self, *exc):
+        for stage, (owner, attr) in self.targets.items():
+            if self._orig[stage] is None:  # an instance that only had its class's method
+                delattr(owner, attr)
+            else:
+                setattr(owner, attr, self._orig[stage])
+        return False
+
+
+def _stage_targets(r, scene) -> dict[str, tuple[object, str]]:
+    """What ``_StageClock`` wraps for the stages of the module docstring (each
+    stage's time excludes the stages it calls: see ``_split``)."""
+    from harness.camera import renderer, sensor
+
+    return {"render_rgba": (type(r), "render_rgba"), "gl": (type(r), "_draw"), "truth": (scene, "truth"),
+            "visible_fraction": (renderer, "mask_area_fraction"), "develop": (sensor.Sensor, "develop")}
+
+
+def _split(s: dict, frames: int, total_s: float) -> dict:
+    """ms per frame of each stage, nested times taken out (gl runs inside render_rgba)."""
+    ms = {k: 1e3 * v / frames for k, v in s.items()}
+    out = {"gl": ms["gl"], "rgba_to_image": max(0.0, ms["render_rgba"] - ms["gl"]), "truth": ms["truth"],
+           "visible_fraction": ms["visible_fraction"], "develop": ms["develop"]}
+    out["other"] = max(0.0, 1e3 * total_s / frames - sum(out.values()))
+    return out
+
+
 def _time_frames(r, scene, states: list, sensor) -> dict:
     """Render and time each pose: wall and CPU s per frame, the image and
-    mask hashes and the first COMPARE_FRAMES images; then the truth alone."""
+    mask hashes and the first COMPARE_FRAMES images; then the same frames
+    again with the stages timed (``stages_ms``), the truth alone, and the
+    ground texture's warp at each pose (``t_warp``)."""
     times, cpu, hashes, kept = [], [], [], []
     for st in states:
         t0, c0 = time.perf_counter(), time.process_time()
@@ -62,12 +127,54 @@ def _time_frames(r, scene, states: list, sensor) -> dict:
         hashes.append(hashlib.sha1(fr.image.tobytes() + r.last_mask.tobytes()).hexdigest())
         if len(kept) < COMPARE_FRAMES:
             kept.append(fr.image.copy())
+    with _StageClock(_stage_targets(r, scene)) as clock:  # a second pass: the wrappers' own cost stays out of times
+        t0 = time.perf_counter()
+        for st in states:
+            r.render(scene, st, sensor)
+        staged_s = time.perf_counter() - t0
     t_truth = []
     for st in states:
         t0 = time.perf_counter()
         scene.truth(r.camera, st)
         t_truth.append(time.perf_counter() - t0)
-    return {"times": times, "cpu": cpu, "hashes": hashes, "kept": kept, "t_truth": t_truth}
+    return {"times": times, "cpu": cpu, "hashes": hashes, "kept": kept, "t_truth": t_truth,
+            "stages_ms": _split(clock.s, len(states), staged_s), "t_warp": _time_warp(r.camera, scene, states)}
+
+
+def ground_homography(K, R_WC, t_WC, half_size_m: float, texture_px: int):
+    """The 3x3 homography from the ground texture's pixels (u east, v south,
+    spanning ``2 half_size_m`` each way: the ground mesh's extent) to the
+    image, for a camera at ``R_WC``, ``t_WC`` (NED world, OpenCV camera axes)."""
+    import numpy as np
+
+    s = 2.0 * half_size_m / texture_px  # metres per texel
+    # texel (u, v) -> ground point (north, east, 0): north = half - v s, east = u s - half
+    G = np.array([[0.0, -s, half_size_m], [s, 0.0, -half_size_m], [0.0, 0.0, 1.0]])
+    R_CW = R_WC.T
+    t_CW = -R_CW @ t_WC
+    P = K @ np.column_stack([R_CW[:, 0], R_CW[:, 1], t_CW])  # the plane z = 0
+    return P @ G
+
+
+def _time_warp(camera, scene, states: list) -> list:
+    """s per ``cv2.warpPerspective`` of the scene's ground texture into a
+    ``camera``-sized frame at each pose (bilinear, the renderer's filtering)."""
+    import cv2
+
+    from harness import frames
+    from harness.camera.meshes import GROUND_HALF_SIZE_M
+
+    ground = next(m for m in scene.meshes if m.name == "ground")
+    tex = ground.image()
+    half = float(abs(ground.positions_m[:, 0]).max()) or GROUND_HALF_SIZE_M
+    out = []
+    for st in states:
+        R_WC, t_WC = frames.camera_pose_world(st.pos_ned_m, st.euler_rad, camera.R_BC, camera.t_BC_m)
+        H = ground_homography(camera.K, R_WC, t_WC, half, tex.shape[1])
+        t0 = time.perf_counter()
+        cv2.warpPerspective(tex, H, (camera.width_px, camera.height_px), flags=cv2.INTER_LINEAR)
+        out.append(time.perf_counter() - t0)
+    return out
 
 
 def _time_scene_switch(r, states: list, sensor) -> tuple[list, list]:
@@ -129,6 +236,7 @@ def _bench_worker(backend: str, shader: str, site: str, frames: int, warmup: int
         "ms_per_frame": float(np.median(ms)), "p90_ms": float(np.percentile(ms, 90)),
         "cpu_ms_per_frame": float(np.median(t["cpu"]) * 1e3),
         "truth_only_ms": float(np.median(t["t_truth"]) * 1e3), "programs_compiled": r.program_cache.compiled,
+        "stages_ms": t["stages_ms"], "warp_ms": float(np.median(t["t_warp"]) * 1e3),
         "_hashes": t["hashes"], "_images": t["kept"],
     }
 
@@ -178,6 +286,8 @@ def run_bench(site: str = "L4", frames: int = 200, warmup: int = 20, width_px: i
         "ms_per_frame": default["ms_per_frame"],
         "backend": "osmesa", "shader": "lambert", "site": site, "width_px": width_px, "height_px": height_px,
         "frames": frames, "cores": 1, "truth_only_ms": default["truth_only_ms"],
+        "stages_ms": default["stages_ms"], "warp_ms": default["warp_ms"],
+        "ratio_to_warp": default["ms_per_frame"] / default["warp_ms"],
         "build_scene_ms": default["build_scene_ms"], "scene_switch_ms": default["scene_switch_ms"],
         "speedup_vs_pbr": (pbr["ms_per_frame"] / default["ms_per_frame"]) if pbr else None,
         "cpu_ms_per_frame": default["cpu_ms_per_frame"],
@@ -216,6 +326,9 @@ def bench_render_cmd(as_json: bool, site: str, frames: int, warmup: int, no_base
                        f"(p90 {r['p90_ms']:.1f}, CPU {r['cpu_ms_per_frame']:.1f}), "
                        f"{r['programs_compiled']} shader programs compiled{same}")
     click.echo(f"  truth alone (no rendering): {out['truth_only_ms'] * 1e3:.0f} us")
+    click.echo("  a default frame, ms: " + ", ".join(f"{k} {v:.2f}" for k, v in out["stages_ms"].items()))
+    click.echo(f"  the ground texture's cv2.warpPerspective at the same poses: {out['warp_ms']:.2f} ms; "
+               f"the frame is {out['ratio_to_warp']:.1f}x that")
     d = next(r for r in out["configs"] if r.get("shader") == "lambert" and "error" not in r)
     click.echo(f"  new scene: build_scene {d['build_scene_ms']:.0f} ms (numpy), upload {d['scene_switch_ms']:.0f} ms (once)")
     if out["speedup_vs_pbr"]:

@@ -6,25 +6,26 @@ fine-tuned detector, ``harness train stage2 --site NAME``);
 ``Options.checkpoint`` names another file. Each file is loaded once per
 process. Inference runs on ``Options.runtime``: ``onnx`` (default; the
 checkpoint exported to ONNX Runtime at load, harness/perception/runtime.py)
-or ``torch``; both give the same boxes. Pixels: image frame, x right, y
-down, pixel centres at integers.
+or ``torch``; both give the same boxes. With the onnx runtime and a
+checkpoint version met before, nothing here imports torch
+(runtime.warm_onnx_runner). Pixels: image frame, x right, y down, pixel
+centres at integers.
 """
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from harness import paths
 from harness.config import spec_field
 from harness.errors import HarnessError
-from harness.perception.checkpoint import cached_model
 from harness.perception.oriented import oriented_corners
 from harness.perception.preprocess import CLIP_LIMIT, TILES, clahe_gray
-from harness.perception.runtime import RUNTIMES, TorchRunner, make_runner
+from harness.perception.runtime import RUNTIMES, TorchRunner, make_runner, warm_onnx_runner
 from harness.plugins import EpisodeContext
 from harness.types import Detection, Frame
 
@@ -40,7 +41,8 @@ def default_checkpoint(site_name: str) -> Path:
 def best_box(model, gray: np.ndarray, score_threshold: float) -> tuple[np.ndarray, float] | None:
     """The highest-scoring pad box (x0, y0, x1, y1) and its score, or None.
     ``model``: a torch model (run by torch) or a runner of runtime.py."""
-    runner = TorchRunner(model) if isinstance(model, torch.nn.Module) else model
+    torch = sys.modules.get("torch")  # a torch model implies torch is imported; a runner needs no import
+    runner = TorchRunner(model) if torch is not None and isinstance(model, torch.nn.Module) else model
     boxes, scores = runner(gray)
     if len(scores) == 0:
         return None
@@ -84,11 +86,19 @@ class FrcnnDetector:
         graph is exported here (or read from the cache), so a failing export
         is reported at load, before anything flies. The default size is the
         one the model was built for (its transform's min and max size:
-        640x480, the fixed camera)."""
-        self.model, cfg, self.meta = cached_model(path)
-        self.checkpoint_path = path
-        h, w = height or cfg.min_size_px, width or cfg.max_size_px
+        640x480, the fixed camera). ``model`` is the torch model, None where
+        the onnx runner came from the cache without torch."""
         o = self.options
+        self.checkpoint_path = path
+        warm = warm_onnx_runner(path, height, width, o.torch_threads) if o.runtime == "onnx" else None
+        if warm is not None:
+            (self.runner, record), self.model = warm, None
+            self.meta = record["meta"]
+            return
+        from harness.perception.checkpoint import cached_model
+
+        self.model, cfg, self.meta = cached_model(path)
+        h, w = height or cfg.min_size_px, width or cfg.max_size_px
         self.runner = make_runner(o.runtime, path, h, w, o.torch_threads)
 
     def preflight(self, site_name: str) -> None:
@@ -115,14 +125,16 @@ class FrcnnDetector:
         return path
 
     def reset(self, ctx: EpisodeContext) -> None:
-        if self.options.torch_threads:
+        if self.options.torch_threads and self.options.runtime == "torch":
+            import torch
+
             torch.set_num_threads(self.options.torch_threads)
         cam = ctx.camera
         path = self.checkpoint_path if self.options.checkpoint else self._site_checkpoint(ctx.site_name)
         self._load(path, cam.height_px, cam.width_px)
 
     def detect(self, frame: Frame) -> Detection | None:
-        if self.model is None:
+        if self.runner is None:
             raise HarnessError("frcnn detector used before reset(ctx)")
         if frame.image is None:
             raise HarnessError("frcnn detector needs a rendered image (frame.image is None)")

@@ -43,21 +43,13 @@ import warnings
 
 import numpy as np
 import torch
-import torchvision
 from torch import nn
 from torch.nn import functional as F
 from torchvision.models.detection.image_list import ImageList
 from torchvision.ops import nms, roi_align
 
 from harness.errors import HarnessError
-
-#: Bumped whenever the graph this module builds changes, so that cached exports
-#: of an older graph are never reused (part of the cache key in runtime.py).
-EXPORT_VERSION = 1
-#: ONNX opset of the export. Chosen here: 17 is the oldest opset whose RoiAlign
-#: takes coordinate_transformation_mode (torchvision's aligned=False is
-#: "output_half_pixel", from opset 16) and is well inside what onnxruntime runs.
-OPSET = 17
+from harness.perception.runtime import OPSET  # and EXPORT_VERSION, the graph's version: the cache key's
 
 
 class _Level(nn.Module):
@@ -284,9 +276,3 @@ def export_onnx(model: nn.Module, height: int, width: int) -> tuple[bytes, float
         raise HarnessError(f"onnx export failed ({type(e).__name__}: {msg}); "
                            "set detector_options.runtime = \"torch\" to run without it") from None
     return buf.getvalue(), time.perf_counter() - t0
-
-
-def versions() -> str:
-    """What an export depends on besides the checkpoint (part of the cache key)."""
-    return f"v{EXPORT_VERSION}-opset{OPSET}-torch{torch.__version__}-tv{torchvision.__version__}"
-

@@ -96,7 +96,14 @@ def assess(meta: dict) -> Readiness:
 
 def checkpoint_warnings(path) -> list[str]:
     """``assess``'s warnings for the checkpoint file at ``path`` (raises
-    HarnessError where it does not load)."""
+    HarnessError where it does not load): its meta from its load record where
+    these bytes loaded before (harness.perception.runtime, no torch import),
+    else from the file."""
+    from harness.perception.runtime import checkpoint_record
+
+    record = checkpoint_record(path)
+    if record is not None:
+        return assess(record["meta"]).warnings
     from harness.perception.checkpoint import read_checkpoint
 
     return assess(read_checkpoint(path)["meta"]).warnings

@@ -14,27 +14,50 @@ committed: the checkpoint stays the one source of truth. It is kept in memory
 once per process and checkpoint version, and on disk in ``cache_dir()``
 (``$HARNESS_CACHE_DIR``, else ``$XDG_CACHE_HOME/harness``, else
 ``~/.cache/harness``, then ``onnx/``), named by the checkpoint's sha256, the
-image size and onnx_export.versions(), so a campaign's spawned workers load
-the graph instead of exporting it again and a retrained checkpoint or a
-changed exporter never meets a stale file. Chosen here: the user's cache
-rather than beside the checkpoint, so models/ stays read-only and git sees
-nothing. A cache that cannot be written is skipped (the export is then done
-once per process).
+image size and ``versions()``, so a campaign's spawned workers load the graph
+instead of exporting it again and a retrained checkpoint or a changed exporter
+never meets a stale file. Chosen here: the user's cache rather than beside the
+checkpoint, so models/ stays read-only and git sees nothing. A cache that
+cannot be written is skipped (the export is then done once per process).
+
+Beside the graphs, a checkpoint that torch has loaded in full (its weights fit
+the architecture it declares) leaves a *load record* named by its sha256 and
+``versions()``: its model size, meta and input table (``checkpoint_record``).
+With a record and a graph for the same bytes, the onnx runtime is made without
+importing torch (``warm_onnx_runner``): a campaign's preflight, ``--explain``
+and its workers pay torch's import (seconds) only the first time a checkpoint
+version is met. Any other bytes, a corrupt file's included, have no record and
+are loaded by torch, which names what is wrong.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import time
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from harness.errors import HarnessError
 from harness.perception.provenance import file_sha256
 
 RUNTIMES = ("onnx", "torch")
+
+#: Bumped whenever the graph onnx_export.py builds changes, so that cached exports
+#: of an older graph are never reused (part of the cache key).
+EXPORT_VERSION = 1
+#: ONNX opset of the export. Chosen here: 17 is the oldest opset whose RoiAlign
+#: takes coordinate_transformation_mode (torchvision's aligned=False is
+#: "output_half_pixel", from opset 16) and is well inside what onnxruntime runs.
+OPSET = 17
+
+
+def versions() -> str:
+    """What an export depends on besides the checkpoint (part of the cache key),
+    read from the installed distributions so that it needs no import of torch."""
+    return f"v{EXPORT_VERSION}-opset{OPSET}-torch{metadata.version('torch')}-tv{metadata.version('torchvision')}"
 
 
 def cache_dir() -> Path:
@@ -46,8 +69,10 @@ def cache_dir() -> Path:
     return Path(root) / "onnx"
 
 
-def image_tensor(gray: np.ndarray) -> torch.Tensor:
-    """(H, W) uint8 -> (1, H, W) float32 in [0, 1]."""
+def image_tensor(gray: np.ndarray):
+    """(H, W) uint8 -> (1, H, W) float32 torch tensor in [0, 1]."""
+    import torch
+
     return torch.from_numpy(np.ascontiguousarray(gray)).to(torch.float32).div_(255.0).unsqueeze(0)
 
 
@@ -56,10 +81,12 @@ class TorchRunner:
 
     name = "torch"
 
-    def __init__(self, model: torch.nn.Module):
+    def __init__(self, model):
         self.model = model
 
     def __call__(self, gray: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        import torch
+
         with torch.inference_mode():
             out = self.model([image_tensor(gray)])[0]
         return out["boxes"].numpy(), out["scores"].numpy()
@@ -124,35 +151,109 @@ def _write_atomic(path: Path, data: bytes) -> bool:
 
 
 _runners: dict[tuple, OnnxRunner] = {}
+_records: dict[tuple, tuple[str, dict | None]] = {}
+
+
+def _file_key(p: Path) -> tuple[str, int, int]:
+    st = p.stat()
+    return (str(p), st.st_mtime_ns, st.st_size)
+
+
+def _graph_file(sha: str, height: int, width: int) -> Path:
+    return cache_dir() / f"{sha}-{width}x{height}-{versions()}.onnx"
+
+
+def _record_file(sha: str) -> Path:
+    return cache_dir() / f"{sha}-{versions()}.json"
+
+
+def write_checkpoint_record(path: str | Path, cfg, meta: dict, table: np.ndarray) -> bool:
+    """Leave the load record of checkpoint ``path``, which torch has just
+    loaded in full (module docstring); False where the cache cannot be written."""
+    p = Path(path).resolve()
+    sha = file_sha256(p)
+    record = {"sha256": sha, "min_size_px": int(cfg.min_size_px), "max_size_px": int(cfg.max_size_px),
+              "meta": meta, "input_table": np.asarray(table, np.float32).tolist()}
+    ok = _write_atomic(_record_file(sha), json.dumps(record).encode())
+    _records[_file_key(p)] = (sha, record)
+    return ok
+
+
+def checkpoint_record(path: str | Path) -> dict | None:
+    """The load record of the checkpoint file at ``path`` (its bytes' sha256
+    decides), or None where these bytes were never loaded by torch here."""
+    p = Path(path).resolve()
+    if not p.is_file():
+        return None
+    key = _file_key(p)
+    hit = _records.get(key)
+    if hit is None:
+        sha, record = file_sha256(p), None
+        try:
+            record = json.loads(_record_file(sha).read_text())
+        except (OSError, ValueError):
+            record = None
+        if not (isinstance(record, dict) and record.get("sha256") == sha
+                and {"min_size_px", "max_size_px", "meta", "input_table"} <= set(record)):
+            record = None
+        hit = _records[key] = (sha, record)
+    return hit[1]
+
+
+def warm_onnx_runner(path: str | Path, height: int | None = None, width: int | None = None,
+                     threads: int = 1) -> tuple[OnnxRunner, dict] | None:
+    """(runner, load record) of checkpoint ``path`` without importing torch,
+    where a load record and an exported graph of these bytes are in the cache;
+    None otherwise (then ``onnx_runner`` loads it with torch). ``height`` and
+    ``width`` default to the model's own size."""
+    record = checkpoint_record(path)
+    if record is None:
+        return None
+    h, w = height or record["min_size_px"], width or record["max_size_px"]
+    p = Path(path).resolve()
+    key = (*_file_key(p), h, w, threads)
+    if key in _runners:
+        return _runners[key], record
+    file = _graph_file(record["sha256"], h, w)
+    try:
+        runner = OnnxRunner(file.read_bytes(), np.asarray(record["input_table"], np.float32), h, w, threads)
+    except Exception:  # noqa: BLE001 - a missing or damaged cache file: the torch path exports it again
+        return None
+    runner.cache_file = file
+    _runners[key] = runner
+    return runner, record
 
 
 def onnx_runner(path: str | Path, height: int = 480, width: int = 640, threads: int = 1,
                 use_cache: bool = True) -> OnnxRunner:
     """The OnnxRunner of checkpoint ``path`` for ``height`` x ``width`` images:
     from this process's memo, else the disk cache, else a fresh export (then
-    cached). ``use_cache=False`` always exports and touches no cache. Any
-    failure (bad checkpoint, export, runtime) is one HarnessError."""
+    cached, with the checkpoint's load record). ``use_cache=False`` always
+    exports and touches no cache. Any failure (bad checkpoint, export,
+    runtime) is one HarnessError."""
     from harness.perception.checkpoint import cached_model
-    from harness.perception.onnx_export import export_onnx, input_table, versions
+    from harness.perception.onnx_export import export_onnx, input_table
 
-    model, _, _ = cached_model(path)  # a missing or corrupt checkpoint fails here, naming it
+    model, cfg, meta = cached_model(path)  # a missing or corrupt checkpoint fails here, naming it
     p = Path(path).resolve()
-    st = p.stat()
-    key = (str(p), st.st_mtime_ns, st.st_size, height, width, threads)
+    key = (*_file_key(p), height, width, threads)
     if use_cache and key in _runners:
         return _runners[key]
-    file = cache_dir() / f"{file_sha256(p)}-{width}x{height}-{versions()}.onnx"
+    table = input_table(model)
+    if use_cache:
+        write_checkpoint_record(p, cfg, meta, table)
+    file = _graph_file(file_sha256(p), height, width)
     graph, export_s = None, None
     if use_cache and file.is_file():
         try:
             graph = file.read_bytes()
-            runner = OnnxRunner(graph, input_table(model), height, width, threads)
+            runner = OnnxRunner(graph, table, height, width, threads)
         except Exception:  # noqa: BLE001 - a damaged cache file is exported again, not fatal
             graph = None
     if graph is None:
         graph, export_s = export_onnx(model, height, width)
         try:
-            runner = OnnxRunner(graph, input_table(model), height, width, threads)
+            runner = OnnxRunner(graph, table, height, width, threads)
         except HarnessError:
             raise
         except Exception as e:  # noqa: BLE001 - onnxruntime raises its own exception types

@@ -11,6 +11,7 @@ from camera_helpers import render_digests, state_at
 
 from harness.camera import gl_compat
 from harness.camera.scene import build_scene
+from harness.camera.sensor import CameraSpec, Sensor
 from harness.camera.site import load_site
 from harness.cli import main
 from harness.errors import HarnessError
@@ -83,13 +84,16 @@ def test_one_backend_per_process(renderer):
 
 @pytest.mark.slow
 def test_memory_bounded_over_1000_frames(renderer):
+    """1000 frames through one camera sensor, as an episode takes them (a render() without a sensor settles a
+    new one's exposure on up to six more renders of the same view: the same GL path, several times the cost)."""
     sc = build_scene(load_site("L4"), rng=np.random.default_rng(0))
     proc = psutil.Process()
     rng = np.random.default_rng(3)
+    sensor = Sensor(CameraSpec(), np.random.default_rng(4))
     rss = []
     for i in range(1000):
         st = state_at(rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(2, 15), 0.05, -0.05, rng.uniform(-3, 3))
-        renderer.render(sc, st)
+        renderer.render(sc, st, sensor)
         if i in (99, 999):
             rss.append(proc.memory_info().rss)
     growth_mb = (rss[1] - rss[0]) / 2**20

@@ -88,8 +88,8 @@ def test_cached_model_loads_once(tmp_path):
     a, _, _ = cached_model(p)
     b, _, _ = cached_model(p)
     assert a is b
-    d1 = FrcnnDetector(FrcnnDetector.Options(checkpoint=str(p)))
-    d2 = FrcnnDetector(FrcnnDetector.Options(checkpoint=str(p)))
+    d1 = FrcnnDetector(FrcnnDetector.Options(checkpoint=str(p), runtime="torch"))
+    d2 = FrcnnDetector(FrcnnDetector.Options(checkpoint=str(p), runtime="torch"))
     assert d1.model is d2.model is a
 
 

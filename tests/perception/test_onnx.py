@@ -28,6 +28,7 @@ def _own_cache(tmp_path, monkeypatch):
     """Every test exports into its own cache folder and starts with an empty in-process memo."""
     monkeypatch.setenv("HARNESS_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.setattr(runtime, "_runners", {})
+    monkeypatch.setattr(runtime, "_records", {})
 
 
 def _accepted(out):
@@ -127,3 +128,50 @@ def test_wrong_frame_size_is_a_clear_error():
     r = onnx_runner(MODELS_DIR / "stage2" / "L2.pt")
     with pytest.raises(HarnessError, match="640x480"):
         r(np.zeros((240, 320), np.uint8))
+
+
+#: A fresh interpreter that makes the L2 detector, runs it on one frame and prints its box, score and whether
+#: torch was imported.
+_WARM_CHILD = """
+import json, sys
+import numpy as np
+from harness.perception.frcnn import FrcnnDetector, best_box
+from harness.perception.preprocess import clahe_gray
+d = FrcnnDetector(FrcnnDetector.Options(checkpoint=sys.argv[1]))
+img = np.load(sys.argv[2])
+hit = best_box(d.runner, clahe_gray(img), 0.0)
+print(json.dumps({"torch": "torch" in sys.modules, "box": hit[0].tolist(), "score": hit[1], "model": d.model is None,
+                  "site": d.meta.get("site")}))
+"""
+
+
+def test_a_checkpoint_met_before_runs_on_onnx_without_importing_torch(tmp_path):
+    """The first process loads the checkpoint with torch and leaves its load record and graph; the next makes the
+    same runner without importing torch and finds the same box; other bytes (a corrupt copy) have no record and
+    are still refused by torch, naming the file."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    path = MODELS_DIR / "stage2" / "L2.pt"
+    frames, _ = site_frames("L2", 1, SEED, PURPOSE)
+    np.save(tmp_path / "img.npy", frames[0].image)
+    env = dict(os.environ, HARNESS_CACHE_DIR=str(tmp_path / "cache"))
+
+    def child(ckpt):
+        res = subprocess.run([sys.executable, "-c", _WARM_CHILD, str(ckpt), str(tmp_path / "img.npy")], env=env,
+                             capture_output=True, text=True, timeout=300)
+        assert res.returncode == 0, res.stderr
+        return json.loads(res.stdout.splitlines()[-1])
+
+    cold, warm = child(path), child(path)
+    assert cold["torch"] and not cold["model"]
+    assert not warm["torch"] and warm["model"], warm
+    assert warm["box"] == cold["box"] and warm["score"] == cold["score"] and warm["site"] == cold["site"] == "L2"
+    assert runtime.checkpoint_record(path) is not None  # this process's view of the same cache
+    bad = tmp_path / "L2-cut.pt"
+    bad.write_bytes(path.read_bytes()[:-5000])
+    assert runtime.checkpoint_record(bad) is None
+    with pytest.raises(HarnessError, match="L2-cut.pt"):
+        FrcnnDetector(FrcnnDetector.Options(checkpoint=str(bad)))
