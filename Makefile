@@ -25,13 +25,15 @@ system-deps:
 	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $$missing; \
 	fi
 
-# the compiled EKF2 (setup.py) is rebuilt by the editable install when its sources change
+# the compiled EKF2 (setup.py) is rebuilt by the editable install when its sources change.
+# --no-compile: Python compiles each module when it is first imported instead of pip compiling every file of
+# every package at install (torch's alone: about half a minute of a fresh install here, measured)
 ECL_SOURCES := harness/dynamics/_ecl.cpp $(wildcard third_party/px4-ecl/*.h third_party/px4-ecl/EKF/*)
 
 $(STAMP): pyproject.toml setup.py Makefile $(ECL_SOURCES) | system-deps
 	@[ -x $(BIN)/python ] || $(PY) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e '.[$(EXTRAS)]'
+	$(BIN)/pip install -q --no-compile -e '.[$(EXTRAS)]'
 	@touch $(STAMP)
 
 demo: system-deps $(STAMP)

@@ -207,16 +207,25 @@ def bench_rows(b: dict) -> list[tuple[str, str, str]]:
          "autopilot in the JSBSim FCS)",
          f"JSBSim's own F450, no autopilot: {d['baseline_real_time_factor']:.0f}x"),
         ("`bench render`",
-         f"{r['ms_per_frame']:.1f} ms per {r['width_px']}x{r['height_px']} frame with ground truth (OSMesa, Lambert shader)",
-         f"pyrender's PBR shader: {pbr:.1f} ms" if pbr is not None else "pyrender's PBR shader: not run"),
+         f"{r['ms_per_frame']:.1f} ms per {r['width_px']}x{r['height_px']} frame with ground truth (OSMesa, Lambert shader)"
+         + (f"; of it, ms: {_stages_text(r['stages_ms'])}" if "stages_ms" in r else ""),
+         (f"the ground texture's cv2.warpPerspective: {r['warp_ms']:.2f} ms; " if "warp_ms" in r else "")
+         + (f"pyrender's PBR shader: {pbr:.1f} ms" if pbr is not None else "pyrender's PBR shader: not run")),
         _detector_row(det),
         ("`bench episode`",
          f"oracle loop {ep['oracle_real_time_factor']:.0f}x real time, full perception {ep['full_real_time_factor']:.2f}x",
-         f"perception costs {ep['perception_slowdown']:.0f}x"),
+         f"perception costs {ep['perception_slowdown']:.0f}x"
+         + (f"; bare JSBSim's F450 in the same process: {ep['jsbsim_f450_real_time_factor']:.0f}x"
+            if "jsbsim_f450_real_time_factor" in ep else "")),
         ("`bench campaign`",
          f"{c['episodes_per_min_2_workers']:.0f} oracle episodes/min on 2 workers",
          f"1 worker: {c['episodes_per_min_1_worker']:.0f}/min (speed-up {c['speedup_2_workers']:.2f})"),
     ]
+
+
+def _stages_text(stages: dict) -> str:
+    """``bench render``'s split of a frame (ms per stage), as one phrase."""
+    return ", ".join(f"{k.replace('_', ' ')} {v:.1f}" for k, v in stages.items())
 
 
 def _detector_row(det: dict) -> tuple[str, str, str]:
@@ -251,21 +260,24 @@ def render_bench(doc: dict) -> str:
         "|---|---|---|",
     ]
     lines += [f"| {a} | {b} | {c} |" for a, b, c in bench_rows(doc["benches"])]
-    lines += ["", "Speed targets (issues #16 and #24, one core): " + "; ".join(
+    lines += ["", "Speed targets (one core; each a ratio to a baseline measured in the same run, or a time): " + "; ".join(
         f"{what} {value} ({'met' if ok else 'NOT met'}, target {target})"
         for what, value, target, ok in speed_targets(doc["benches"])) + "."]
     lines += stage_table(doc["benches"]["episode"])
     return "\n".join(lines) + "\n"
 
 
-#: The speed targets of issue #16: (bench, key, "min" or "max", the target, its name in the README).
+#: The speed targets: (bench, key, "min" or "max", the target, its name in the README). Machines of one kind
+#: differ in speed more than the physics does, so each target but the detector's is a ratio to a baseline
+#: timed in the same run: a frame against OpenCV's warp of the site's ground texture, the oracle loop against
+#: bare JSBSim's F450 and against the fast navigation, two workers against one.
 SPEED_TARGETS = (
-    ("episode", "full_real_time_factor", "min", 2.0, "full perception"),
-    ("episode", "oracle_real_time_factor", "min", 200.0, "oracle loop"),
-    ("detector", "ms_per_frame", "max", 10.0, "detector"),
-    ("render", "ms_per_frame", "max", 10.0, "render"),
-    # issue #24: the oracle on EKF2 keeps 70 % of its real-time factor on the fast typical navigation
+    ("render", "ratio_to_warp", "max", 2.0, "render against the ground texture's warpPerspective"),
+    ("detector", "ms_per_frame", "max", 6.0, "detector"),
+    ("episode", "full_real_time_factor", "min", 4.0, "full perception"),
+    ("episode", "oracle_to_jsbsim_rtf_ratio", "min", 0.5, "oracle loop on EKF2 against bare JSBSim's F450"),
     ("episode", "ekf2_to_typical_rtf_ratio", "min", 0.7, "oracle on EKF2 against typical"),
+    ("campaign", "speedup_2_workers", "min", 1.9, "two workers against one"),
 )
 
 
@@ -276,8 +288,8 @@ def speed_targets(b: dict) -> list[tuple[str, str, str, bool]]:
         if key not in b.get(bench, {}):  # a bench.json measured before the bench reported it
             continue
         v = float(b[bench][key])
-        unit = "x real time" if key.endswith("real_time_factor") else "x" if key.endswith("ratio") \
-            else " ms per frame"
+        unit = "x real time" if key.endswith("real_time_factor") else " ms per frame" if key.endswith("ms_per_frame") \
+            else "x"
         fmt = ".0f" if target >= 100 else ".2f" if unit.startswith("x") else ".1f"
         ok = v >= target if kind == "min" else v <= target
         sign = ">=" if kind == "min" else "<="

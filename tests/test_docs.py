@@ -207,17 +207,27 @@ def test_bench_block_names_both_detector_runtimes_when_measured():
 
 
 def test_bench_block_judges_the_speed_targets_from_the_file():
-    """Each speed target of issue #16 is met or NOT met by the measured figure, on its side of the target."""
-    doc = _bench_doc()  # 1.34x full, 139x oracle, 17.8 ms detector, 14.4 ms render: none met
+    """Each speed target is met or NOT met by the measured figure, on its side of the target; a target whose
+    figure the file does not hold (a bench.json measured before the bench reported it) is left out."""
+    doc = _bench_doc()  # 1.34x full, 17.8 ms detector, 1.94 with two workers; no warp or JSBSim ratio yet
     text = docs.render_bench(doc)
-    assert "full perception 1.34x real time (NOT met, target >= 2x real time)" in text
-    assert "oracle loop 139x real time (NOT met" in text and "render 14.4 ms per frame (NOT met" in text
-    ep, det = doc["benches"]["episode"], doc["benches"]["detector"]
-    ep["full_real_time_factor"], ep["oracle_real_time_factor"], det["ms_per_frame"] = 2.0, 200.0, 10.0
+    assert "full perception 1.34x real time (NOT met, target >= 4x real time)" in text
+    assert "detector 17.8 ms per frame (NOT met, target <= 6 ms per frame)" in text
+    assert "two workers against one 1.94x (met, target >= 1.9x)" in text
+    assert "warpPerspective" not in text and "bare JSBSim" not in text
+    ep, det, r = doc["benches"]["episode"], doc["benches"]["detector"], doc["benches"]["render"]
+    ep["full_real_time_factor"], det["ms_per_frame"], doc["benches"]["campaign"]["speedup_2_workers"] = 4.0, 6.0, 1.8
+    ep["oracle_to_jsbsim_rtf_ratio"], ep["jsbsim_f450_real_time_factor"] = 0.21, 660.0
+    r["ratio_to_warp"], r["warp_ms"] = 5.16, 2.8
+    r["stages_ms"] = {"gl": 11.0, "rgba_to_image": 0.5, "truth": 0.1, "visible_fraction": 0.2, "develop": 2.6,
+                      "other": 0.04}
     text = docs.render_bench(doc)
-    assert "full perception 2.00x real time (met" in text and "oracle loop 200x real time (met" in text
-    assert "detector 10.0 ms per frame (met, target <= 10 ms per frame)" in text
-    assert "render 14.4 ms per frame (NOT met" in text
+    assert "full perception 4.00x real time (met" in text and "detector 6.0 ms per frame (met" in text
+    assert "two workers against one 1.80x (NOT met, target >= 1.9x)" in text
+    assert "render against the ground texture's warpPerspective 5.16x (NOT met, target <= 2x)" in text
+    assert "oracle loop on EKF2 against bare JSBSim's F450 0.21x (NOT met, target >= 0.5x)" in text
+    assert "the ground texture's cv2.warpPerspective: 2.80 ms" in text and "gl 11.0, rgba to image 0.5" in text
+    assert "bare JSBSim's F450 in the same process: 660x" in text
 
 
 def test_bench_file_missing_a_bench_is_a_clear_error(tmp_path):

@@ -2,7 +2,8 @@
 full-perception (render + Faster R-CNN) episode on one core (the process and
 the renderer's threads pinned to it), both on the default navigation (EKF2),
 and of the same oracle episode on the fast ``typical`` navigation (the ratio
-of the two is what EKF2 costs), with the wall time
+of the two is what EKF2 costs), the oracle loop against bare JSBSim's F450
+flown in the same process (``oracle_to_jsbsim_rtf_ratio``), with the wall time
 per control step of each stage of the loop (harness.episode.loop.STAGES) and the
 full loop's projected real-time factor with a detector of PROJECTED_DETECT_MS.
 """
@@ -141,6 +142,11 @@ def episode_bench(site: str = "L3", seed: int = 0, repeat: int = 1) -> dict:
                 best = (out, pre)
         out, pre = best
         res.update(_episode_figures(name, det, out, pre, read_s))
+    # bare JSBSim's F450 in the same process, the fastest of five: what the oracle loop is measured against
+    from harness.dynamics.bench import _baseline_rtf
+
+    res["jsbsim_f450_real_time_factor"] = max(_baseline_rtf(40.0, 240) for _ in range(5))
+    res["oracle_to_jsbsim_rtf_ratio"] = res["oracle_real_time_factor"] / res["jsbsim_f450_real_time_factor"]
     res["clock_read_us"] = read_s * 1e6
     res["repeat"] = repeat
     res["pinned_core"] = core

@@ -49,7 +49,7 @@ from torchvision.models.detection.image_list import ImageList
 from torchvision.ops import nms, roi_align
 
 from harness.errors import HarnessError
-from harness.perception.runtime import OPSET  # and EXPORT_VERSION, the graph's version: the cache key's
+from harness.perception.export_key import OPSET  # EXPORT_VERSION there too: bump it when this graph changes
 
 
 class _Level(nn.Module):

@@ -35,30 +35,15 @@ from __future__ import annotations
 import json
 import os
 import time
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 
 from harness.errors import HarnessError
+from harness.perception.export_key import versions
 from harness.perception.provenance import file_sha256
 
 RUNTIMES = ("onnx", "torch")
-
-#: Bumped whenever the graph onnx_export.py builds changes, so that cached exports
-#: of an older graph are never reused (part of the cache key).
-EXPORT_VERSION = 1
-#: ONNX opset of the export. Chosen here: 17 is the oldest opset whose RoiAlign
-#: takes coordinate_transformation_mode (torchvision's aligned=False is
-#: "output_half_pixel", from opset 16) and is well inside what onnxruntime runs.
-OPSET = 17
-
-
-def versions() -> str:
-    """What an export depends on besides the checkpoint (part of the cache key),
-    read from the installed distributions so that it needs no import of torch."""
-    return f"v{EXPORT_VERSION}-opset{OPSET}-torch{metadata.version('torch')}-tv{metadata.version('torchvision')}"
-
 
 def cache_dir() -> Path:
     """Folder of the exported graphs (see the module docstring)."""
