@@ -12,6 +12,12 @@ in a child process (``python -m harness.doctor --gl-probe BACKEND``) that
 applies the harness's pyrender workarounds (harness/camera/gl_compat.py),
 draws one triangle 2 m in front of the camera offscreen and checks its depth
 and colour at the frame's centre against the empty corner.
+
+``--quick`` imports no training framework (seconds less): torch is found, not
+imported; a checkpoint is judged by its bytes (the wheel's sha256 where
+installed, and the CRC of every member of its zip file) instead of loaded;
+the readiness warnings come from the checkpoints' load records (harness/
+perception/runtime.py) and are left out for a checkpoint without one.
 """
 
 from __future__ import annotations
@@ -125,6 +131,16 @@ def check_gl(backend: str, default: str) -> Check:
 # -- Python packages -----------------------------------------------------------------------------------------
 
 
+def check_torch_installed() -> Check:
+    """torch found and its version, without importing it (``--quick``)."""
+    import importlib.util
+    from importlib import metadata
+
+    if importlib.util.find_spec("torch") is None:
+        return Check("FAIL", "torch", "not installed", "pip install 'torch==2.14.1'")
+    return Check("ok", "torch", f"{metadata.version('torch')} installed (not imported: --quick)")
+
+
 def check_torch() -> Check:
     try:
         import torch
@@ -211,9 +227,26 @@ def installed_hashes() -> dict[Path, str]:
     return out
 
 
-def check_checkpoints() -> list[Check]:
-    """Every shipped checkpoint loads, and (installed from a wheel) its bytes are the wheel's."""
-    from harness.perception.checkpoint import load_checkpoint
+def _zip_intact(path: Path) -> None:
+    """HarnessError unless ``path`` is a zip file (torch's checkpoint format) whose every member's CRC holds."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as z:
+            bad = z.testzip()
+    except (zipfile.BadZipFile, OSError) as e:
+        raise HarnessError(f"checkpoint {path}: not a torch checkpoint file ({e})") from None
+    if bad is not None:
+        raise HarnessError(f"checkpoint {path}: member {bad} is damaged (CRC)")
+
+
+def check_checkpoints(quick: bool = False) -> list[Check]:
+    """Every shipped checkpoint loads (``quick``: its zip file is intact), and
+    (installed from a wheel) its bytes are the wheel's."""
+    if quick:
+        load_checkpoint = _zip_intact
+    else:
+        from harness.perception.checkpoint import load_checkpoint
 
     files = sorted(paths.SHIPPED_MODELS.glob("*.pt")) + sorted(paths.SHIPPED_MODELS.glob("stage2/*.pt"))
     if not files:
@@ -235,15 +268,16 @@ def check_checkpoints() -> list[Check]:
             out.append(Check("FAIL", name, str(e), "restore the file from the checkout or reinstall harness"))
             continue
         how = "as installed" if expected is not None else "no install record to compare (source checkout)"
-        out.append(Check("ok", name, f"loads; sha256 {sha[:12]} ({how})"))
+        out.append(Check("ok", name, f"{'intact (not loaded: --quick)' if quick else 'loads'}; sha256 {sha[:12]} ({how})"))
     return out
 
 
-def check_readiness() -> list[Check]:
+def check_readiness(quick: bool = False) -> list[Check]:
     """The readiness warnings (harness.perception.readiness) of every site's
     detector checkpoint as a campaign would find it (HARNESS_PATH first):
-    advice, never a failure."""
+    advice, never a failure. ``quick``: only checkpoints with a load record."""
     from harness.perception.readiness import checkpoint_warnings
+    from harness.perception.runtime import checkpoint_record
 
     try:
         sites = paths.site_names()
@@ -252,7 +286,7 @@ def check_readiness() -> list[Check]:
     out = []
     for site in sites:
         f = paths.checkpoint(f"stage2/{site}.pt")
-        if not f.is_file():
+        if not f.is_file() or (quick and checkpoint_record(f) is None):
             continue
         try:
             warnings = checkpoint_warnings(f)
@@ -295,26 +329,28 @@ def check_data() -> list[Check]:
     return out
 
 
-def run_checks() -> list[Check]:
-    """Every check, in the order printed."""
+def run_checks(quick: bool = False) -> list[Check]:
+    """Every check, in the order printed (``quick``: the module docstring's)."""
     default = default_backend()
     checks = [Check("ok", "harness", f"{Path(__file__).resolve().parent} (data: {paths.SHIPPED_ROOT})")]
     if default not in GL_PACKAGES:
         checks.append(Check("FAIL", "gl", f"HARNESS_GL={default!r} is no backend", "set HARNESS_GL=osmesa or egl"))
     checks += [check_gl(b, default) for b in GL_PACKAGES]
-    checks += [check_torch(), check_onnxruntime(), check_ekf2()]
+    checks += [check_torch_installed() if quick else check_torch(), check_onnxruntime(), check_ekf2()]
     checks += check_data()
-    checks += check_checkpoints()
-    checks += check_readiness()
+    checks += check_checkpoints(quick)
+    checks += check_readiness(quick)
     checks += check_extras()
     return checks
 
 
 @click.command("doctor")
-def doctor_cmd():
+@click.option("--quick", is_flag=True, help="Import no training framework: torch found, not imported; checkpoints "
+              "checked by their bytes, not loaded.")
+def doctor_cmd(quick: bool):
     """Check that this installation can render, detect and fly; say what to install or set for each failure.
     Exit status 0 when the default path works, 1 otherwise."""
-    checks = run_checks()
+    checks = run_checks(quick)
     for c in checks:
         click.echo(c.line())
     failed = [c for c in checks if c.level == "FAIL"]

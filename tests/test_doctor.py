@@ -89,3 +89,26 @@ def test_the_gl_probe_child():
     bad = subprocess.run([*run, "vulkan"], env=env, capture_output=True, text=True, timeout=120)
     assert bad.returncode == 1
     assert bad.stderr.strip().splitlines() == ["error: unknown GL backend 'vulkan'; choose from osmesa, egl"]
+
+
+def test_quick_imports_no_training_framework_and_still_finds_a_damaged_checkpoint(tmp_path, monkeypatch):
+    """``--quick`` in a fresh interpreter: the default path works and torch is never imported; a checkpoint cut
+    short is still a failure that names it."""
+    code = ("import sys\nfrom harness import doctor\nchecks = doctor.run_checks(quick=True)\n"
+            "print('torch imported' if 'torch' in sys.modules else 'torch not imported')\n"
+            "print('\\n'.join(c.line() for c in checks))")
+    env = {k: v for k, v in os.environ.items() if k != paths.ENV_VAR}
+    res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.splitlines()
+    assert lines[0] == "torch not imported", lines
+    assert not any(line.startswith("FAIL") for line in lines), lines
+    torch_line = next(line for line in lines if line.startswith("ok    torch:"))
+    assert "not imported" in torch_line
+    assert any("checkpoint stage1.pt: intact (not loaded: --quick)" in line for line in lines), lines
+    models = tmp_path / "models"
+    (models / "stage2").mkdir(parents=True)
+    (models / "stage2" / "L3.pt").write_bytes((REPO / "models" / "stage2" / "L3.pt").read_bytes()[:-5000])
+    monkeypatch.setattr(paths, "SHIPPED_MODELS", models)
+    (bad,) = doctor.check_checkpoints(quick=True)
+    assert bad.level == "FAIL" and "L3.pt" in bad.detail and "reinstall" in bad.fix
