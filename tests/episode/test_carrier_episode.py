@@ -59,3 +59,44 @@ def test_improved_stack_follows_a_turning_truck_through_its_final_landing():
     r = run_episode(TRUCK.replace(platform={"speed_mps": 5.0, "turn_rate_dps": 3.0})).row
     assert r["outcome"] == "LANDED_ON_PAD", r["reason"]
     assert r["landing_error_m"] < 0.45
+
+
+def _release_lag_steps(tel, det_x: str = "det_xc_px", det_y: str = "det_yc_px"):
+    """(steps, error px) per lag: the median distance of each released detection's centre from the true pad
+    centre that many control steps before, over steps where the pad was wholly in view then."""
+    import numpy as np
+
+    d, dy = tel[det_x].to_numpy(), tel[det_y].to_numpy()
+    out = {}
+    for lag in range(4):
+        tx, ty = (np.roll(tel[c].to_numpy(), lag) for c in ("truth_xc_px", "truth_yc_px"))
+        ok = ~np.isnan(d) & (np.roll(tel["in_frame_fraction"].to_numpy(), lag) > 0.99)
+        ok[:lag] = False
+        out[lag] = (int(ok.sum()), float(np.median(np.hypot(d - tx, dy - ty)[ok])) if ok.any() else np.nan)
+    return out
+
+
+@pytest.mark.parametrize("detector", ["oracle", "frcnn"])
+def test_a_late_detection_on_a_heaving_deck_shows_the_pad_where_it_was_at_capture(detector):
+    """The paper's latency (67 ms: each result 100 ms after its frame, at 20 Hz with drop) on a ship moving at
+    5 m/s at sea state 3: each released detection shows the pad where it was two control steps before (the
+    frame's capture), not where it is at release, whether the frame was rendered and detected (frcnn) or is
+    the truth itself (the oracle without its pixel noise: exactly)."""
+    from harness.perception.timing import LatencySpec
+
+    options = {"noise_px": 0.0} if detector == "oracle" else {}
+    spec = EpisodeSpec(site="ship", detector=detector, detector_options=options, controller="improved",
+                       root_seed=11, timeout_s=4.0,
+                       start=StartSpec(alt_m=7.0), latency=LatencySpec(device="i3-4010u"),
+                       platform={"speed_mps": 5.0, "sea_state": 3})
+    out = run_episode(spec)
+    tel = out.telemetry
+    lags = _release_lag_steps(tel)
+    assert (tel["det_age_s"].dropna().round(9) == 0.1).all()
+    n, err = lags[2]
+    assert n >= 10, lags
+    if detector == "oracle":
+        assert err == 0.0, lags
+    else:
+        assert err < 3.0, lags
+    assert min(lags[0][1], lags[1][1], lags[3][1]) > max(3.0 * err, 2.0), lags  # the pad moves: another lag is off
