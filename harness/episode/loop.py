@@ -27,6 +27,7 @@ error is the yaw relative to the pad, folded by 90 degrees like theta.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import os
@@ -297,6 +298,16 @@ class _Perception:
         self.last = _Capture(state.t_s, rendered, nav)
         return self.last
 
+    def display(self, state: VehicleState, nav: NavState) -> _Capture:
+        """A frame of ``state`` for a recording only (a video's frame the pipeline did not take): drawn
+        through a copy of the camera's sensor, so its exposure control and noise stream, and the
+        episode's latest capture, stay as if it had not been drawn."""
+        if self.renderer is None:
+            rendered = RenderedFrame(state.t_s, None, state, self.camera, self.scene.truth(self.camera, state))
+        else:
+            rendered = self.renderer.render(self.scene, state, copy.deepcopy(self.sensor))
+        return _Capture(state.t_s, rendered, nav)
+
     def truth_now(self, state: VehicleState) -> FrameTruth:
         """The ground truth at ``state``: the frame captured from it this step,
         if any (no second projection), else computed."""
@@ -503,8 +514,17 @@ def step_episode(ep: _Built, state: VehicleState, record_frames: bool, stage_s: 
     flight, perception = ep.flight, ep.perception
     t = state.t_s
     nav = flight.nav_state
-    shown = perception.capture(state, nav) if record_frames else None
-    res = perception.step(t, nav, lambda: shown or perception.capture(state, nav))
+    captured: list[_Capture] = []
+
+    def capture() -> _Capture:
+        if not captured:
+            captured.append(perception.capture(state, nav))
+        return captured[0]
+
+    res = perception.step(t, nav, capture)
+    # a recorded episode flies as an unrecorded one: a step whose frame the pipeline did not take (a busy
+    # detector's dropped frame) is drawn for the video only, its camera state untouched
+    shown = (captured[0] if captured else perception.display(state, nav)) if record_frames else None
     if ep.external is not None:
         ep.external.release(res)
     det = _stamped(res.detection, res.capture_t_s)

@@ -80,3 +80,23 @@ def test_the_store_reads_back_the_spec_each_row_was_flown_from(run_dir, tmp_path
     with pytest.raises(HarnessError, match="not a campaign run"):
         RunStore(tmp_path).stored_episode("9-00000")
 
+
+
+def test_a_recorded_episode_flies_as_an_unrecorded_one_under_latency():
+    """With the paper's latency the detector takes every other frame; the video still shows every step, and
+    drawing those frames leaves the camera's exposure control and noise stream alone: the recorded episode's
+    row and telemetry are the unrecorded one's (timing aside), and every step has its frame. Before, each
+    video frame went through the episode's sensor and a replay with video flew another episode."""
+    from harness.episode.loop import run_episode
+    from harness.episode.result import comparable
+    from harness.episode.spec import EpisodeSpec, StartSpec
+    from harness.perception.timing import LatencySpec
+
+    spec = EpisodeSpec(site="L3", detector="frcnn", controller="improved", root_seed=8, timeout_s=5.0,
+                       start=StartSpec(alt_m=5.0, north_m=0.8), latency=LatencySpec(device="i3-4010u"))
+    plain, recorded = run_episode(spec), run_episode(spec, record_frames=True)
+    assert comparable(recorded.row) == comparable(plain.row)
+    a, b = (o.telemetry.drop(columns=["frame_ms"]) for o in (plain, recorded))
+    assert a.equals(b)
+    assert plain.row["frames"] < 0.6 * len(plain.telemetry)  # the detector did skip frames
+    assert len(recorded.frames) == len(recorded.telemetry) and not plain.frames
