@@ -99,7 +99,7 @@ def test_pip_install_gives_a_working_harness_from_any_folder(tmp_path):
                    cwd=tmp_path)
     listed = harness("scenes", "list")
     assert listed.returncode == 0 and "L3" in listed.stdout.split(), listed.stderr
-    doctor = harness("doctor")
+    doctor = harness("doctor", "--quick")  # where the data is found now: the full checks ran above
     assert doctor.returncode == 0, doctor.stdout
     assert f"harness: {edit / 'harness'} (data: {edit})" in doctor.stdout
     print(f"fresh-venv install: {install_s:.0f} s")

@@ -284,6 +284,11 @@ class ImprovedController:
         commit_fill: float = spec_field(0.6, lo=0.0, lo_open=True, hi=1.0, doc="land once the box spans this share "
                                         "of the image. Chosen here, as the paper controller's")
         hold_after_s: float = spec_field(0.5, lo=0.0, doc="hold after this long without an estimate, s. Chosen here")
+        carrier_commit_size_ratio: float = spec_field(0.7, lo=0.0, doc="on a moving carrier, a box commits the "
+                                                      "landing by its fill only where the height its size gives is "
+                                                      "at least this share of the navigation's. Chosen here, as the "
+                                                      "height fusion's 30 %: the ship detector boxed the deck's bare "
+                                                      "edge at 0.44 of the height and committed a landing into the sea")
         land_max_speed_mps: float = spec_field(0.5, lo=0.0, doc="horizontal speed limit while landing, m/s. "
                                                "Chosen here: gentle corrections in ground effect")
         meas_sigma_m: float = spec_field(0.02, lo=0.0, lo_open=True, doc="offset measurement noise floor, m. "
@@ -594,12 +599,16 @@ class ImprovedController:
             return Setpoint(np.array([v[0], v[1], _clamp(0.8 * (h_m - self.hold_alt_m), -0.5, 0.5)]), 0.0)
         self.hold_alt_m = None
         s = estimate.states
+        h_box = math.inf
         if s.w_px > 4 and s.h_px > 4:
             h_box = self.f * math.sqrt(self.pad_area_m2 / (s.w_px * s.h_px))
             # a pad cut by the image edge looks smaller, so the box height is an
             # upper bound; trust it only where it agrees with navigation
             if 0.7 * h_cam < h_box < 1.3 * h_cam:
                 h_cam = 0.5 * (h_cam + h_box)
+        # on a carrier, a box far larger than the pad can look from the navigation's height (the bare edge of
+        # a deck or bed boxed as the pad) commits no landing by its fill
+        fill_ok = not self.moving or h_box >= o.carrier_commit_size_ratio * (state.alt_m - self.pad_top_m)
         self._measure(estimate, state, h_cam)
         axis = self._long_pad_short_axis(s, state)
         self.short_axis = axis if axis is not None else self.short_axis
@@ -612,7 +621,7 @@ class ImprovedController:
         cone = max(o.cone_min_m, o.cone_m_per_m * h_m)
         self.was_centred = e < cone
         fill = _image_fill(s, self.ctx.camera)
-        low = h_m < o.final_alt_m or fill >= o.commit_fill
+        low = h_m < o.final_alt_m or (fill >= o.commit_fill and fill_ok)
         if low and e < max(o.land_tol_m, cone) and abs(s.theta_rad) < 0.15:
             self.landing = True
             return self._landing(Estimate(None), state, h_cam)  # this step's estimate is fused already

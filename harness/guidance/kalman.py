@@ -81,6 +81,12 @@ class KalmanEstimator:
                                       "here: p = 0.001, so a correct detection is rarely rejected")
         reacquire_s: float = spec_field(3.0, lo=0.0, doc="re-initialise after this long without an accepted "
                                         "measurement, s. Chosen here")
+        carrier_reinit_after: int = spec_field(6, lo=0, doc="on a moving carrier (the site's carrier_kind prior), "
+                                               "re-initialise after this many gated detections in a row (0: never). "
+                                               "Chosen here: 0.6 s of detections at the paper's latency (10 Hz); "
+                                               "a filter that diverged on a moving pad (a first box cut by the "
+                                               "image edge, the pad's own motion) gated every later detection of "
+                                               "it until the pad left the view, 2 s before reacquire_s")
         ref_size_px: float = spec_field(100.0, lo=0.0, lo_open=True, doc="pad size at which the pixel sigmas hold, "
                                         "px. Chosen here (module docstring)")
         rotation_compensation: bool = spec_field(True, doc="predict the image motion of the camera's own rotation "
@@ -98,11 +104,16 @@ class KalmanEstimator:
         self.K_inv: np.ndarray | None = None
         self.R_WC_prev: np.ndarray | None = None
         self.history: collections.deque = collections.deque(maxlen=HISTORY_STEPS)
+        self.gated_in_a_row = 0
+        self.moving = False
 
     def reset(self, ctx: EpisodeContext) -> None:
         self.dt_s = ctx.control_dt_s
         self.kf = None
         self.last_accept_t_s = -np.inf
+        self.gated_in_a_row = 0
+        priors = ctx.priors
+        self.moving = "carrier_kind" in priors and priors.carrier_kind != "static"
         self.camera = ctx.camera
         self.K_inv = np.linalg.inv(ctx.camera.K)
         self.R_WC_prev = None
@@ -233,11 +244,15 @@ class KalmanEstimator:
         S = _h_p_ht(kf) + kf.R
         d2 = float(np.dot(y, np.linalg.solve(S, y)))
         if d2 > self.opt.gate_chi2:
-            if t_s - self.last_accept_t_s >= self.opt.reacquire_s:
+            self.gated_in_a_row += 1
+            n = self.opt.carrier_reinit_after
+            if t_s - self.last_accept_t_s >= self.opt.reacquire_s or (self.moving and 0 < n <= self.gated_in_a_row):
                 self.kf = self._make_filter(z)
                 self.last_accept_t_s = t_s
+                self.gated_in_a_row = 0
                 return self._estimate(True)
             return self._estimate(False)
+        self.gated_in_a_row = 0
         # feed the folded innovation through filterpy's update
         _update(self.kf, _h_x(self.kf) + y)
         self.kf.x[2] = fold_quarter(self.kf.x[2])

@@ -69,6 +69,25 @@ def test_reacquires_after_long_loss(ctx):
     assert e.accepted and e.states.xc_px == pytest.approx(100)
 
 
+def test_on_a_moving_carrier_a_run_of_gated_detections_reinitialises(ctx):
+    """A filter that tracks a pad at (320, 240) sees it at (420, 300) from then on: on the ground it gates them
+    until reacquire_s; on a carrier (its site's carrier_kind prior) it re-initialises on the sixth in a row."""
+    import dataclasses
+
+    from harness.plugins import Priors
+
+    ship = dataclasses.replace(ctx, priors=Priors("ship", {"pad_size_m": (1.2, 1.2), "carrier_kind": "ship"}))
+    for c, reinit_at in ((ctx, None), (ship, 5)):
+        kf = KalmanEstimator()
+        kf.reset(c)
+        for k in range(20):
+            kf.update(k * 0.05, box(320, 240))
+        accepted = [kf.update((20 + k) * 0.05, box(420, 300)).accepted for k in range(10)]
+        assert accepted.index(True) == reinit_at if reinit_at is not None else not any(accepted), accepted
+        if reinit_at is not None:
+            assert kf.update(30 * 0.05, box(420, 300)).states.xc_px == pytest.approx(420, abs=2.0)
+
+
 def test_passthrough_holds_last(ctx):
     p = PassthroughEstimator()
     p.reset(ctx)
