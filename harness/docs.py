@@ -796,7 +796,7 @@ def render_moving_targets(rows, measured: dict) -> str:
     """The README's short form: provenance and issue 26's targets judged (render_moving has the tables)."""
     flown = _flown(rows)
     lines = [f"{_provenance(measured, 'moving/measured.json')}; {len(rows)} episodes. The improved stack against "
-             "issue 26's targets:", ""]
+             "its targets:", ""]
     for t in MOVING_TARGETS:
         what, verdict = judge_moving_target(flown, t)
         lines.append(f"- {t.text}: measured {what}: **{verdict}**")
