@@ -42,9 +42,9 @@ demo: system-deps $(STAMP)
 # The whole suite, the install test included (a fresh venv, `pip install .`,
 # the installed harness from an empty folder: tests/test_install.py), on one
 # pytest-xdist worker per core, a test file to a worker at a time, in collection
-# order so that the install test starts first (tests/conftest.py).
+# order so that the install test starts first (tests/conftest.py); the fifteen slowest tests close the output.
 test: system-deps $(STAMP)
-	HARNESS_TEST_INSTALL=1 PYOPENGL_PLATFORM=osmesa $(BIN)/python -m pytest -q -n auto --dist loadfile --no-loadscope-reorder
+	HARNESS_TEST_INSTALL=1 PYOPENGL_PLATFORM=osmesa $(BIN)/python -m pytest -q -n auto --dist loadfile --no-loadscope-reorder --durations=15
 
 clean:
 	rm -rf $(VENV) reports/runs

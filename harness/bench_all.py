@@ -39,7 +39,7 @@ DEFAULT_OUT = Path("reports/baselines/bench.json")
 
 #: Benches ``bench all`` leaves out: ``train`` measures a fine-tune, a
 #: figure of the model card and of `harness train stage2` itself, not of the
-#: README's speed table that bench.json feeds (chosen here, issue #25).
+#: README's speed table that bench.json feeds (chosen here).
 NOT_IN_ALL = ("all", "train")
 
 

@@ -20,7 +20,7 @@ and each block is rendered from files that a command wrote from a real run:
 - ``generalisation``: ``reports/baselines/generalisation/episodes.csv`` (the
   run's rows, reduced to the columns the block needs) and ``measured.json``,
   copied from a finished run of ``scenes/campaigns/generalisation.toml`` by
-  ``harness docs --record-generalisation RUN_DIR``; the issue's targets are
+  ``harness docs --record-generalisation RUN_DIR``; its targets are
   judged from those rows when the block is rendered;
 - ``detector``: the held-out evaluation stored in ``models/stage2/*.pt`` by
   ``harness train stage2``.
@@ -532,7 +532,7 @@ GEN_RECORDED = {GEN_CAMPAIGN: "generalisation", GEN_CALM_CAMPAIGN: "generalisati
 GEN_COLUMNS = ("episode_id", "site", "detector", "estimator", "controller", "illumination", "occlusion",
                "wind_speed_mps", "outcome", "reason", "success", "verdict_reason", "landing_error_m",
                "detection_accuracy", "detection_accuracy_paper", "false_detections")
-#: "Calm air" for issue 15's first target, chosen here: a mean wind of at most
+#: "Calm air" for the generalisation block's first target, chosen here: a mean wind of at most
 #: 1 m/s at 10 m, the top of Beaufort 1 ("light air", 0.3-1.5 m/s) rounded
 #: down, in which the wind moves the vehicle by less than the navigation's own
 #: velocity error moves it; the campaign flies wind U(0, 4) m/s, so about a
@@ -544,7 +544,7 @@ GEN_ILLUMINATIONS = tuple(float(i) for i in range(1, 11))
 
 @dataclasses.dataclass(frozen=True)
 class GenTarget:
-    """One of issue 15's targets: ``metric`` (``success`` or ``detection``) at least ``minimum`` over the
+    """One of the generalisation targets: ``metric`` (``success`` or ``detection``) at least ``minimum`` over the
     episodes of the L1-L5 sites within the wind and occlusion limits; ``per_cell``: in every
     site x illumination 1-10 cell (each cell's own rate; a cell without a detection figure counts as
     below), else pooled over the episodes. Judged on the measured rate; the 95 % interval of a pooled
@@ -682,7 +682,7 @@ def render_generalisation(rows, measured: dict, targets: tuple = GEN_TARGETS,
                           spec: str = "scenes/campaigns/generalisation.toml",
                           measured_name: str = "generalisation/measured.json") -> str:
     """The generalisation block: provenance, overall success with its Wilson interval, per site, per
-    illumination, and each of issue 15's ``targets`` judged from the rows."""
+    illumination, and each of its ``targets`` judged from the rows."""
     flown = _flown(rows)
     errors = len(rows) - len(flown)
     k, n = int(flown["success"].sum()), len(flown)
@@ -713,16 +713,16 @@ def render_generalisation(rows, measured: dict, targets: tuple = GEN_TARGETS,
     lines.append("| success | " + " | ".join(_k_of_n(by[v]) for v in levels) + " |")
     lines.append("| detection accuracy (%) | " + " | ".join(_num(100 * _metric(by[v], "detection"), ".1f")
                                                          for v in levels) + " |")
-    lines += ["", "Issue 15's targets, judged from these rows:", ""]
+    lines += ["", "The targets, judged from these rows:", ""]
     for target in targets:
         what, verdict = judge_target(flown, target)
         lines.append(f"- {target.text}: measured {what}: **{verdict}**")
     return "\n".join(lines) + "\n"
 
 
-# -- the moving-platform block (issue #26) -------------------------------------------------------------------
+# -- the moving-platform block -----------------------------------------------------------------------------
 # The recorded run of scenes/campaigns/moving.toml (``harness docs --record-moving RUN_DIR`` into
-# reports/baselines/moving/) per stack, carrier and condition, and the issue's targets judged from its rows.
+# reports/baselines/moving/) per stack, carrier and condition, and its targets judged from its rows.
 # Speeds are the carrier's at the start (m/s), sea states WMO code 3700, relative touchdown speeds m/s.
 
 MOVING_CAMPAIGN = "moving"
@@ -730,13 +730,13 @@ MOVING_COLUMNS = ("episode_id", "site", "detector", "estimator", "controller", "
                   "sea_state", "illumination", "occlusion", "wind_speed_mps", "outcome", "reason", "success",
                   "verdict_reason", "landing_error_m", "relative_touchdown_mps", "carrier_speed_mps",
                   "detection_accuracy")
-#: The stack the issue's targets are for: our controller (it tracks the pad's velocity).
+#: The stack its targets are for: our controller (it tracks the pad's velocity).
 TARGET_CONTROLLER = "improved"
 
 
 @dataclasses.dataclass(frozen=True)
 class MovingTarget:
-    """One of issue 26's targets: the improved stack's success at least
+    """One of the moving-platform targets: the improved stack's success at least
     ``minimum`` over its episodes on ``platform`` whose ``column`` lies in
     [lo, hi]; judged on the measured rate, its Wilson interval beside it."""
 
@@ -793,7 +793,7 @@ def judge_moving_target(flown, target: MovingTarget) -> tuple[str, str]:
 
 
 def render_moving_targets(rows, measured: dict) -> str:
-    """The README's short form: provenance and issue 26's targets judged (render_moving has the tables)."""
+    """The README's short form: provenance and its targets judged (render_moving has the tables)."""
     flown = _flown(rows)
     lines = [f"{_provenance(measured, 'moving/measured.json')}; {len(rows)} episodes. The improved stack against "
              "its targets:", ""]
@@ -826,14 +826,14 @@ def render_moving(rows, measured: dict) -> str:
                          + f" | {c['off pad']} / {c['crashed/tipped']} / {c['target lost']} / {c['other failure']} "
                          f"| {_num(rel.mean() if rel.notna().any() else math.nan, '.2f')} |")
         lines.append("")
-    lines += ["Issue 26's targets (the improved stack), judged from these rows:", ""]
+    lines += ["The targets (the improved stack), judged from these rows:", ""]
     for t in MOVING_TARGETS:
         what, verdict = judge_moving_target(flown, t)
         lines.append(f"- {t.text}: measured {what}: **{verdict}**")
     return "\n".join(lines) + "\n"
 
 
-# -- the external-stack block (issue #27) ----------------------------------------------------------------------
+# -- the external-stack block --------------------------------------------------------------------------------
 # The recorded runs of scenes/campaigns/external.toml (the example stack in its own process, over MAVLink) and
 # external_baseline.toml (the built-in ArUco stack at the same seed and parameters), ``harness docs
 # --record-external RUN_DIR`` each, into reports/baselines/external/<campaign>/; paired by episode index.

@@ -18,7 +18,7 @@ from harness.episode.spec import EpisodeSpec
 
 #: The detector time, ms per frame, at which ``harness bench episode``
 #: projects the full loop's real-time factor: chosen here, the target of
-#: the detector's move to ONNX Runtime (issue #16), so the figure says whether
+#: the detector's move to ONNX Runtime, so the figure says whether
 #: everything but the detector leaves room for 2x real time.
 PROJECTED_DETECT_MS = 10.0
 
@@ -152,7 +152,7 @@ def episode_bench(site: str = "L3", seed: int = 0, repeat: int = 1) -> dict:
     res["pinned_core"] = core
     # the baseline of this bench is the image-free loop: what perception costs
     res["perception_slowdown"] = res["oracle_real_time_factor"] / res["full_real_time_factor"]
-    # what EKF2 costs against the fast approximation, the same oracle episode flown on both (issue #24: >= 0.7)
+    # what EKF2 costs against the fast approximation, the same oracle episode flown on both (its target: >= 0.7)
     res["ekf2_to_typical_rtf_ratio"] = res["oracle_real_time_factor"] / res["oracle_typical_real_time_factor"]
     return res
 

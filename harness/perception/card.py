@@ -102,7 +102,7 @@ def _model_section(m1: dict, cfg: dict, s1_path: Path) -> list[str]:
 
 
 def _first_at_reference(h: dict):
-    """The first epoch at the reference loss (``first_epoch_at_target`` in checkpoints from before issue #25)."""
+    """The first epoch at the reference loss (``first_epoch_at_target`` in checkpoints from before the record of inputs)."""
     return h.get("first_epoch_at_reference", h.get("first_epoch_at_target", "-"))
 
 
@@ -112,7 +112,7 @@ def _seconds_to_reference(h: dict):
 
 def _budget_text(m: dict) -> str:
     """How the run ended against its recipe's budget, from the checkpoint's meta.
-    A checkpoint from before issue #25 records max/min epochs and a target loss;
+    A checkpoint from before the record of inputs records max/min epochs and a target loss;
     where it stopped at min_epochs with max_epochs beyond, it ran exactly the
     budget ``epochs = min_epochs`` on a schedule of ``max_epochs``."""
     h, c = m["train"], m["train_config"]
@@ -121,13 +121,13 @@ def _budget_text(m: dict) -> str:
         how = "the whole budget" if h["stop"] == "budget" else f"stopped early ({h['stop']})"
         return f"{h['epochs']} of {h['budget_epochs']} epochs, {how}, cosine schedule over {horizon} epochs"
     return (f"{h['epochs']} epochs on a cosine schedule over {c['max_epochs']} epochs "
-            f"(recorded stop: {h['stop']}, under the rule before issue #25, at most {c['max_epochs']}, "
+            f"(recorded stop: {h['stop']}, under the rule before the record of inputs, at most {c['max_epochs']}, "
             f"at least {c['min_epochs']} epochs)")
 
 
 def recipe_command(m: dict) -> str:
     """The command that runs a stage-2 checkpoint's recipe today: its own
-    command, or for one trained before issue #25 (whose rule stopped it at
+    command, or for one trained before the record of inputs (whose rule stopped it at
     ``min_epochs`` on a schedule of ``max_epochs``) the options that give that
     budget and schedule now."""
     c, h = m.get("train_config", {}), m.get("train", {})
@@ -239,7 +239,7 @@ def _provenance_limits(metas: list[dict]) -> list[str]:
     old = [m["site"] for m in metas if "inputs" not in m]
     if not old:
         return []
-    return [f"- {', '.join(old)} predate the record of inputs (issue #25): they name neither the numeric platform "
+    return [f"- {', '.join(old)} predate the record of inputs: they name neither the numeric platform "
             "that trained them nor the hashes of their stage-1 weights and site, so they cannot be rebuilt bit for "
             "bit; rebuilt with the same recipe on another platform they come out with other weights (the renders "
             "differ in their last bits, and the first epoch's loss with them). Their pad contrast was measured "

@@ -329,8 +329,8 @@ def site_frames(site_name: str, n: int, seed: int, purpose: str, views: SiteView
     sees it), poses drawn from the ``purpose`` stream of ``seed`` -- so
     "stage2" and "heldout" views never coincide. ``stratify_alt`` draws view
     i's altitude from the i-th of n altitude bins of equal width in log (a
-    few photos of a site taken at a spread of heights; chosen here, issue
-    #15: bins equal in metres gave one view below 3 m of five, and the long
+    few photos of a site taken at a spread of heights; chosen here: bins
+    equal in metres gave one view below 3 m of five, and the long
     L1 pad's detector then boxed only part of the pad near the ground, as
     measured on development frames)."""
     rmod, smod, _, _ = _camera_libs()

@@ -141,7 +141,7 @@ def check_overwrite(out: str | Path, inputs: dict, force: bool) -> dict | None:
     if old.get("inputs_sha256") == canonical_sha256(inputs) or force:
         return old
     if "inputs" not in old:
-        why = "it records no inputs (built before issue #25)"
+        why = "it records no inputs (built before checkpoints recorded them)"
     else:
         why = "it was built from other inputs: " + ", ".join(differences(old["inputs"], inputs)[:6])
     raise HarnessError(f"{p}: {why}; give --force to replace it, or another --out")

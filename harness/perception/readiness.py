@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 from harness.perception.contrast import LOW_CONTRAST_KS
 
-#: issue #25's bars: a band below this accuracy, or false detections on more
+#: The readiness bars: a band below this accuracy, or false detections on more
 #: than this share of the unseen frames, is worth a warning
 BAND_ACCURACY_MIN = 0.90
 FALSE_SHARE_MAX = 0.05
@@ -82,7 +82,7 @@ def assess(meta: dict) -> Readiness:
                               f"{_pct(FALSE_SHARE_MAX)}: the stack will chase what is not the pad")
     c = meta.get("contrast")
     if not c or c.get("ks") is None:
-        r.warnings.append("the pad's contrast against its ground was not measured (a checkpoint from before issue #25)")
+        r.warnings.append("the pad's contrast against its ground was not measured (a checkpoint from before contrast was recorded)")
     else:
         r.lines.append(f"pad contrast in {c['input']}: KS {c['ks']:.2f} (pad grey {c['pad_grey']:g}, "
                        f"ground grey {c['ground_grey']:g} of 255; low below {LOW_CONTRAST_KS:g})")

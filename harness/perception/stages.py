@@ -114,7 +114,7 @@ def stage2_samples(site: str, images: int, base_views: int, seed: int, views: Si
     return samples
 
 
-#: chosen here (issue #15), on development frames (seed 4711, never a reported
+#: chosen here, on development frames (seed 4711, never a reported
 #: one): 50 augmented images of the same 5 renders, where the paper has 25.
 #: With the renders in log bins, L1's detector on 50 boxed the long pad whole
 #: near the ground (box-centre error 0.11 m, 0.14 on 25, 0.20 on 25 in bins

@@ -67,11 +67,11 @@ class TrainConfig:
         return self.epochs if self.schedule_epochs is None else self.schedule_epochs
 
 
-#: The recipes. Stage 1: 18 epochs, the cosine over those 18 (chosen in
-#: issue #15: the loss of about 1 the paper trains to is reached in the first
+#: The recipes. Stage 1: 18 epochs, the cosine over those 18 (chosen
+#: here: the loss of about 1 the paper trains to is reached in the first
 #: epoch, long before the boxes are accurate). Stage 2: 40 epochs, the cosine
-#: over those 40 (issue #25). The shipped stage-2 checkpoints were trained
-#: before issue #25 under a rule "at most 50 epochs, at least 40, then stop
+#: over those 40 (chosen with the record of inputs). The shipped stage-2 checkpoints were trained
+#: before the record of inputs under a rule "at most 50 epochs, at least 40, then stop
 #: at mean loss 0.5"; each stopped at 40 on a cosine computed for 50
 #: (``--schedule-epochs 50`` is that recipe; models/MODEL_CARD.md says which
 #: recipe each checkpoint ran).

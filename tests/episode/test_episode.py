@@ -80,7 +80,7 @@ def test_run_cli_json_and_one_line_errors(tmp_path):
 
 @pytest.mark.slow
 def test_oracle_l3_calm_mean_error_over_20_seeds():
-    """Issue 6: oracle detector, calm air, L3: mean landing error <= 0.10 m over 20 seeds (the loop's
+    """The oracle detector, calm air, L3: mean landing error <= 0.10 m over 20 seeds (the loop's
     accuracy, with the truth for navigation)."""
     errs = []
     for seed in range(20):

@@ -1,5 +1,5 @@
 """``harness run``: EKF2 by default, and ``--set NAME=VALUE`` for any campaign
-parameter, validated like a spec (issue 24's "done when")."""
+parameter, validated like a spec."""
 
 import json
 import subprocess

@@ -13,6 +13,10 @@ folder git tracks; the harness/ entry names every subpackage (``camera/``)
 and every top-level module (``cli.py``); and every path it names (a word
 ending in ``/`` or in a file suffix such as ``.py``) exists, relative to the
 checkout, to its entry's folder or to a folder named before it in that entry.
+
+No private issue numbers: the project's issues are not its users'; what the
+harness ships and its tests (code, docs, campaign files, errors and generated
+text) say what changed or why, never "issue 25" or "#25".
 """
 
 from __future__ import annotations
@@ -173,3 +177,31 @@ def test_the_readme_layout_block_matches_the_tree():
     block = layout_block((ROOT / "README.md").read_text(encoding="utf-8"))
     problems = layout_problems(block, ROOT, tracked_top_folders(ROOT))
     assert not problems, "README.md's Layout block is out of date:\n  " + "\n  ".join(problems)
+
+
+#: An issue number as the tracker's text writes it: "issue 25", "issues 16 and", "issue #25", "#25" (a bare "#" with
+#: two digits: a CSS colour such as #222 has three or six).
+ISSUE_NUMBER = re.compile(r"\bissues? #?\d+|(?<![\w&])#\d{2}\b", re.IGNORECASE)
+
+
+def issue_numbers(text: str) -> list[str]:
+    """The issue numbers in ``text`` (ISSUE_NUMBER's matches)."""
+    return [m.group(0) for m in ISSUE_NUMBER.finditer(text)]
+
+
+def test_the_issue_number_pattern_finds_what_it_should():
+    assert issue_numbers("built before issue #25; issue 13; Issues 16 and 24; see #26.") == \
+        ["issue #25", "issue 13", "Issues 16", "#26"]
+    assert issue_numbers("colour #1f77b4 and #222, ## heading, &#39; an entity, a7#x, 25 issues") == []
+
+
+def test_nothing_shipped_names_a_private_issue_number():
+    listed = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT, capture_output=True,
+                            text=True, check=True).stdout.split()
+    texts = [f for f in listed if f.endswith((".py", ".md", ".toml", ".txt", ".html", ".j2", ".yml", ".cfg"))
+             and not f.startswith(("harness/_vendor/", "third_party/")) and (ROOT / f).is_file()
+             and f != "tests/foundation/test_house.py"]  # this file's examples
+    found = [f"{f}:{i}: {hit}" for f in texts
+             for i, line in enumerate((ROOT / f).read_text(errors="replace").splitlines(), 1)
+             for hit in issue_numbers(line)]
+    assert not found, found[:20]

@@ -1,4 +1,4 @@
-"""A fine-tune is a function of its inputs (issue #25).
+"""A fine-tune is a function of its inputs.
 
 Real `harness train stage2` processes on real renders, with a small budget
 (2 epochs of 6 images: the code path of the full recipe, in seconds): the
