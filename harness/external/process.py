@@ -6,18 +6,30 @@ session of its own (so its process group can be signalled as one), with
 started it dies, SIGKILL included, the kernel kills the stack too. ``close``
 sends SIGTERM to the group, waits ``TERM_GRACE_S``, then SIGKILL. Its
 standard output and error go to a log file; ``tail`` gives the last lines
-for a STACK_ERROR's reason. A stack that forks must make its own children
-die with it (the kernel's guard covers the process the harness started).
+for a STACK_ERROR's reason.
+
+Descendants: a child in the stack's process group dies with the group's
+SIGKILL, one that ignores SIGTERM included. One that leaves the group (a
+double fork and ``setsid``, as a daemon does) is found by the token the
+stack's environment carries (``HARNESS_STACK_TOKEN``, inherited by every
+descendant): ``close`` kills every process whose environment has it. A
+descendant that scrubs its own environment is not found.
+
+The episode's folder (``stack_dir``) is named by the harness process that
+made it; ``sweep_stale_dirs`` removes those of processes no longer alive
+(a campaign killed by SIGKILL cannot remove its own).
 """
 
 from __future__ import annotations
 
 import ctypes
+import itertools
 import os
 import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 #: how long a stack has to exit after SIGTERM before it is killed, s. Chosen
@@ -25,6 +37,58 @@ from pathlib import Path
 TERM_GRACE_S = 2.0
 PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 _PYTHONS = ("python", "python3", f"python3.{sys.version_info.minor}")
+#: The environment variable every process of a stack inherits (module docstring).
+TOKEN_VAR = "HARNESS_STACK_TOKEN"
+DIR_PREFIX = "harness-stack-"
+_tokens = itertools.count()
+
+
+def stack_dir() -> Path:
+    """A new folder for one episode's stack files, named ``harness-stack-<pid>-...`` by this process."""
+    return Path(tempfile.mkdtemp(prefix=f"{DIR_PREFIX}{os.getpid()}-"))
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def sweep_stale_dirs(root: str | Path | None = None) -> list[Path]:
+    """Remove the stack folders under ``root`` (the temporary folder) whose making process is not alive; the
+    ones removed. A folder of a live process, or not named as ``stack_dir`` names them, is left alone."""
+    removed = []
+    for d in Path(root or tempfile.gettempdir()).glob(f"{DIR_PREFIX}*-*"):
+        pid = d.name[len(DIR_PREFIX):].split("-", 1)[0]
+        if d.is_dir() and pid.isdigit() and not _alive(int(pid)):
+            shutil.rmtree(d, ignore_errors=True)
+            removed.append(d)
+    return removed
+
+
+def processes_with_token(token: str) -> list[int]:
+    """Pids of the live processes whose environment carries ``TOKEN_VAR=token`` (Linux /proc)."""
+    needle = f"{TOKEN_VAR}={token}".encode()
+    out = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            if needle in (entry / "environ").read_bytes().split(b"\0") and _state(entry) != "Z":
+                out.append(int(entry.name))
+        except OSError:  # gone, or not ours to read
+            continue
+    return out
+
+
+def _state(proc_dir: Path) -> str:
+    """A /proc entry's process state letter (Z: a zombie, dead but not reaped)."""
+    stat = (proc_dir / "stat").read_text()
+    return stat[stat.rindex(")") + 2]
 
 
 def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
@@ -64,10 +128,11 @@ class StackProcess:
 
     def __init__(self, argv: tuple[str, ...], env: dict[str, str], log_path: Path, cwd: str | None = None):
         self.log_path = log_path
+        self.token = f"{os.getpid()}.{next(_tokens)}"
         self._log = open(log_path, "wb")
         try:
             self.proc = subprocess.Popen(
-                resolve_argv(argv), env={**os.environ, **env}, cwd=cwd, stdin=subprocess.DEVNULL,
+                resolve_argv(argv), env={**os.environ, **env, TOKEN_VAR: self.token}, cwd=cwd, stdin=subprocess.DEVNULL,
                 stdout=self._log, stderr=subprocess.STDOUT, start_new_session=True, preexec_fn=_die_with_parent)
         except BaseException:
             self._log.close()
@@ -88,7 +153,8 @@ class StackProcess:
         return "\n".join(text.splitlines()[-lines:])
 
     def close(self) -> int | None:
-        """Stop it (SIGTERM to its group, then SIGKILL) and reap it; its exit status."""
+        """Stop it (SIGTERM to its group, then SIGKILL) and reap it, kill its descendants that left the group
+        (module docstring); its exit status."""
         try:
             if self.proc.poll() is None:
                 _signal_group(self.pid, signal.SIGTERM)
@@ -100,6 +166,20 @@ class StackProcess:
             return self.proc.wait()
         finally:
             self._log.close()
+            kill_descendants(self.token)
+
+
+def kill_descendants(token: str, rounds: int = 3) -> None:
+    """SIGKILL every process carrying ``token``; a few rounds, for one that forked while the last was sent."""
+    for _ in range(rounds):
+        pids = processes_with_token(token)
+        if not pids:
+            return
+        for pid in pids:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
 
 
 def _signal_group(pid: int, sig: int) -> None:

@@ -37,7 +37,6 @@ from __future__ import annotations
 import json
 import shutil
 import socket
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,7 +47,7 @@ from harness.config import spec_field
 from harness.external.autopilot import Autopilot
 from harness.external.endpoint import Endpoint
 from harness.external.modes import AUTOPILOTS
-from harness.external.process import StackProcess, command_problem
+from harness.external.process import StackProcess, command_problem, stack_dir, sweep_stale_dirs
 from harness.external.video import FrameServer, StreamClosed, camera_info
 from harness.types import Estimate, FlightPhase, NavState, Setpoint
 
@@ -136,7 +135,8 @@ class ExternalStack:
     def reset(self, ctx) -> None:
         """Start the endpoint, the stream and the process, and wait for the stack to connect."""
         o = self.options
-        self._dir = Path(tempfile.mkdtemp(prefix="harness-stack-"))
+        sweep_stale_dirs()  # those a killed campaign left
+        self._dir = stack_dir()
         port = o.mavlink_port or free_udp_port()
         info = camera_info(ctx.camera, self._dir / "camera.json")
         self.endpoint = Endpoint(port, o.autopilot, self._rangefinder, ctx.camera, info.as_uri())

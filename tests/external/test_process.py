@@ -1,0 +1,76 @@
+"""A stack's process leaves nothing behind: its descendants die with it, a daemon that left its process group
+included, and the folders of campaigns that were killed are swept (harness/external/process.py)."""
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from harness.external.process import DIR_PREFIX, StackProcess, processes_with_token, sweep_stale_dirs
+
+#: A stack that forks a child ignoring SIGTERM (in its group) and a daemon (a double fork and setsid: out of its
+#: group, reparented away), each writing its pid, then waits.
+_FORKING_STACK = r"""
+import os, signal, sys, time
+out = sys.argv[1]
+if os.fork() == 0:
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    open(out + ".child", "w").write(str(os.getpid()))
+    time.sleep(120)
+    os._exit(0)
+if os.fork() == 0:
+    os.setsid()
+    if os.fork() == 0:
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        open(out + ".daemon", "w").write(str(os.getpid()))
+        time.sleep(120)
+    os._exit(0)
+time.sleep(120)
+"""
+
+
+def _running(pid: int) -> bool:
+    """Alive and not a zombie."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat[stat.rindex(")") + 2] != "Z"
+
+
+def _pid_from(path: Path, timeout_s: float = 20.0) -> int:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if path.is_file() and path.read_text():
+            return int(path.read_text())
+        time.sleep(0.05)
+    raise AssertionError(f"{path} was never written")
+
+
+def test_a_child_ignoring_sigterm_and_a_daemon_die_with_the_stack(tmp_path):
+    out = tmp_path / "pids"
+    p = StackProcess(("python", "-c", _FORKING_STACK, str(out)), {}, tmp_path / "stack.log")
+    child, daemon = _pid_from(Path(f"{out}.child")), _pid_from(Path(f"{out}.daemon"))
+    assert _running(child) and _running(daemon)
+    assert os.getpgid(daemon) != p.pid and os.getpgid(child) == p.pid  # the daemon left the stack's group
+    assert set(processes_with_token(p.token)) >= {p.pid, child, daemon}
+    p.close()
+    deadline = time.monotonic() + 5.0
+    while (_running(child) or _running(daemon)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _running(child) and not _running(daemon)
+    assert processes_with_token(p.token) == []
+
+
+def test_the_folders_of_dead_processes_are_swept_and_no_others(tmp_path):
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True,
+                          check=True).stdout.strip()
+    stale = tmp_path / f"{DIR_PREFIX}{dead}-abc"
+    mine = tmp_path / f"{DIR_PREFIX}{os.getpid()}-def"
+    other = tmp_path / f"{DIR_PREFIX}xyz"  # not named by a process: not ours to judge
+    for d in (stale, mine, other):
+        d.mkdir()
+        (d / "stack.log").write_text("last words")
+    assert sweep_stale_dirs(tmp_path) == [stale]
+    assert not stale.exists() and mine.is_dir() and other.is_dir()
