@@ -175,6 +175,9 @@ def run_campaign(
     finally:
         bar.close()
         table = store.merge()
+        from harness.external.process import sweep_stale_dirs
+
+        sweep_stale_dirs()  # the stack folders of workers that died (a killed worker cannot remove its own)
     n_ran = len(store.done_ids()) - finished if stopped else len(todo)
     return CampaignRun(run_dir, len(episodes), n_ran, time.perf_counter() - t0, table, stopped)
 

@@ -180,3 +180,23 @@ def test_until_bound_stops_once_the_failure_bound_is_reached(tmp_path, capsys):
     assert main(["campaign", str(small), "--out", str(tmp_path / "s"), "--executor", "serial", "--until-bound", "0.1",
                  "--quiet", "--no-report"]) == 0
     assert "the budget cannot reach the bound: even with no failure in all 3 episodes" in capsys.readouterr().out
+
+
+def test_a_campaign_sweeps_the_stack_folders_of_dead_processes_when_it_ends(tmp_path, monkeypatch):
+    """A stack folder a killed worker left (its process is gone) is removed when the next campaign ends; the
+    folder of a live process stays."""
+    import tempfile
+
+    from harness.external.process import DIR_PREFIX
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True,
+                          check=True).stdout.strip()
+    stale, live = tmp_path / f"{DIR_PREFIX}{dead}-left", tmp_path / f"{DIR_PREFIX}{os.getpid()}-mine"
+    for d in (stale, live):
+        d.mkdir()
+        (d / "stack.log").write_text("last words")
+    spec = campaign_from_dict({"campaign": {"name": "sweep", "root_seed": 1, "episodes": 1, "sites": ["L3"],
+                                            "detectors": ["oracle"], "timeout_s": 2.0}}, source="sweep.toml")
+    run_campaign(spec, tmp_path / "run", executor="serial", progress=False)
+    assert not stale.exists() and live.is_dir()
