@@ -62,11 +62,13 @@ def _cache_root() -> Path:
     return Path(root)
 
 
-BUILD = _cache_root() / "ecl-tests" / _build_key()
+def _build_dir() -> Path:
+    """Where this build's objects are kept (computed when the test runs: it asks g++ for its version)."""
+    return _cache_root() / "ecl-tests" / _build_key()
 
 
-def _compile(src: Path) -> Path:
-    obj = BUILD / "obj" / (str(src.relative_to(ECL)).replace("/", "_") + ".o")
+def _compile(src: Path, build: Path) -> Path:
+    obj = build / "obj" / (str(src.relative_to(ECL)).replace("/", "_") + ".o")
     if not obj.exists():  # the key names the sources: an object there is of these bytes
         obj.parent.mkdir(parents=True, exist_ok=True)
         flags = [f if f != "-O1" or src.name not in UNOPTIMISED else "-O0" for f in FLAGS]
@@ -77,9 +79,10 @@ def _compile(src: Path) -> Path:
 
 
 def _build() -> Path:
+    build = _build_dir()
     with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
-        objs = list(pool.map(_compile, _sources()))
-    exe = BUILD / f"ECL_GTESTS.{os.getpid()}"  # linked every time, against the googletest installed now
+        objs = list(pool.map(lambda src: _compile(src, build), _sources()))
+    exe = build / f"ECL_GTESTS.{os.getpid()}"  # linked every time, against the googletest installed now
     subprocess.run(["g++", *map(str, objs), "-lgtest", "-lpthread", "-o", str(exe)], check=True,
                    capture_output=True, text=True)
     return exe
