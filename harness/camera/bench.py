@@ -22,10 +22,10 @@ read-back: llvmpipe's rasterisation), ``rgba_to_image`` (the rest of
 analytic truth), ``visible_fraction`` (the rendered mask's area on the pad's
 plane), ``develop`` (the camera model: exposure, noise, blur, gamma) and
 ``other``. The baseline of the render target is ``warp_ms``: OpenCV's
-``warpPerspective`` of the site's own ground texture into a frame of the same
-size through the ground plane's homography at the same poses, in the same
-process (what a textured plane costs without a renderer); ``ratio_to_warp``
-is the frame's time over it.
+``warpPerspective`` of the site's own ground texture, tiled as the renderer
+tiles it, into a frame of the same size through the ground plane's homography
+at the same poses, in the same process (what a textured plane costs without a
+renderer); ``ratio_to_warp`` is the frame's time over it.
 """
 
 from __future__ import annotations
@@ -141,15 +141,16 @@ def _time_frames(r, scene, states: list, sensor) -> dict:
             "stages_ms": _split(clock.s, len(states), staged_s), "t_warp": _time_warp(r.camera, scene, states)}
 
 
-def ground_homography(K, R_WC, t_WC, half_size_m: float, texture_px: int):
-    """The 3x3 homography from the ground texture's pixels (u east, v south,
-    spanning ``2 half_size_m`` each way: the ground mesh's extent) to the
-    image, for a camera at ``R_WC``, ``t_WC`` (NED world, OpenCV camera axes)."""
+def ground_homography(K, R_WC, t_WC, tile_m: float, texture_px: int):
+    """The 3x3 homography from the ground texture's pixels to the image for a
+    camera at ``R_WC``, ``t_WC`` (NED world, OpenCV camera axes): texel (u, v)
+    is the ground point (north, east) = (-v, u) * tile_m / texture_px, the
+    texture repeating every ``tile_m`` as the ground mesh's texture
+    coordinates repeat it (a warp with BORDER_WRAP tiles it)."""
     import numpy as np
 
-    s = 2.0 * half_size_m / texture_px  # metres per texel
-    # texel (u, v) -> ground point (north, east, 0): north = half - v s, east = u s - half
-    G = np.array([[0.0, -s, half_size_m], [s, 0.0, -half_size_m], [0.0, 0.0, 1.0]])
+    s = tile_m / texture_px  # metres per texel
+    G = np.array([[0.0, -s, 0.0], [s, 0.0, 0.0], [0.0, 0.0, 1.0]])
     R_CW = R_WC.T
     t_CW = -R_CW @ t_WC
     P = K @ np.column_stack([R_CW[:, 0], R_CW[:, 1], t_CW])  # the plane z = 0
@@ -158,21 +159,25 @@ def ground_homography(K, R_WC, t_WC, half_size_m: float, texture_px: int):
 
 def _time_warp(camera, scene, states: list) -> list:
     """s per ``cv2.warpPerspective`` of the scene's ground texture into a
-    ``camera``-sized frame at each pose (bilinear, the renderer's filtering)."""
+    ``camera``-sized frame at each pose, tiled as the renderer tiles it
+    (bilinear, BORDER_WRAP: the texel density the frame shows). Chosen here:
+    one texture stretched over the whole ground instead samples a few texels
+    per metre and took a sixth of the time, no fair baseline."""
     import cv2
 
     from harness import frames
-    from harness.camera.meshes import GROUND_HALF_SIZE_M
+    from harness.camera import textures
 
     ground = next(m for m in scene.meshes if m.name == "ground")
     tex = ground.image()
-    half = float(abs(ground.positions_m[:, 0]).max()) or GROUND_HALF_SIZE_M
+    tile_m = textures.GROUND_TILE_M[scene.site.ground]
     out = []
     for st in states:
         R_WC, t_WC = frames.camera_pose_world(st.pos_ned_m, st.euler_rad, camera.R_BC, camera.t_BC_m)
-        H = ground_homography(camera.K, R_WC, t_WC, half, tex.shape[1])
+        H = ground_homography(camera.K, R_WC, t_WC, tile_m, tex.shape[1])
         t0 = time.perf_counter()
-        cv2.warpPerspective(tex, H, (camera.width_px, camera.height_px), flags=cv2.INTER_LINEAR)
+        cv2.warpPerspective(tex, H, (camera.width_px, camera.height_px), flags=cv2.INTER_LINEAR,
+                            borderMode=cv2.BORDER_WRAP)
         out.append(time.perf_counter() - t0)
     return out
 
