@@ -28,6 +28,7 @@ from harness.campaign.store import RunStore
 from harness.config import to_dict
 from harness.episode.result import episode_id
 from harness.errors import HarnessError
+from harness.external.process import sweep_stale_dirs
 from harness.numerics import cpu_model, numeric_platform
 from harness.plugins import plugin_folders
 from harness.report.metrics import failure_upper_bound
@@ -175,8 +176,6 @@ def run_campaign(
     finally:
         bar.close()
         table = store.merge()
-        from harness.external.process import sweep_stale_dirs
-
         sweep_stale_dirs()  # the stack folders of workers that died (a killed worker cannot remove its own)
     n_ran = len(store.done_ids()) - finished if stopped else len(todo)
     return CampaignRun(run_dir, len(episodes), n_ran, time.perf_counter() - t0, table, stopped)

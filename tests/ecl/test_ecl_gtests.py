@@ -48,7 +48,7 @@ def _build_key() -> str:
     h = hashlib.sha256()
     for f in sorted(p for d in (ECL, MATRIX) for p in d.rglob("*") if p.is_file()):
         h.update(str(f.relative_to(ROOT)).encode() + b"\0" + f.read_bytes())
-    h.update(repr((FLAGS, sorted(UNOPTIMISED))).encode())
+    h.update(repr(([f.replace(str(ROOT), "") for f in FLAGS], sorted(UNOPTIMISED))).encode())  # any checkout
     h.update(subprocess.run(["g++", "--version"], capture_output=True, text=True, check=True).stdout.encode())
     return h.hexdigest()[:16]
 
