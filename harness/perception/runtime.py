@@ -45,6 +45,7 @@ from harness.perception.provenance import file_sha256
 
 RUNTIMES = ("onnx", "torch")
 
+
 def cache_dir() -> Path:
     """Folder of the exported graphs (see the module docstring)."""
     root = os.environ.get("HARNESS_CACHE_DIR")
