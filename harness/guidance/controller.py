@@ -599,7 +599,7 @@ class ImprovedController:
             return Setpoint(np.array([v[0], v[1], _clamp(0.8 * (h_m - self.hold_alt_m), -0.5, 0.5)]), 0.0)
         self.hold_alt_m = None
         s = estimate.states
-        h_box = math.inf
+        h_box, h_nav = math.inf, h_cam  # the box's height, and the navigation's before the two are fused
         if s.w_px > 4 and s.h_px > 4:
             h_box = self.f * math.sqrt(self.pad_area_m2 / (s.w_px * s.h_px))
             # a pad cut by the image edge looks smaller, so the box height is an
@@ -608,7 +608,7 @@ class ImprovedController:
                 h_cam = 0.5 * (h_cam + h_box)
         # on a carrier, a box far larger than the pad can look from the navigation's height (the bare edge of
         # a deck or bed boxed as the pad) commits no landing by its fill
-        fill_ok = not self.moving or h_box >= o.carrier_commit_size_ratio * (state.alt_m - self.pad_top_m)
+        fill_ok = not self.moving or h_box >= o.carrier_commit_size_ratio * h_nav
         self._measure(estimate, state, h_cam)
         axis = self._long_pad_short_axis(s, state)
         self.short_axis = axis if axis is not None else self.short_axis

@@ -46,13 +46,18 @@ from harness.perception.provenance import file_sha256
 RUNTIMES = ("onnx", "torch")
 
 
-def cache_dir() -> Path:
-    """Folder of the exported graphs (see the module docstring)."""
+def cache_root() -> Path:
+    """The harness's cache folder: ``$HARNESS_CACHE_DIR``, else ``$XDG_CACHE_HOME/harness``, else ``~/.cache/harness``."""
     root = os.environ.get("HARNESS_CACHE_DIR")
     if not root:
         xdg = os.environ.get("XDG_CACHE_HOME")
         root = str(Path(xdg) / "harness") if xdg else str(Path.home() / ".cache" / "harness")
-    return Path(root) / "onnx"
+    return Path(root)
+
+
+def cache_dir() -> Path:
+    """Folder of the exported graphs (see the module docstring)."""
+    return cache_root() / "onnx"
 
 
 def image_tensor(gray: np.ndarray):
@@ -153,11 +158,10 @@ def _record_file(sha: str) -> Path:
     return cache_dir() / f"{sha}-{versions()}.json"
 
 
-def write_checkpoint_record(path: str | Path, cfg, meta: dict, table: np.ndarray) -> bool:
-    """Leave the load record of checkpoint ``path``, which torch has just
+def write_checkpoint_record(path: str | Path, sha: str, cfg, meta: dict, table: np.ndarray) -> bool:
+    """Leave the load record of checkpoint ``path`` (its bytes' sha256 ``sha``), which torch has just
     loaded in full (module docstring); False where the cache cannot be written."""
     p = Path(path).resolve()
-    sha = file_sha256(p)
     record = {"sha256": sha, "min_size_px": int(cfg.min_size_px), "max_size_px": int(cfg.max_size_px),
               "meta": meta, "input_table": np.asarray(table, np.float32).tolist()}
     ok = _write_atomic(_record_file(sha), json.dumps(record).encode())
@@ -225,10 +229,10 @@ def onnx_runner(path: str | Path, height: int = 480, width: int = 640, threads: 
     key = (*_file_key(p), height, width, threads)
     if use_cache and key in _runners:
         return _runners[key]
-    table = input_table(model)
+    table, sha = input_table(model), file_sha256(p)
     if use_cache:
-        write_checkpoint_record(p, cfg, meta, table)
-    file = _graph_file(file_sha256(p), height, width)
+        write_checkpoint_record(p, sha, cfg, meta, table)
+    file = _graph_file(sha, height, width)
     graph, export_s = None, None
     if use_cache and file.is_file():
         try:

@@ -24,6 +24,8 @@ from pathlib import Path
 
 import pytest
 
+from harness.perception.runtime import cache_root
+
 ROOT = Path(__file__).resolve().parents[2]
 ECL = ROOT / "third_party" / "px4-ecl"
 MATRIX = ROOT / "third_party" / "px4-matrix"
@@ -53,18 +55,9 @@ def _build_key() -> str:
     return h.hexdigest()[:16]
 
 
-def _cache_root() -> Path:
-    """The harness's cache folder (as harness.perception.runtime's), where the build is kept."""
-    root = os.environ.get("HARNESS_CACHE_DIR")
-    if not root:
-        xdg = os.environ.get("XDG_CACHE_HOME")
-        root = str(Path(xdg) / "harness") if xdg else str(Path.home() / ".cache" / "harness")
-    return Path(root)
-
-
 def _build_dir() -> Path:
     """Where this build's objects are kept (computed when the test runs: it asks g++ for its version)."""
-    return _cache_root() / "ecl-tests" / _build_key()
+    return cache_root() / "ecl-tests" / _build_key()
 
 
 def _compile(src: Path, build: Path) -> Path:
