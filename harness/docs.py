@@ -732,6 +732,9 @@ MOVING_COLUMNS = ("episode_id", "site", "detector", "estimator", "controller", "
                   "detection_accuracy")
 #: The stack its targets are for: our controller (it tracks the pad's velocity).
 TARGET_CONTROLLER = "improved"
+#: Chosen here, the moving-platform issue's bar: a target judged on fewer episodes is "not judged" (a
+#: met on 6 proves little: 6/6 has a 95 % Wilson interval down to 61 %).
+MIN_TARGET_EPISODES = 30
 
 
 @dataclasses.dataclass(frozen=True)
@@ -789,6 +792,8 @@ def judge_moving_target(flown, target: MovingTarget) -> tuple[str, str]:
     k, n = int(sel["success"].sum()), len(sel)
     lo, hi = _wilson(k, n)
     measured = f"{k}/{n} ({_pct(k / n)}, 95 % interval {_pct(lo)}-{_pct(hi)})"
+    if n < MIN_TARGET_EPISODES:
+        return measured, f"not judged (fewer than {MIN_TARGET_EPISODES} episodes)"
     return measured, "met" if k / n >= target.minimum else "NOT met"
 
 

@@ -531,3 +531,20 @@ def test_record_generalisation_puts_a_calm_run_in_its_own_folder(tmp_path, sourc
     assert _cli(sources, "--record-generalisation", str(run)) == 0
     assert (sources.baselines / "generalisation_calm" / "episodes.csv").is_file()
     assert not sources.generalisation_dir.exists()
+
+
+def _moving_rows(k: int, n: int, speed: float = 10.0) -> pd.DataFrame:
+    return pd.DataFrame({"controller": ["improved"] * n, "platform": ["truck"] * n,
+                         "platform_speed_mps": [speed] * n, "success": [i < k for i in range(n)]})
+
+
+def test_a_moving_target_is_judged_only_on_enough_episodes():
+    target = next(t for t in docs.MOVING_TARGETS if t.hi == 10.0)
+    few = docs.MIN_TARGET_EPISODES - 1
+    measured, verdict = docs.judge_moving_target(_moving_rows(few, few), target)
+    assert verdict.startswith("not judged") and measured.startswith(f"{few}/{few} ")
+    n = docs.MIN_TARGET_EPISODES
+    assert docs.judge_moving_target(_moving_rows(n, n), target)[1] == "met"
+    assert docs.judge_moving_target(_moving_rows(int(0.8 * n), n), target)[1] == "NOT met"
+    # another speed is another target's episodes
+    assert docs.judge_moving_target(_moving_rows(n, n, speed=12.0), target)[1] == "not measured by this run"

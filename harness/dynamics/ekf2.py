@@ -43,6 +43,7 @@ import numpy as np
 
 from harness import frames
 from harness.dynamics import ekf2_params, sensors
+from harness.dynamics.trim import thrust_attitude
 from harness.dynamics.vehicle import ORIGIN_LAT_RAD, geodetic_of_ned, ned_of_geodetic
 from harness.errors import HarnessError
 from harness.faults import NAV_FAULTS, FaultClock, FaultSpec
@@ -116,6 +117,8 @@ class Ekf2Navigation:
         #: The vehicle's world velocity at the start on a moving carrier (Flight sets it before binding):
         #: the warm-up then moves with the carrier at that velocity (``_warm_up``); None: at rest.
         self.start_velocity_ned_mps: np.ndarray | None = None
+        #: on a moving carrier: the thrust per unit mass of the trim it starts in (harness.dynamics.trim), NED m/s^2
+        self.start_thrust_accel_ned_mps2: np.ndarray | None = None
         self._last_t: float | None = None
         self._last: NavState | None = None
         self.status: dict = {}
@@ -295,7 +298,12 @@ class Ekf2Navigation:
             pos = pos + (t - total_s)[:, None] * v0
             vel = vel + v0
         f_ned = acc - np.array([0.0, 0.0, frames.G_MPS2])
-        R = _thrust_attitude(f_ned, yaw)
+        f_att = f_ned
+        if self.start_thrust_accel_ned_mps2 is not None:
+            # tilt into the start's trim over the climb (the specific force is the same: thrust and drag balance)
+            ramp = np.clip((t - WARMUP_GROUND_S) / climb_s, 0.0, 1.0)[:, None]
+            f_att = f_ned + ramp * (self.start_thrust_accel_ned_mps2 - np.array([0.0, 0.0, -frames.G_MPS2]))
+        R = thrust_attitude(f_att, yaw)
         rates = _body_rates(R, self.dt_s)
         f_body = np.einsum("kji,kj->ki", R, f_ned)
         rates += np.einsum("kji,j->ki", R, EARTH_RATE_RPS * np.array(
@@ -353,16 +361,6 @@ def _min_jerk(p0: np.ndarray, p1: np.ndarray, s: np.ndarray, duration_s: float):
     vel = d * (30 * s**2 - 60 * s**3 + 30 * s**4) / duration_s
     acc = d * (60 * s - 180 * s**2 + 120 * s**3) / duration_s**2
     return pos, vel, acc
-
-
-def _thrust_attitude(f_ned: np.ndarray, yaw: float) -> np.ndarray:
-    """(n, 3, 3) R_WB of a multirotor whose thrust (body -z) opposes the specific force, at heading ``yaw``."""
-    z_b = -f_ned / np.linalg.norm(f_ned, axis=1, keepdims=True)
-    x_c = np.array([math.cos(yaw), math.sin(yaw), 0.0])
-    y_b = np.cross(z_b, x_c)
-    y_b /= np.linalg.norm(y_b, axis=1, keepdims=True)
-    x_b = np.cross(y_b, z_b)
-    return np.stack([x_b, y_b, z_b], axis=2)
 
 
 def _body_rates(R: np.ndarray, dt_s: float) -> np.ndarray:

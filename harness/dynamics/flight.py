@@ -258,6 +258,7 @@ class Flight:
         self._ground_world_m = 0.0  # the height of what lies below in the world (differs from JSBSim's on a carrier)
         self._box_below = None  # the carrier's part under the CG
         self._carrier_pose = None
+        self.start_trim = None  # on a moving carrier: the steady flight it starts in (harness.dynamics.trim)
         if self.surfaces:
             n0, e0, _ = self.vehicle.pos_ned_m()
             self._set_ground(self.ground_height_m(n0, e0))
@@ -266,8 +267,14 @@ class Flight:
             self._skids_frd_m = self.vehicle.skid_offsets_frd_m()
             self._advance_frame()
             self._carrier_ground()
+            # as a matched approach leaves it: trimmed against the drag of the carrier's speed through the air,
+            # its camera's axis on the point the start put it over (on the surface below)
+            depth_m = -float(self.vehicle.pos_ned_m()[2]) - self._ground_world_m
+            self.start_trim = self.vehicle.start_trimmed(self.vehicle.frame_acc_ned_mps2, depth_m)
+            self._carrier_ground()  # what lies below where it now is
             if hasattr(navigation, "start_velocity_ned_mps"):
                 navigation.start_velocity_ned_mps = np.array(self.vehicle.vel_ned_mps())
+                navigation.start_thrust_accel_ned_mps2 = self.start_trim.thrust_accel_ned_mps2
 
     # --- public -----------------------------------------------------------
     @property

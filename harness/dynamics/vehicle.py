@@ -28,6 +28,7 @@ import jsbsim
 import numpy as np
 
 from harness import frames, paths
+from harness.dynamics import trim
 from harness.errors import HarnessError
 from harness.types import VehicleState
 
@@ -225,6 +226,50 @@ class JSBSimVehicle:
                 if not fdm.run_ic():
                     raise HarnessError("JSBSim failed to initialise the vehicle")
             ground_effect = fdm["fcs/ground-effect"]
+
+    def start_trimmed(self, frame_acc_ned_mps2=(0.0, 0.0, 0.0), aim_depth_m: float = 0.0) -> trim.Trim:
+        """Re-start the vehicle moving as it is, in steady flight through
+        JSBSim's air now (harness.dynamics.trim): tilted against its drag at
+        its heading, the motors at the thrust that holds it, the velocity
+        loop's integrators at the acceleration commands of that tilt (each
+        clamped as the FCS clamps it; beyond a clamp its P term holds the
+        rest, a small steady velocity error). ``frame_acc_ned_mps2``: the
+        acceleration of the frame JSBSim flies in (set_frame). With
+        ``aim_depth_m`` > 0 the CG moves sideways (not up or down) so that the
+        downward camera's axis (body z, frames.R_BC_DOWN) meets the plane that
+        far below the CG where the vertical through the CG met it: a tilted
+        vehicle still looks at the point it was started over. Returns the Trim."""
+        fdm = self.fdm
+        drag = trim.DragModel(fdm["ap/param/rotor-drag-nspm"], fdm["ap/param/body-cda-xy-m2"],
+                              fdm["ap/param/body-cda-z-m2"], fdm["ap/param/air-density-kgpm3"], self.mass_kg)
+        vel = np.array([fdm["velocities/v-north-fps"], fdm["velocities/v-east-fps"], fdm["velocities/v-down-fps"]])
+        wind = np.array([fdm["atmosphere/wind-north-fps"], fdm["atmosphere/wind-east-fps"],
+                         fdm["atmosphere/wind-down-fps"]])
+        yaw = float(fdm["attitude/psi-rad"])
+        t = trim.steady_flight(drag, frames.ft_to_m(vel - wind), frame_acc_ned_mps2, yaw)
+        ic = self._set_ic
+        axis = t.R_WB[:, 2]
+        shift_n, shift_e = (-aim_depth_m * axis[0] / axis[2], -aim_depth_m * axis[1] / axis[2]) if aim_depth_m > 0.0 \
+            else (0.0, 0.0)
+        ic("ic/lat-geod-rad", fdm["position/lat-geod-rad"] + shift_n / _M_PER_RAD_NORTH)
+        ic("ic/long-gc-rad", fdm["position/long-gc-rad"] + shift_e / _M_PER_RAD_EAST)
+        ic("ic/h-sl-ft", fdm["position/h-sl-ft"])
+        for name, value in zip(("ic/vn-fps", "ic/ve-fps", "ic/vd-fps"), vel):
+            ic(name, value)
+        ic("ic/phi-rad", t.euler_rad[0])
+        ic("ic/theta-rad", t.euler_rad[1])
+        ic("ic/psi-true-rad", yaw)
+        cmd = t.thrust_n / (4.0 * self.motor_max_thrust_n * fdm["fcs/ground-effect"])
+        for i in range(4):
+            fdm[f"fcs/motor[{i}]"] = cmd
+        with quiet_stdout():
+            if not fdm.run_ic():
+                raise HarnessError("JSBSim failed to re-initialise the vehicle in its trim")
+        a_n, a_e, a_d = trim.velocity_loop_integrators(t)
+        fdm["ap/an-i"] = max(-3.0, min(3.0, a_n))  # the clamps of ap/an-i, ap/ae-i, ap/ad-i in the FCS
+        fdm["ap/ae-i"] = max(-3.0, min(3.0, a_e))
+        fdm["ap/ad-i"] = max(-6.0, min(6.0, a_d))
+        return t
 
     def _bind_properties(self) -> None:
         """Cache the property nodes of the state, the commands and the motors

@@ -202,6 +202,11 @@ def _stage2_section(metas: list[dict]) -> list[str]:
         then = "" if now == m.get("command") else f" (its recipe today: `{now}`)"
         cmds.append(f"- {m['site']}: `{m.get('command', '')}`{then}, {_date(m)} ({_budget_text(m)}; "
                     f"render + augment {m.get('render_augment_s', '-')} s{ident})")
+    negs = [f"{m['site']} {m['negatives']}" for m in metas if m.get("negatives")]
+    if negs:
+        lines += ["", "Images without the pad added to a site's fine-tune (`--negatives`; half of the site with "
+                  "its pad out of view, half of the site with its pad taken away, from views that would show it; "
+                  "no box, photometric augmentation only): " + ", ".join(negs) + "."]
     return [*lines, "", "Commands:", *cmds, ""]
 
 
@@ -222,6 +227,10 @@ def _limits_section(info: dict, metas: list[dict]) -> list[str]:
             f"{VIEW_EXPOSURE_STOPS:g} stops off its settled value.",
             "- The `distractor` site has an identical look-alike pad: a detector of pad appearance cannot tell "
             "the two apart, so its false detections there are expected.",
+            "- The truck's cab is white and about the pad's size from above: with the pad partly covered the "
+            "truck's detector can box the cab with full confidence (seen on development frames), and low over its "
+            "bare bed the CLAHE image is as flat as a pad filling the view; images without the pad in its "
+            "fine-tune took away most of its boxes over a bare road, not these.",
             "- L4 is the hard site: its 0.5 m cardboard box on grass is 25-50 px wide from 7-12 m. The stride-8 "
             "feature level is there for small pads like it (the earlier detectors' figures without it are in "
             "the git log only: no shipped checkpoint holds them).",

@@ -125,12 +125,14 @@ def _report_stage2(site: str, out: str, meta: dict) -> None:
               "[default: 50, the paper's 25: harness.perception.stages.STAGE2_IMAGES says why]")
 @click.option("--base-views", type=click.IntRange(1, 1000), default=5, show_default=True,
               help="renders of the site they come from")
+@click.option("--negatives", type=click.IntRange(0, 10000), default=0, show_default=True,
+              help="images without the pad added to them, each its own render of the site with the pad out of view")
 @click.option("--eval-frames", type=click.IntRange(0, 100000), default=100, show_default=True,
               help="held-out and unseen-condition renders to evaluate on (0: none)")
 @click.option("--workers", type=click.IntRange(1, 256), default=1, show_default=True,
               help="sites fine-tuned at once, each in its own one-thread process (the same weights as one at a time)")
 @_budget_options
-def stage2_cmd(sites, stage1_path, out, images, base_views, eval_frames, workers, seed, epochs, schedule_epochs,
+def stage2_cmd(sites, stage1_path, out, images, base_views, negatives, eval_frames, workers, seed, epochs, schedule_epochs,
                early_stop_loss, threads, force, quiet):
     """Fine-tune the stage-1 detector on augmented images of one site or several."""
     from harness.camera.site import load_site
@@ -147,7 +149,7 @@ def stage2_cmd(sites, stage1_path, out, images, base_views, eval_frames, workers
     outs = {s: out.replace("{site}", s) if out else str(paths.writable_root() / "models" / "stage2" / f"{s}.pt")
             for s in sites}
     jobs = [dict(site=s, stage1=stage1_path, out=outs[s], cfg=cfg, images=images, base_views=base_views,
-                 eval_frames=eval_frames, command=_command(), force=force) for s in sites]
+                 negatives=negatives, eval_frames=eval_frames, command=_command(), force=force) for s in sites]
     if len(jobs) == 1 and workers == 1:
         meta = run_stage2(**jobs[0], progress=not quiet)
         _report_stage2(sites[0], outs[sites[0]], meta)

@@ -323,7 +323,8 @@ class SiteViews:
 
 
 def site_frames(site_name: str, n: int, seed: int, purpose: str, views: SiteViews = SiteViews(),
-                renderer=None, progress: bool = False, stratify_alt: bool = False) -> tuple[list, object]:
+                renderer=None, progress: bool = False, stratify_alt: bool = False,
+                negative: bool = False, without_pad: bool = False) -> tuple[list, object]:
     """``n`` rendered frames of the site as it is (its own illumination,
     textures from the site's fixed stream, as an episode without overrides
     sees it), poses drawn from the ``purpose`` stream of ``seed`` -- so
@@ -332,12 +333,17 @@ def site_frames(site_name: str, n: int, seed: int, purpose: str, views: SiteView
     few photos of a site taken at a spread of heights; chosen here: bins
     equal in metres gave one view below 3 m of five, and the long
     L1 pad's detector then boxed only part of the pad near the ground, as
-    measured on development frames)."""
+    measured on development frames). ``negative``: views with the pad wholly
+    out of view (render_view). ``without_pad``: the site with its pad taken
+    away (its meshes ``pad.*``), seen from the views that would show the pad:
+    what lies under and around it (a truck's bed and cab), and no pad."""
     rmod, smod, _, _ = _camera_libs()
     from harness.camera.site import load_site
 
     site = load_site(site_name)
     scene = smod.build_scene(site, platform=site.platform)  # a pad on a carrier: on its bed or deck, at t = 0
+    if without_pad:
+        scene = dataclasses.replace(scene, meshes=[m for m in scene.meshes if not m.name.startswith("pad.")])
     renderer = renderer or rmod.get_renderer()
     rng = Streams.from_seed(seed).rng(f"{purpose}:{site_name}")
     frames = []
@@ -347,5 +353,5 @@ def site_frames(site_name: str, n: int, seed: int, purpose: str, views: SiteView
             lo, hi = math.log(views.alt_min_m), math.log(views.alt_max_m)
             step = (hi - lo) / n
             v = dataclasses.replace(views, alt_min_m=math.exp(lo + i * step), alt_max_m=math.exp(lo + (i + 1) * step))
-        frames.append(render_view(renderer, scene, rng, renderer.camera, v))
+        frames.append(render_view(renderer, scene, rng, renderer.camera, v, negative))
     return frames, scene

@@ -31,7 +31,7 @@ import torch
 from harness import __version__
 from harness.config import to_dict
 from harness.errors import HarnessError
-from harness.perception.augment import AugmentSpec, augment
+from harness.perception.augment import AugmentSpec, augment, photometric
 from harness.perception.checkpoint import load_checkpoint, round_to_stored_precision, save_checkpoint
 from harness.perception.dataset import SiteViews, load_dataset, site_frames, split_samples
 from harness.perception.evaluation import evaluate_frames
@@ -102,8 +102,15 @@ def run_stage1(data_dir: str | Path, out: str | Path, cfg: TrainConfig = STAGE1,
 
 
 def stage2_samples(site: str, images: int, base_views: int, seed: int, views: SiteViews = SiteViews(),
-                   aug: AugmentSpec = AugmentSpec()) -> list:
-    """``images`` augmented (gray, boxes) samples from ``base_views`` renders of ``site``."""
+                   aug: AugmentSpec = AugmentSpec(), negatives: int = 0) -> list:
+    """``images`` augmented (gray, boxes) samples from ``base_views`` renders of
+    ``site``, then ``negatives`` samples without a box, each its own render:
+    half (rounded down) of the site with its pad wholly out of view, the rest
+    of the site with its pad taken away, from views that would show it
+    (site_frames' ``negative`` and ``without_pad``; chosen here, on
+    development frames of the truck: the first half took away its boxes round
+    the whole frame over a bare road, the second its boxes on the truck's
+    white cab), photometric augmentation only (no box for the geometry to keep)."""
     frames, _ = site_frames(site, base_views, seed, "stage2", views, stratify_alt=True)
     rng = Streams.from_seed(seed).rng(f"augment:{site}")
     samples = []
@@ -111,6 +118,17 @@ def stage2_samples(site: str, images: int, base_views: int, seed: int, views: Si
         f = frames[k % len(frames)]
         img, _, box = augment(f.image, f.truth.corners_px, rng, aug)
         samples.append((clahe_gray(img), np.asarray(box, np.float32).reshape(1, 4)))
+    if negatives:
+        empty = []
+        if negatives // 2:
+            empty += site_frames(site, negatives // 2, seed, "stage2-negative", views, stratify_alt=True,
+                                 negative=True)[0]
+        empty += site_frames(site, negatives - negatives // 2, seed, "stage2-without-pad", views,
+                             stratify_alt=True, without_pad=True)[0]
+        rng_neg = Streams.from_seed(seed).rng(f"augment-negative:{site}")
+        for f in empty:
+            img = photometric(f.image, rng_neg.uniform(aug.brightness_min, aug.brightness_max), rng_neg, aug)
+            samples.append((clahe_gray(img), np.zeros((0, 4), np.float32)))
     return samples
 
 
@@ -128,39 +146,46 @@ def _stratified_altitudes(v: SiteViews) -> str:
     return f"stratified {v.alt_min_m:g}-{v.alt_max_m:g} m, bins equal in log"
 
 
-def stage2_recipe(cfg: TrainConfig, images: int, base_views: int) -> dict:
-    """Everything of a stage-2 run's method that its weights depend on."""
-    return {"train": to_dict(cfg), "images": images, "base_views": base_views, "augment": to_dict(AugmentSpec()),
-            "views": to_dict(SiteViews()), "base_altitudes": _stratified_altitudes(SiteViews())}
+def stage2_recipe(cfg: TrainConfig, images: int, base_views: int, negatives: int = 0) -> dict:
+    """Everything of a stage-2 run's method that its weights depend on
+    (``negatives`` only when there are some: a recipe without them is the one
+    the checkpoints before the option recorded)."""
+    recipe = {"train": to_dict(cfg), "images": images, "base_views": base_views, "augment": to_dict(AugmentSpec()),
+              "views": to_dict(SiteViews()), "base_altitudes": _stratified_altitudes(SiteViews())}
+    if negatives:
+        recipe["negatives"] = {"images": negatives, "pad_out_of_view": negatives // 2,
+                               "pad_taken_away": negatives - negatives // 2}
+    return recipe
 
 
 def stage2_plan(site: str, stage1: str | Path, out: str | Path, cfg: TrainConfig = STAGE2, images: int = STAGE2_IMAGES,
-                base_views: int = 5, force: bool = False) -> tuple[dict, dict | None]:
+                base_views: int = 5, force: bool = False, negatives: int = 0) -> tuple[dict, dict | None]:
     """(inputs, meta of the checkpoint ``out`` replaces): checks, before any
     work, that ``out`` may be written (provenance.check_overwrite)."""
     from harness.camera.site import load_site
     from harness.perception.checkpoint import read_checkpoint
 
     read_checkpoint(stage1)  # a missing or corrupt stage-1 checkpoint is one error naming it, before it is hashed
-    inputs = stage2_inputs(load_site(site), stage1, stage2_recipe(cfg, images, base_views))
+    inputs = stage2_inputs(load_site(site), stage1, stage2_recipe(cfg, images, base_views, negatives))
     return inputs, check_overwrite(out, inputs, force)
 
 
 def run_stage2(site: str, stage1: str | Path, out: str | Path, cfg: TrainConfig = STAGE2, images: int = STAGE2_IMAGES,
                base_views: int = 5, eval_frames: int = 100, command: str = "", progress: bool = True,
-               force: bool = False) -> dict:
+               force: bool = False, negatives: int = 0) -> dict:
     """Fine-tune ``stage1`` on one site; writes ``out``; returns its meta."""
-    inputs, old = stage2_plan(site, stage1, out, cfg, images, base_views, force)
+    inputs, old = stage2_plan(site, stage1, out, cfg, images, base_views, force, negatives)
     model, model_cfg, meta1 = load_checkpoint(stage1)
     t0 = time.perf_counter()
-    samples = stage2_samples(site, images, base_views, cfg.seed)
+    samples = stage2_samples(site, images, base_views, cfg.seed, negatives=negatives)
     prep_s = time.perf_counter() - t0
     hist = train(model, samples, cfg, desc=f"stage2 {site}", progress=progress)
     round_to_stored_precision(model)  # evaluate the model the file holds
     meta = {"stage": "stage2", "site": site, "stage1": {"path": str(stage1), "train": meta1.get("train", {}),
                                                         "dataset_seed": meta1.get("dataset", {}).get("info", {}).get("seed")},
             "train": hist, "train_config": to_dict(cfg), "images": images, "base_views": base_views,
-            "render_augment_s": round(prep_s, 2), "base_altitudes": _stratified_altitudes(SiteViews()), "augment": to_dict(AugmentSpec()),
+            **({"negatives": negatives} if negatives else {}), "render_augment_s": round(prep_s, 2),
+            "base_altitudes": _stratified_altitudes(SiteViews()), "augment": to_dict(AugmentSpec()),
             "parameters": parameter_count(model), **_provenance(command)}
     if eval_frames:
         frames, _ = site_frames(site, eval_frames, cfg.seed, "heldout")
@@ -192,7 +217,7 @@ def run_stage2_many(jobs: list[dict], workers: int, on_done=None) -> list[dict]:
 
     for job in jobs:
         stage2_plan(job["site"], job["stage1"], job["out"], job.get("cfg", STAGE2), job.get("images", STAGE2_IMAGES),
-                    job.get("base_views", 5), job.get("force", False))
+                    job.get("base_views", 5), job.get("force", False), job.get("negatives", 0))
     if workers <= 1 or len(jobs) == 1:
         metas = []
         for job in jobs:

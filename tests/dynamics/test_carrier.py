@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from harness import frames
 from harness.dynamics.carrier import make_carrier
 from harness.dynamics.flight import Flight, FlightEnd, flight_end
 from harness.dynamics.navigation import NavSpec, make_navigation
@@ -129,5 +130,36 @@ def test_a_heaving_deck_is_touched_at_the_speed_relative_to_it(sea_state):
         # relative = world minus the pad point's velocity at that instant, exactly
         np.testing.assert_allclose(td.relative_vel_ned_mps, td.vel_ned_mps - pose.vel_ned_mps, atol=1e-9)
         assert abs(pose.vel_ned_mps[2]) > 0.01 or math.hypot(*pose.euler_rad[:2]) > 0.005  # the deck was moving
+    finally:
+        f.close()
+
+
+def test_a_vehicle_started_on_a_fast_truck_starts_trimmed_with_its_camera_on_the_start_point():
+    """A matched approach leaves the vehicle tilted against the drag of 13 m/s of air (harness.dynamics.trim),
+    not level and braking: held at the truck's velocity it keeps its speed and its tilt, and its downward
+    camera's axis meets the bed where the start put it."""
+    from harness.dynamics.wind import WindSpec
+
+    carrier = _carrier(kind="truck", speed_mps=10.0, max_speed_mps=15.0)
+    p0 = carrier.pose0
+    start = p0.pos_ned_m + np.array([0.0, 0.0, -7.0])
+    f = Flight(init_pos_ned_m=start, init_vel_ned_mps=p0.vel_ned_mps, streams=Streams.from_seed(1),
+               carrier=carrier, wind=WindSpec(speed_mps=3.0, from_deg=0.0))  # a head wind: the truck drives north
+    try:
+        trim = f.start_trim
+        assert trim is not None and math.degrees(-trim.euler_rad[1]) > 15.0  # nose down into 13 m/s of air
+        s = f.state
+        axis = frames.R_WB_from_euler(*s.euler_rad)[:, 2]  # the downward camera's axis (frames.R_BC_DOWN)
+        hit = s.pos_ned_m[:2] + (p0.pos_ned_m[2] - s.pos_ned_m[2]) * axis[:2] / axis[2]
+        assert np.linalg.norm(s.pos_ned_m[:2] - start[:2]) > 2.0  # it stands off the point ...
+        assert np.linalg.norm(hit - p0.pos_ned_m[:2]) < 0.05  # ... and looks at it
+        speeds, tilts = [], []
+        for _ in range(20):  # 1 s holding the truck's velocity
+            v = carrier.pose(f.t_s).vel_ned_mps
+            f.step(Setpoint(np.array([v[0], v[1], 0.0]), 0.0))
+            speeds.append(np.linalg.norm(f.state.vel_ned_mps[:2]))
+            tilts.append(math.degrees(math.hypot(*f.state.euler_rad[:2])))
+        assert min(speeds) > 9.6  # level and untrimmed, the drag brakes it below 9 m/s in the first second
+        assert max(abs(t - math.degrees(math.hypot(*trim.euler_rad[:2]))) for t in tilts) < 5.0
     finally:
         f.close()
