@@ -81,11 +81,13 @@ def _by_path(pairs) -> dict[str, list[str]]:
 @click.option("--until-bound", type=click.FloatRange(0.0, 1.0, min_open=True, max_open=True), default=None,
               metavar="P", help="Stop once the 95% upper bound of the failure probability falls below P.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
+@click.option("--ulog-failed", is_flag=True,
+              help="Also write each failed episode's telemetry as a PX4 ULog, RUN/ulog/<episode_id>.ulg.")
 @click.option("--explain", is_flag=True,
               help="Check SPEC and print every campaign key and parameter (unit, range, default, doc) "
                    "and how SPEC sets it; run nothing.")
 def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, retry_errors, no_report, until_bound, quiet,
-                 explain):
+                 ulog_failed, explain):
     """Run campaign SPEC (a TOML file or a campaign's name) and write its results and report.
 
     A name is looked up as scenes/campaigns/NAME.toml in HARNESS_PATH, then in the shipped campaigns."""
@@ -116,6 +118,8 @@ def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, retry_erro
                f"success {ok}/{flown} (landed anywhere {landed}), {stack} stack errors, {errors} harness errors")
     if until_bound is not None:
         click.echo(bound_message(run, until_bound, flown, flown - ok))
+    if ulog_failed:
+        click.echo(f"ULogs of {len(write_failed_ulogs(run.run_dir))} failed episode(s) in {run.run_dir / 'ulog'}")
     if not no_report:
         from harness.report.build import write_report
 
@@ -129,6 +133,20 @@ def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, retry_erro
         first = t[outcome == Outcome.STACK_ERROR].sort_values("episode_id").iloc[0]
         raise StackNeverFlew(f"every one of the {flown} flown episodes ended in a stack error: the stack under test "
                              f"never landed; the first ({first['episode_id']}): {first['reason']}")
+
+
+def write_failed_ulogs(run_dir: Path) -> list[Path]:
+    """Each stored episode that did not succeed (a harness error included), its
+    stored telemetry as a ULog in RUN/ulog/ (harness.episode.ulog)."""
+    from harness.campaign.store import RunStore
+    from harness.episode.ulog import write_ulog
+
+    store, out = RunStore(run_dir), []
+    for row in store.rows():
+        telemetry = store.telemetry(row["episode_id"])
+        if str(row.get("success")).strip().lower() != "true" and telemetry is not None:
+            out.append(write_ulog(telemetry, row, Path(run_dir) / "ulog" / f"{row['episode_id']}.ulg"))
+    return out
 
 
 def bound_message(run, until_bound: float, flown: int, failures: int) -> str:

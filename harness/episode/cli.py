@@ -79,10 +79,13 @@ def write_outputs(out, out_dir: Path, video: bool) -> list[Path]:
 @click.option("--from", "from_dir", type=click.Path(exists=True, file_okay=False), help="replay an episode of this campaign run")
 @click.option("--episode", "episode_id", help="the episode_id to replay (with --from)")
 @click.option("--json", "as_json", is_flag=True, help="print the result row as one JSON object")
+@click.option("--ulog", "ulog_path", type=click.Path(dir_okay=False), default=None,
+              help="also write the episode's telemetry as a PX4 ULog (Flight Review, PlotJuggler, Foxglove)")
 @click.option("--set", "settings", multiple=True, metavar="NAME=VALUE",
               help="set a campaign parameter, validated like a spec (repeatable): --set nav=ideal --set gnss=none "
                    "--set illumination=2; `harness campaign --explain` lists them")
-def run_cmd(site_or_spec, detector, estimator, controller, seed, out_dir, video, from_dir, episode_id, as_json, settings):
+def run_cmd(site_or_spec, detector, estimator, controller, seed, out_dir, video, from_dir, episode_id, as_json, ulog_path,
+            settings):
     """Fly one landing episode (SITE_OR_SPEC: a site name or an episode TOML), or replay a stored one."""
     from harness.episode.loop import run_episode
     from harness.episode.result import comparable
@@ -119,6 +122,12 @@ def run_cmd(site_or_spec, detector, estimator, controller, seed, out_dir, video,
         spec = with_params(spec, parse_settings(settings))
     out = run_episode(spec, record_frames=bool(video))
     _print_row(out.row, as_json)
+    if ulog_path:
+        from harness.episode.ulog import write_ulog
+
+        written = write_ulog(out.telemetry, out.row, ulog_path)
+        if not as_json:
+            click.echo(f"wrote {written}")
     if out_dir:
         paths = write_outputs(out, Path(out_dir), bool(video))
         if not as_json:
