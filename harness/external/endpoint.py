@@ -97,6 +97,7 @@ class Endpoint:
         if not rangefinder:
             self.intervals[M.MAVLINK_MSG_ID_DISTANCE_SENSOR] = None
         self._due: dict[int, float] = {}
+        self._text_id = 0  # the id of the last STATUSTEXT sent in chunks
 
     def close(self) -> None:
         self.sock.close()
@@ -140,7 +141,9 @@ class Endpoint:
                 self.send(mid, nav, pilot)
                 self._due[mid] = max(due + interval, t) if due else t + interval
         for text in pilot.statustext:
-            self.mav.statustext_send(4 if "lost" in text or "unsupported" in text else 6, text[:50].encode())
+            self._text_id = self._text_id % 65535 + 1
+            for chunk, text_id, seq in statustext_chunks(text, self._text_id):
+                self.mav.statustext_send(4 if "lost" in text or "unsupported" in text else 6, chunk, text_id, seq)
         pilot.statustext.clear()
 
     def send(self, mid: int, nav: NavState, pilot: ap.Autopilot) -> bool:
@@ -248,6 +251,25 @@ class Endpoint:
             self._due.pop(mid, None)
             return ap.ACCEPTED
         return None
+
+
+#: STATUSTEXT's text field, bytes (MAVLink common.xml)
+STATUSTEXT_BYTES = 50
+
+
+def statustext_chunks(text: str, text_id: int) -> list[tuple[bytes, int, int]]:
+    """(text bytes, id, chunk_seq) of each STATUSTEXT that carries ``text``, as
+    MAVLink 2 sends a long one: chunks of 50 bytes under one non-zero ``id``,
+    numbered from 0, the last shorter than 50 (an empty one after a text whose
+    length is a multiple of 50), which is how a receiver knows the text ended;
+    a text that fits one message goes alone with id 0."""
+    data = text.encode()
+    if len(data) <= STATUSTEXT_BYTES:
+        return [(data, 0, 0)]
+    chunks = [data[i:i + STATUSTEXT_BYTES] for i in range(0, len(data), STATUSTEXT_BYTES)]
+    if len(chunks[-1]) == STATUSTEXT_BYTES:
+        chunks.append(b"")
+    return [(c, text_id, k) for k, c in enumerate(chunks)]
 
 
 def _quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:

@@ -12,7 +12,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
 from harness.external.autopilot import ACCEPTED, DENIED, TEMPORARILY_REJECTED, UNSUPPORTED, Autopilot  # noqa: E402
-from harness.external.endpoint import Endpoint  # noqa: E402
+from harness.external.endpoint import Endpoint, statustext_chunks  # noqa: E402
 from harness.external.modes import Mode, custom_mode, mode_of  # noqa: E402
 from harness.external.precland import MAV_FRAME_BODY_FRD, MAV_FRAME_LOCAL_NED  # noqa: E402
 from harness.external.session import free_udp_port  # noqa: E402
@@ -35,11 +35,13 @@ class Link:
         self.vehicle = Endpoint(port, kind, camera=self.camera, camera_uri="file:///tmp/camera.json")
         self.pilot = Autopilot(kind, nav_at(0.0))
         self.t = 0.0
+        self.said: list[str] = []  # every STATUSTEXT the autopilot had to say, whole
 
     def step(self, dt: float = 0.05) -> None:
         """One control step of the vehicle: publish, then act on what arrived."""
         self.t += dt
         nav = nav_at(self.t)
+        self.said += self.pilot.statustext
         self.vehicle.publish(nav, self.pilot)
         for msg in self.vehicle.receive(0.02):
             self.vehicle.handle(msg, nav, self.pilot)
@@ -113,10 +115,24 @@ def test_a_landing_target_in_the_wrong_frame_is_ignored_and_counted(link):
     target(MAV_FRAME_LOCAL_NED, valid=0)  # no position: PX4 uses positions only
     assert link.pilot.target is None
     assert link.pilot.counters.landing_targets_ignored == 2 and link.pilot.counters.landing_targets == 0
-    assert link.expect("STATUSTEXT").text.startswith("landing target: coordinate frame 12 unsupported")
+    first = link.expect("STATUSTEXT")
+    chunks = [first]
+    while len(chunks[-1].text) == 50:  # a long text comes in MAVLink 2 chunks: one id, chunk_seq 0, 1, ...
+        chunks.append(link.expect("STATUSTEXT"))
+    assert len(chunks) > 1 and {c.id for c in chunks} == {first.id} and first.id != 0
+    assert [c.chunk_seq for c in chunks] == list(range(len(chunks)))
+    text = "".join(c.text for c in chunks)
+    assert text.startswith("landing target: coordinate frame 12 unsupported") and len(text) > 50
+    assert text == link.said[0]
     target(MAV_FRAME_LOCAL_NED)
     assert link.pilot.counters.landing_targets == 1
     assert link.pilot.target.pos_ned_m == pytest.approx([0.4, -0.3, 0.0])
+
+
+def test_a_statustext_is_cut_into_chunks_as_mavlink_2_cuts_it():
+    assert statustext_chunks("short", 7) == [(b"short", 0, 0)]
+    assert statustext_chunks("x" * 120, 7) == [(b"x" * 50, 7, 0), (b"x" * 50, 7, 1), (b"x" * 20, 7, 2)]
+    assert statustext_chunks("y" * 100, 3)[-1] == (b"", 3, 2)  # a multiple of 50 ends on an empty chunk
 
 
 def test_ardupilot_takes_body_frd_with_a_distance():
