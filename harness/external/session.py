@@ -26,7 +26,10 @@ paced at ``realtime_factor`` times the wall clock, as a stack that runs on
 its own timers (MAVSDK's offboard loop) expects, and its rows are as
 repeatable as its timing is.
 
-A stack that does not connect within ``connect_timeout_s``, does not answer
+The episode starts once the stack has sent its first MAVLink message or,
+with video, connected to the video stream, whichever comes first (the first
+frame goes out at once, so a stack that listens for a frame before it speaks
+is not left waiting). A stack that does neither within ``connect_timeout_s``, does not answer
 a frame in time, exits with a non-zero status, or breaks the stream's
 framing ends the episode as STACK_ERROR with the last lines it printed. A
 stack that exits with status 0 has left the vehicle to its autopilot.
@@ -88,7 +91,7 @@ class ExternalStack:
         video_port: int = spec_field(0, lo=0, hi=65535, doc="TCP port of the raw frames; 0: a free one")
         answer_timeout_s: float = spec_field(20.0, lo=0.1, hi=600.0,
                                              doc="wall time a stack has to answer a frame, s")
-        connect_timeout_s: float = spec_field(60.0, lo=0.1, hi=600.0, doc="wall time a stack has to connect, s")
+        connect_timeout_s: float = spec_field(60.0, lo=0.1, hi=600.0, doc="wall time a stack has to connect (its first MAVLink message or, with video, its connection to the frame stream), s")
         realtime_factor: float = spec_field(1.0, lo=0.1, hi=100.0,
                                             doc="without video: simulated seconds per wall second")
         frame_policy: str = spec_field("drop", choices=("drop", "latest"),
@@ -155,15 +158,18 @@ class ExternalStack:
         self._wall0 = time.monotonic()
 
     def _connect(self, nav: NavState) -> None:
+        """Until the stack has spoken over MAVLink or connected to the video stream, whichever comes
+        first: a stack that waits for its first frame before it says anything is not left waiting."""
         deadline = time.monotonic() + self.options.connect_timeout_s
-        while not self.endpoint.heard:
+        while not self.endpoint.heard and not (self.video is not None and self.video.accept(0.0)):
             self._check_alive()
             if self.proc is not None and self.proc.returncode() == 0:
                 raise StackFault("the stack process exited (status 0) before it said anything over MAVLink",
                                  self._tail())
             if time.monotonic() > deadline:
                 raise StackFault(f"the stack did not connect over MAVLink within {self.options.connect_timeout_s:g} s "
-                                 "(no message from it)", self._tail())
+                                 "(no message from it" + (", no video connection" if self.video else "") + ")",
+                                 self._tail())
             self.endpoint.publish(nav, self.pilot)
             for msg in self.endpoint.receive(0.05):
                 self.endpoint.handle(msg, nav, self.pilot)

@@ -90,7 +90,10 @@ class FrameServer:
             ready, _, _ = select.select([self.conn], [], [], min(left, 0.02))
             poll()
             if ready:
-                data = self.conn.recv(4096)
+                try:
+                    data = self.conn.recv(4096)
+                except OSError as e:  # reset by a stack that exited with unread frames in its socket
+                    raise StreamClosed(f"the video connection broke: {e}") from None
                 if not data:
                     raise StreamClosed("the stack closed the video connection")
                 self._buf += data

@@ -116,6 +116,27 @@ def test_a_stack_that_hangs_is_a_stack_error_with_its_last_words(tmp_path):
     assert not _stacks_running(str(hang))
 
 
+def test_a_stack_that_waits_for_a_frame_before_it_speaks_gets_its_frame(tmp_path):
+    """Frames start on the video connection as well as on the first MAVLink message: a stack that reads
+    a frame before it says anything is not left waiting out connect_timeout_s."""
+    quiet = tmp_path / "quiet.py"
+    quiet.write_text(textwrap.dedent("""\
+        import os, socket, struct, sys
+        video = socket.create_connection(("127.0.0.1", int(os.environ["HARNESS_VIDEO_PORT"])))
+        head = b""
+        while len(head) < 22:  # harness.external.video.HEADER
+            head += video.recv(22 - len(head))
+        magic, seq, t_us = struct.unpack("<4sIQ", head[:16])
+        print(f"frame {seq} captured at {t_us} us, before any MAVLink", file=sys.stderr, flush=True)
+        sys.exit(4)
+        """))
+    t0 = time.monotonic()
+    row = fly(tmp_path, campaign({"process": ["python", str(quiet)], "connect_timeout_s": 20.0})).iloc[0]
+    assert time.monotonic() - t0 < 15
+    assert row.outcome == "STACK_ERROR" and "did not connect" not in row.reason
+    assert "frame 1 captured at 0 us, before any MAVLink" in row.traceback
+
+
 def test_a_stack_that_exits_before_connecting_is_a_stack_error_at_once(tmp_path):
     t0 = time.monotonic()
     row = fly(tmp_path, campaign({"process": ["python", "-c", "print('nothing to do')"]})).iloc[0]
