@@ -141,7 +141,8 @@ ROW_DOCS = {
                                "take, as PX4 or ArduPilot would)",
     "landing_target_error_m": "median horizontal error of the targets it used, relative to the vehicle, against "
                               "the true pad's at the frame's capture, m (the harness's measure, from the truth)",
-    "mavlink_ignored": "its setpoints and commands the autopilot ignored (a frame, mask or command it does not take)",
+    "mavlink_ignored": "its setpoints and commands the autopilot ignored (a frame, mask or command it does not take), "
+                       "and MAVLink from any sender but the stack (another address, port or system id)",
     "autopilot_modes": "the external stack's autopilot modes in order (hold>offboard>land, ...)",
     "detection_accuracy": "share of frames with the pad visible whose best box has IoU >= 0.5",
     "detection_accuracy_paper": "the paper's accuracy: every frame, a false detection counting against",

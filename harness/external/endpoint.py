@@ -80,7 +80,10 @@ class Endpoint:
     """The vehicle's side of the link. ``port``: the UDP port the stack
     listens on; ``kind``: the autopilot it speaks as ("px4" or "ardupilot").
     ``heard``: a message has come from the stack. ``bad_bytes``: what did not
-    parse as MAVLink."""
+    parse as MAVLink. The endpoint trusts only its stack: the address, port
+    and system id of the first message it takes; messages from any other
+    local sender (or the same socket under another system id) are counted in
+    ``foreign`` and never reach the autopilot."""
 
     def __init__(self, port: int, kind: str, rangefinder: bool = False, camera=None, camera_uri: str = ""):
         self.kind, self.rangefinder = kind, rangefinder
@@ -93,6 +96,8 @@ class Endpoint:
         self.camera_mav = M.MAVLink(self.mav.file, srcSystem=1, srcComponent=M.MAV_COMP_ID_CAMERA)
         self.heard = False
         self.bad_bytes = 0
+        self.peer: tuple | None = None  # ((host, port), system id) of the stack, from its first message
+        self.foreign = 0  # messages from another address, port or system id: ignored
         self.intervals = dict(STREAMS)
         if not rangefinder:
             self.intervals[M.MAVLINK_MSG_ID_DISTANCE_SENSOR] = None
@@ -115,7 +120,7 @@ class Endpoint:
         out = []
         while True:
             try:
-                data = self.sock.recv(65535)
+                data, addr = self.sock.recvfrom(65535)
             except (BlockingIOError, InterruptedError):
                 break
             except ConnectionRefusedError:  # an ICMP error of an earlier send: the stack's port was closed
@@ -123,6 +128,11 @@ class Endpoint:
             for msg in self.mav.parse_buffer(data) or ():
                 if msg.get_type() == "BAD_DATA":
                     self.bad_bytes += len(msg.get_msgbuf() or b"")
+                    continue
+                if self.peer is None:  # the first message decides who the stack is
+                    self.peer = (addr, msg.get_srcSystem())
+                if (addr, msg.get_srcSystem()) != self.peer:
+                    self.foreign += 1
                     continue
                 self.heard = True
                 out.append(msg)

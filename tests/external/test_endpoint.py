@@ -180,3 +180,26 @@ def test_camera_information_comes_from_the_camera_component(link):
     # the focal length over the sensor width is K's fx over the image width, whatever the pitch
     assert info.focal_length / info.sensor_size_h == pytest.approx(link.camera.K[0][0] / link.camera.width_px, 1e-5)
     assert info.cam_definition_uri == "file:///tmp/camera.json"
+
+
+def test_the_endpoint_takes_mavlink_only_from_its_stack(link):
+    """Once the stack has spoken, another local sender (another port) or the stack's socket under another
+    system id cannot command the vehicle: counted, never handled."""
+    link.client.mav.heartbeat_send(18, 8, 0, 0, 4)
+    link.step()
+    assert link.vehicle.peer is not None and link.vehicle.foreign == 0
+    intruder = mavutil.mavlink_connection(f"udpout:127.0.0.1:{link.vehicle.sock.getsockname()[1]}",
+                                          source_system=1, source_component=191)
+    try:
+        for _ in range(3):
+            intruder.mav.command_long_send(1, 1, 21, 0, 0, 0, 0, 0, 0, 0, 0)  # NAV_LAND
+            link.step()
+        assert link.pilot.mode is Mode.HOLD and link.vehicle.foreign == 3
+        link.client.mav.srcSystem = 42  # the stack's own socket, another system id
+        link.client.mav.command_long_send(1, 1, 21, 0, 0, 0, 0, 0, 0, 0, 0)
+        link.step()
+        assert link.pilot.mode is Mode.HOLD and link.vehicle.foreign == 4
+        link.client.mav.srcSystem = 1
+        assert link.command(21) == ACCEPTED and link.pilot.mode is Mode.LAND  # the stack itself still can
+    finally:
+        intruder.close()
