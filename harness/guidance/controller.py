@@ -66,13 +66,14 @@ def _image_fill(s, camera) -> float:
 EDGE_MARGIN_PX = 3.0
 
 
-def _axes_in_view(s, camera) -> tuple[bool, bool]:
+def _axes_in_view(s, camera, margin_px: float = EDGE_MARGIN_PX) -> tuple[bool, bool]:
     """Whether the pad's box lies inside the image along image x, and along
-    image y (its extent along each from W, H and theta, px): along an axis
-    where it does, the box's centre locates the pad's centre."""
+    image y (its extent along each from W, H and theta, px), at least
+    ``margin_px`` from its edges: along an axis where it does, the box's
+    centre locates the pad's centre."""
     c, sn = abs(math.cos(s.theta_rad)), abs(math.sin(s.theta_rad))
     ex, ey = 0.5 * (s.w_px * c + s.h_px * sn), 0.5 * (s.w_px * sn + s.h_px * c)
-    m = EDGE_MARGIN_PX
+    m = margin_px
     return (m + ex <= s.xc_px <= camera.width_px - 1 - m - ex, m + ey <= s.yc_px <= camera.height_px - 1 - m - ey)
 
 
@@ -353,6 +354,14 @@ class ImprovedController:
         lead_tilt_tau_s: float = spec_field(3.0, lo=0.0, lo_open=True, doc="on a moving carrier, the time "
                                             "constant of the mean tilt the stand-off is taken at, s. Chosen here: "
                                             "slower than the position loop's 1 s, so the two do not chase each other")
+        carrier_edge_margin_px: float = spec_field(12.0, lo=0.0, doc="on a moving carrier, a box that comes "
+                                                   "this close to the image edge is taken as cut by it, px "
+                                                   "(EDGE_MARGIN_PX, 3, elsewhere). Chosen here on development "
+                                                   "seeds 37001-37002 (trucks at 5 and 10 m/s, 12 episodes each, "
+                                                   "never a reported run): 12 landed 18 of 24 on the pad, 3 landed "
+                                                   "14, 25 landed 7 of 12 on 37001. The filtered box of a pad that "
+                                                   "outgrows the view stops a few pixels short of the edge, and, "
+                                                   "read as whole, its centre pulled the landing off the pad")
         lead_zero_alt_m: float = spec_field(1.0, lo=0.0, doc="on a moving carrier, below this height it stands "
                                             "right over the pad, m. Chosen here: a second of descent before the "
                                             "final landing")
@@ -426,7 +435,7 @@ class ImprovedController:
         if not (estimate.valid and estimate.accepted):
             return
         o, s = self.opt, estimate.states
-        inside = _axes_in_view(s, self.ctx.camera)
+        inside = _axes_in_view(s, self.ctx.camera, o.carrier_edge_margin_px if self.moving else EDGE_MARGIN_PX)
         # a box whose size says the pad is far nearer or farther than the
         # navigation's height is not the pad (a cut box is smaller, so only
         # "far farther" is checked for it)
