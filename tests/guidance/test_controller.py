@@ -125,3 +125,17 @@ def test_improved_fuses_a_long_pad_only_across_its_long_axis_once_landing(ctx):
         moved[aspect] = np.array(ctl.tracker.offset_m) - before
     assert moved[2.5][1] == pytest.approx(0.0, abs=1e-9) and moved[2.5][0] < -0.005  # across only: north-south
     assert moved[0.0][1] > 0.05  # the end's centre pulled the tracked pad east, along the pad
+
+
+def test_a_box_a_few_pixels_short_of_the_edge_counts_as_cut_on_a_carrier_only():
+    """The filtered box of a pad outgrowing the view stops a few pixels short of the image edge: on a moving
+    carrier the improved stack reads it as cut (carrier_edge_margin_px), elsewhere by EDGE_MARGIN_PX as before."""
+    from harness.camera.renderer import default_camera
+    from harness.guidance.controller import EDGE_MARGIN_PX, _axes_in_view
+
+    cam = default_camera()
+    s = ImageStates(480.0, 240.0, 0.0, 300.0, 200.0)  # x from 330 to 630: 9 px short of the right edge
+    assert _axes_in_view(s, cam) == (True, True)
+    margin = ImprovedController.Options().carrier_edge_margin_px
+    assert margin > 9.0 > EDGE_MARGIN_PX
+    assert _axes_in_view(s, cam, margin) == (False, True)
