@@ -15,6 +15,11 @@ stack's environment carries (``HARNESS_STACK_TOKEN``, inherited by every
 descendant): ``close`` kills every process whose environment has it. A
 descendant that scrubs its own environment is not found.
 
+Limits (``Limits``, from the stack's ``memory_limit_mb`` and
+``open_files_limit``): set with setrlimit in the child before it runs, so
+its children inherit them; a stack that runs out is a STACK_ERROR whose
+reason names the limit.
+
 The episode's folder (``stack_dir``) is named by the harness process that
 made it; ``sweep_stale_dirs`` removes those of processes no longer alive
 (a campaign killed by SIGKILL cannot remove its own).
@@ -23,8 +28,10 @@ made it; ``sweep_stale_dirs`` removes those of processes no longer alive
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import itertools
 import os
+import resource
 import shutil
 import signal
 import subprocess
@@ -98,6 +105,46 @@ def _die_with_parent() -> None:  # pragma: no cover - runs in the child between 
         pass
 
 
+@dataclasses.dataclass(frozen=True)
+class Limits:
+    """What a stack process may use (set between fork and exec, inherited by
+    its children): address space, MiB (RLIMIT_AS), and open files and sockets
+    (RLIMIT_NOFILE). None: not limited."""
+
+    memory_mb: int | None = None
+    open_files: int | None = None
+
+    def apply(self) -> None:  # pragma: no cover - runs in the child between fork and exec
+        if self.memory_mb is not None:
+            n = int(self.memory_mb) * 1024 * 1024
+            resource.setrlimit(resource.RLIMIT_AS, (n, n))
+        if self.open_files is not None:
+            hard = resource.getrlimit(resource.RLIMIT_NOFILE)[1]
+            n = int(self.open_files) if hard == resource.RLIM_INFINITY else min(int(self.open_files), hard)
+            resource.setrlimit(resource.RLIMIT_NOFILE, (n, n))
+
+    def hint(self, returncode: int, tail: str) -> str:
+        """The limit a stack that exited with ``returncode`` and last printed
+        ``tail`` most likely ran into, as a clause of its STACK_ERROR's
+        reason ("" where nothing points to one)."""
+        if self.memory_mb is not None and ("MemoryError" in tail or "std::bad_alloc" in tail
+                                           or "Cannot allocate memory" in tail):
+            return f" (out of memory: its memory_limit_mb is {self.memory_mb} MiB of address space)"
+        if self.open_files is not None and "Too many open files" in tail:
+            return f" (out of file descriptors: its open_files_limit is {self.open_files})"
+        return ""
+
+
+def _child_setup(limits: Limits):
+    """The ``preexec_fn`` of a stack: die with the harness, then take its limits."""
+
+    def setup() -> None:  # pragma: no cover - runs in the child between fork and exec
+        _die_with_parent()
+        limits.apply()
+
+    return setup
+
+
 def resolve_argv(argv: tuple[str, ...]) -> list[str]:
     """The command as it is run: "python" (or python3) is the harness's own
     interpreter, so a stack written in Python imports what the harness's
@@ -126,14 +173,16 @@ def command_problem(argv: tuple[str, ...]) -> str | None:
 class StackProcess:
     """One running stack. ``env``: added to the harness's environment."""
 
-    def __init__(self, argv: tuple[str, ...], env: dict[str, str], log_path: Path, cwd: str | None = None):
-        self.log_path = log_path
+    def __init__(self, argv: tuple[str, ...], env: dict[str, str], log_path: Path, cwd: str | None = None,
+                 limits: Limits = Limits()):
+        self.log_path, self.limits = log_path, limits
         self.token = f"{os.getpid()}.{next(_tokens)}"
         self._log = open(log_path, "wb")
         try:
             self.proc = subprocess.Popen(
                 resolve_argv(argv), env={**os.environ, **env, TOKEN_VAR: self.token}, cwd=cwd, stdin=subprocess.DEVNULL,
-                stdout=self._log, stderr=subprocess.STDOUT, start_new_session=True, preexec_fn=_die_with_parent)
+                stdout=self._log, stderr=subprocess.STDOUT, start_new_session=True,
+                preexec_fn=_child_setup(limits))
         except BaseException:
             self._log.close()
             raise

@@ -50,7 +50,7 @@ from harness.config import spec_field
 from harness.external.autopilot import Autopilot
 from harness.external.endpoint import Endpoint
 from harness.external.modes import AUTOPILOTS
-from harness.external.process import StackProcess, command_problem, stack_dir, sweep_stale_dirs
+from harness.external.process import Limits, StackProcess, command_problem, stack_dir, sweep_stale_dirs
 from harness.external.video import FrameServer, StreamClosed, camera_info
 from harness.types import Estimate, FlightPhase, NavState, Setpoint
 
@@ -91,7 +91,16 @@ class ExternalStack:
         video_port: int = spec_field(0, lo=0, hi=65535, doc="TCP port of the raw frames; 0: a free one")
         answer_timeout_s: float = spec_field(20.0, lo=0.1, hi=600.0,
                                              doc="wall time a stack has to answer a frame, s")
-        connect_timeout_s: float = spec_field(60.0, lo=0.1, hi=600.0, doc="wall time a stack has to connect (its first MAVLink message or, with video, its connection to the frame stream), s")
+        connect_timeout_s: float = spec_field(60.0, lo=0.1, hi=600.0,
+                                              doc="wall time a stack has to connect (its first MAVLink message or, "
+                                                  "with video, its connection to the frame stream), s")
+        memory_limit_mb: int = spec_field(8192, lo=64, hi=1048576,
+                                          doc="the stack process's address space (RLIMIT_AS, its children "
+                                              "inherit it), MiB. Chosen here: a third of the 24 GiB machine, "
+                                              "so two workers' stacks cannot take it")
+        open_files_limit: int = spec_field(1024, lo=16, hi=1048576,
+                                           doc="files and sockets the stack process may hold open (RLIMIT_NOFILE). "
+                                               "Chosen here: Linux's usual soft limit")
         realtime_factor: float = spec_field(1.0, lo=0.1, hi=100.0,
                                             doc="without video: simulated seconds per wall second")
         frame_policy: str = spec_field("drop", choices=("drop", "latest"),
@@ -153,7 +162,8 @@ class ExternalStack:
             self.video = FrameServer(o.video_port)
             env["HARNESS_VIDEO_PORT"] = str(self.video.port)
         if o.process:
-            self.proc = StackProcess(o.process, env, self._dir / "stack.log")
+            self.proc = StackProcess(o.process, env, self._dir / "stack.log",
+                                     limits=Limits(o.memory_limit_mb, o.open_files_limit))
         self._connect(nav)
         self._wall0 = time.monotonic()
 
@@ -187,7 +197,8 @@ class ExternalStack:
     def _check_alive(self) -> None:
         rc = self.proc.returncode() if self.proc is not None else None
         if rc not in (None, 0):
-            raise StackFault(f"the stack process exited with status {rc}", self._tail())
+            tail = self._tail()
+            raise StackFault(f"the stack process exited with status {rc}{self.proc.limits.hint(rc, tail)}", tail)
 
     def _publish(self, nav: NavState) -> None:
         if self._published_t != nav.t_s:

@@ -144,6 +144,14 @@ def test_a_stack_that_exits_before_connecting_is_a_stack_error_at_once(tmp_path)
     assert time.monotonic() - t0 < 20 and "nothing to do" in row.traceback
 
 
+def test_a_stack_over_its_memory_limit_is_a_stack_error_naming_it_and_the_campaign_goes_on(tmp_path):
+    doc = campaign({"process": ["python", "-c", "b = bytearray(2 ** 31)"], "memory_limit_mb": 256}, episodes=2)
+    rows = fly(tmp_path, doc)
+    assert len(rows) == 2 and (rows.outcome == "STACK_ERROR").all()
+    assert rows.reason.str.contains("memory_limit_mb is 256 MiB").all()
+    assert rows.traceback.str.contains("MemoryError").all()
+
+
 def test_a_stack_that_exits_with_an_error_is_a_stack_error(tmp_path):
     doc = campaign({"process": ["python", "-c", "import sys; print('no camera for me', file=sys.stderr); sys.exit(3)"]})
     row = fly(tmp_path, doc).iloc[0]

@@ -74,3 +74,21 @@ def test_the_folders_of_dead_processes_are_swept_and_no_others(tmp_path):
         (d / "stack.log").write_text("last words")
     assert sweep_stale_dirs(tmp_path) == [stale]
     assert not stale.exists() and mine.is_dir() and other.is_dir()
+
+
+def test_a_stack_runs_under_its_limits_and_a_stack_out_of_memory_names_the_limit(tmp_path):
+    from harness.external.process import Limits
+
+    show = "import resource; print(resource.getrlimit(resource.RLIMIT_AS), resource.getrlimit(resource.RLIMIT_NOFILE))"
+    p = StackProcess(("python", "-c", show), {}, tmp_path / "limits.log", limits=Limits(memory_mb=512, open_files=64))
+    assert p.proc.wait(30) == 0
+    p.close()
+    assert (tmp_path / "limits.log").read_text().split() == ["(536870912,", "536870912)", "(64,", "64)"]
+    greedy = StackProcess(("python", "-c", "b = bytearray(2 ** 31)"), {}, tmp_path / "greedy.log",
+                          limits=Limits(memory_mb=256))
+    rc = greedy.proc.wait(30)
+    tail = greedy.tail()
+    greedy.close()
+    assert rc != 0 and "MemoryError" in tail
+    assert "memory_limit_mb is 256 MiB" in greedy.limits.hint(rc, tail)
+    assert Limits(memory_mb=256).hint(1, "ValueError: mine") == ""  # another failure names no limit
