@@ -11,7 +11,9 @@ blocks:
 - ``ref-cli``: every command and option, from the click commands themselves;
 - ``ref-columns``: every row column (harness.episode.result: kind, unit,
   meaning) and every telemetry column (harness.episode.telemetry.SCHEMA);
-- ``ref-data``: every shipped site and campaign, with its description.
+- ``ref-data``: every shipped site and campaign, with its description;
+- ``ref-sea``: the ship's deck motion per sea state;
+- ``ref-camera-json``: every key of the camera JSON an external stack is given.
 """
 
 from __future__ import annotations
@@ -225,5 +227,15 @@ def render_sea(_sources=None) -> str:
     return "\n".join(lines) + "\n"
 
 
+def render_camera_json(_sources=None) -> str:
+    """The camera JSON an external stack is given (harness.external.video.CAMERA_INFO_FIELDS)."""
+    from harness.external.video import CAMERA_INFO_FIELDS
+
+    lines = ["| key | type | unit | meaning |", "|---|---|---|---|"]
+    for key, (kind, unit, meaning) in CAMERA_INFO_FIELDS.items():
+        lines.append(f"| `{key}` | {kind} | {unit} | {_cell(meaning)} |")
+    return "\n".join(lines) + "\n"
+
+
 RENDERERS = {"ref-parameters": render_parameters, "ref-cli": render_cli, "ref-columns": render_columns,
-             "ref-data": render_data, "ref-sea": render_sea}
+             "ref-data": render_data, "ref-sea": render_sea, "ref-camera-json": render_camera_json}

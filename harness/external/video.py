@@ -104,6 +104,25 @@ class FrameServer:
                 s.close()
 
 
+#: Every key of the camera JSON a stack is given (``HARNESS_CAMERA_INFO``): (JSON type, unit, meaning).
+#: The guide's table of it is generated from here (harness.guide.render_camera_json).
+CAMERA_INFO_FIELDS: dict[str, tuple[str, str, str]] = {
+    "width_px": ("integer", "px", "image width"),
+    "height_px": ("integer", "px", "image height"),
+    "K": ("3x3 array", "px", "the pinhole intrinsic matrix [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]; pixel centres at "
+          "integers (the first pixel's centre is (0, 0))"),
+    "dist_k": ("2 numbers", "-", "radial distortion k1, k2 of OpenCV's model (cv2.undistortPoints with "
+               "(k1, k2, 0, 0)); zeros for a pinhole camera"),
+    "R_BC": ("3x3 array", "-", "the rotation from camera axes to body FRD axes (body-from-camera): "
+             "v_body = R_BC @ v_camera"),
+    "t_BC_m": ("3 numbers", "m", "the camera's optical centre from the vehicle's centre of gravity, body FRD axes"),
+    "rate_hz": ("number", "Hz", "the camera's frame rate"),
+    "axes": ("string", "-", "the camera axes' convention (OpenCV: x right, y down, z along the optical axis)"),
+    "stream": ("object", "-", "the raw stream's wire format: `header` (the struct of each frame's header before its "
+               "pixels) and `answer` (the struct a stack sends back for each frame)"),
+}
+
+
 def camera_info(camera: CameraModel, path: Path) -> Path:
     """Write the camera model a stack needs to ``path`` (JSON): image size
     (px), intrinsic matrix K (px), radial distortion (k1, k2; OpenCV's

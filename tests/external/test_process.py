@@ -92,3 +92,14 @@ def test_a_stack_runs_under_its_limits_and_a_stack_out_of_memory_names_the_limit
     assert rc != 0 and "MemoryError" in tail
     assert "memory_limit_mb is 256 MiB" in greedy.limits.hint(rc, tail)
     assert Limits(memory_mb=256).hint(1, "ValueError: mine") == ""  # another failure names no limit
+
+
+def test_the_camera_json_has_exactly_the_documented_keys(tmp_path):
+    import json
+
+    from harness.camera.renderer import default_camera
+    from harness.external.video import CAMERA_INFO_FIELDS, camera_info
+
+    info = json.loads(camera_info(default_camera(), tmp_path / "camera.json").read_text())
+    assert list(info) == list(CAMERA_INFO_FIELDS)
+    assert set(info["stream"]) == {"header", "answer"}
