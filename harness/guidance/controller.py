@@ -361,7 +361,10 @@ class ImprovedController:
                                                    "never a reported run): 12 landed 18 of 24 on the pad, 3 landed "
                                                    "14, 25 landed 7 of 12 on 37001. The filtered box of a pad that "
                                                    "outgrows the view stops a few pixels short of the edge, and, "
-                                                   "read as whole, its centre pulled the landing off the pad")
+                                                   "read as whole, its centre pulled the landing off the pad. Off "
+                                                   "the development seeds no gain was measured: the recorded "
+                                                   "campaign's 90 truck episodes (seed 60613) landed 51 with 12 and "
+                                                   "51 with 3, 14 flips each way")
         lead_zero_alt_m: float = spec_field(1.0, lo=0.0, doc="on a moving carrier, below this height it stands "
                                             "right over the pad, m. Chosen here: a second of descent before the "
                                             "final landing")
