@@ -58,11 +58,11 @@ def _msg(kind: str, payload: bytes) -> bytes:
 
 
 def _quaternion(roll, pitch, yaw) -> np.ndarray:
-    """(n, 4) Hamilton quaternions (w, x, y, z) of ZYX Euler angles (rad), body FRD to NED, as PX4's q."""
-    cr, sr, cp, sp = np.cos(roll / 2), np.sin(roll / 2), np.cos(pitch / 2), np.sin(pitch / 2)
-    cy, sy = np.cos(yaw / 2), np.sin(yaw / 2)
-    return np.stack([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-                     cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy], axis=1)
+    """(n, 4) quaternions (w, x, y, z) of ZYX Euler angles (rad), body FRD to NED, as PX4's q (and as
+    the MAVLink endpoint's ATTITUDE_QUATERNION, harness.external.endpoint)."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_euler("ZYX", np.column_stack([yaw, pitch, roll])).as_quat(scalar_first=True)
 
 
 def _col(t: pd.DataFrame, name: str, default: float = math.nan) -> np.ndarray:
@@ -164,7 +164,7 @@ def _definitions(row: dict, start_us: int, fmt: dict) -> bytes:
         value = text.encode()
         out += _info(f"char[{len(value)}]", key, value)
     for key in sorted(k for k in row if k.startswith("ekf2_") and isinstance(row[k], (int, float))
-                      and not isinstance(row[k], bool) and row[k] is not None and math.isfinite(row[k])):
+                      and not isinstance(row[k], bool) and math.isfinite(row[k])):
         name = key.upper().encode()
         out += _msg("P", struct.pack("<B", len(f"float {key.upper()}")) + b"float " + name
                     + struct.pack("<f", float(row[key])))
