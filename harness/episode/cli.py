@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 
 import click
@@ -51,6 +52,16 @@ def _jsonable(v):
     return v
 
 
+def _check_writable(path: Path) -> None:
+    """Before an episode flies: ``path``'s folder exists (made if need be) and can be written."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise HarnessError(f"cannot write {path}: {e.strerror or e}") from None
+    if path.is_dir() or not os.access(path.parent, os.W_OK):
+        raise HarnessError(f"cannot write {path}: {'a folder' if path.is_dir() else 'its folder is not writable'}")
+
+
 def write_outputs(out, out_dir: Path, video: bool) -> list[Path]:
     """Telemetry (Parquet + CSV), the result row (JSON), and optionally a video
     of the frames with detections, truth and estimates, and a trajectory plot."""
@@ -91,6 +102,8 @@ def run_cmd(site_or_spec, detector, estimator, controller, seed, out_dir, video,
     from harness.episode.result import comparable
 
     stored = None
+    if ulog_path:
+        _check_writable(Path(ulog_path))
     if from_dir:
         if not episode_id:
             raise HarnessError("--from needs --episode ID")

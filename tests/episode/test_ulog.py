@@ -64,6 +64,7 @@ def test_harness_run_writes_a_ulog_and_a_navigation_without_ekf2_has_no_estimato
     path = tmp_path / "run.ulg"
     assert main(["run", "L3", "--detector", "oracle", "--set", "nav=typical", "--seed", "2", "--ulog", str(path)]) == 0
     names = {d.name for d in ULog(str(path)).data_list}
+    assert main(["run", "L3", "--ulog", "/proc/no-such-folder/run.ulg"]) == 2  # before anything flies
     assert "estimator_status" not in names and "vehicle_local_position" in names
 
 
