@@ -45,6 +45,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
         'Fly plug-in MODULE:CLASS through a short episode and say what is wrong with it.'),
     'doctor': ('harness.doctor:doctor_cmd',
         'Check that this installation can render, detect and fly; say what to install or set for each failure.'),
+    'pem': ('harness.perception.pem.cli:pem_cmd',
+        "Perception error models: the detector's behaviour fitted on rendered frames, flown without rendering."),
     'nav': ('harness.dynamics.cli:nav_cmd',
         "The vehicle's navigation: fit the fast levels (typical, poor) to EKF2."),
 }
@@ -57,7 +59,7 @@ BENCH_COMMANDS: dict[str, tuple[str, str]] = {
     'detector': ('harness.perception.bench:bench_detector_cmd',
         'Median ms per 640x480 frame: CLAHE + Faster R-CNN inference, torch and onnx.'),
     'episode': ('harness.episode.bench:bench_episode_cmd',
-        "Real-time factor of one full-perception (render + Faster R-CNN) and one oracle episode, one core, with the wall time per control step of each stage of the loop (render, truth, preprocess, detect, estimate, control, telemetry, physics, other) and the full loop's projected real-time factor with a 10 ms detector."),
+        "Real-time factor of one full-perception (render + Faster R-CNN), one PEM and one oracle episode, one core, with the wall time per control step of each stage of the loop (render, truth, preprocess, detect, estimate, control, telemetry, physics, other) and the full loop's projected real-time factor with a 10 ms detector."),
     'campaign': ('harness.campaign.bench:bench_campaign_cmd',
         'Episodes per minute with 1 and 2 workers (process pool, oracle detector).'),
     'train': ('harness.perception.train_bench:bench_train_cmd',

@@ -45,6 +45,9 @@ import click
 
 from harness import guide, paths
 from harness.errors import HarnessError
+from harness.measured import commit_text as _commit
+from harness.measured import machine_text
+from harness.measured import provenance_sentence as _provenance
 
 #: The source checkout (README.md, reports/baselines); the working folder for an installed wheel.
 REPO = paths.CHECKOUT or Path.cwd()
@@ -127,36 +130,6 @@ def _bound_pct(v) -> str:
 
 def _pct(v, digits: int = 1) -> str:
     return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{100 * v:.{digits}f} %"
-
-
-def _commit(measured: dict) -> str:
-    """``abc1234`` (``abc1234+changes`` when the tree differed from it), or 'unknown'."""
-    sha = measured.get("git_commit")
-    if not sha:
-        return "unknown"
-    return sha[:7] + ("+changes" if measured.get("git_dirty") else "")
-
-
-def machine_text(measured: dict) -> str:
-    """The machine a measurement was made on, as its metadata names it: the
-    CPU model, its CPU count and the SIMD part of the numeric platform
-    (harness.numerics: what decides a row's last bits), e.g. ``AMD EPYC, 2
-    CPUs, x86_64 avx2+fma [e23db164]``; what the metadata does not record is said so."""
-    simd = (measured.get("numeric_platform") or "").split(";")[0].strip()
-    parts = [measured.get("cpu_model") or "CPU model not recorded"]
-    if measured.get("cpus"):
-        parts.append(f"{measured['cpus']} CPUs")
-    parts.append(simd or "numeric platform not recorded")
-    return ", ".join(parts)
-
-
-def _provenance(measured: dict, what: str) -> str:
-    """The sentence every block opens with: when, by which command, at which version, on which machine."""
-    for key in ("date", "command"):
-        if not measured.get(key):
-            raise HarnessError(f"{what}: its metadata has no {key!r}")
-    return (f"Measured on {measured['date']} by `{measured['command']}` "
-            f"(harness {measured.get('version', '?')}, commit {_commit(measured)}; machine: {machine_text(measured)})")
 
 
 def _read_json(path: Path, what: str) -> dict:
@@ -939,8 +912,16 @@ RENDERERS = {
     "moving": lambda s: render_moving(*load_moving(s.baselines / "moving")),
     "moving-targets": lambda s: render_moving_targets(*load_moving(s.baselines / "moving")),
     "external": lambda s: render_external(load_external(s.baselines)),
+    "pem": lambda s: _pem_checks(s.models),
 }
 RENDERERS.update(guide.RENDERERS)
+
+
+def _pem_checks(models: Path) -> str:
+    """The perception error models' checks (harness.perception.pem.report), from ``models/stage2/*.pem-check.json``."""
+    from harness.perception.pem.report import render_checks
+
+    return render_checks(models)
 
 
 def readme_blocks(text: str) -> dict[str, str]:

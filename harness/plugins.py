@@ -160,14 +160,17 @@ class EpisodeContext:
 
 @dataclass(frozen=True)
 class ReferenceView:
-    """What the harness shows its reference detectors (oracle, GPS), never a stack
-    under test: the frame's ground truth, the navigation estimate, the true
-    state and the pad's surveyed corners (4, 3) in world NED, m."""
+    """What the harness shows its reference detectors (oracle, GPS, a perception
+    error model), never a stack under test: the frame's ground truth, the
+    navigation estimate, the true state, the pad's surveyed corners (4, 3) in
+    world NED, m, and the episode's illumination level (1-10: the condition a
+    perception error model is fitted over; NaN where not given)."""
 
     truth: FrameTruth
     nav: NavState
     state: VehicleState
     pad_corners_ned_m: np.ndarray
+    illumination: float = float("nan")
 
 
 @runtime_checkable
@@ -262,7 +265,8 @@ class ControllerBase:
         return Setpoint.hold()
 
 
-REFERENCE_MODULE = "harness.perception.baselines"
+#: The modules whose detectors may declare ``reference = True`` and see the truth: the harness's own yardsticks.
+REFERENCE_MODULES = ("harness.perception.baselines", "harness.perception.pem.detector")
 
 
 BUILTIN: dict[str, dict[str, str]] = {
@@ -271,6 +275,7 @@ BUILTIN: dict[str, dict[str, str]] = {
         "aruco": "harness.perception.baselines:ArucoDetector",
         "gps": "harness.perception.baselines:GpsDetector",
         "oracle": "harness.perception.baselines:OracleDetector",
+        "pem": "harness.perception.pem.detector:PemDetector",  # the Faster R-CNN's perception error model
         "external": "harness.external.session:ExternalStack",  # a process over MAVLink (campaign.stack)
     },
     "estimator": {
@@ -358,9 +363,9 @@ def build(role: str, name: str, options: dict | None = None, source: str = "<spe
     """Instantiate the implementation of ``role`` named ``name`` with ``options``."""
     cls = resolve_class(role, name, source, path)
     opts = validate_options(cls, options, source, f"{path}_options" if path else f"{role}_options")
-    if role == "detector" and getattr(cls, "reference", False) and cls.__module__ != REFERENCE_MODULE:
+    if role == "detector" and getattr(cls, "reference", False) and cls.__module__ not in REFERENCE_MODULES:
         raise ConfigError(source, path or role, f"{name!r} declares reference = True: only the harness's own "
-                                                "reference detectors (oracle, gps) may see the truth")
+                                                "reference detectors (oracle, gps, pem) may see the truth")
     obj = cls(opts) if opts is not None else cls()
     if role == "detector" and not hasattr(obj, "needs_image"):
         raise ConfigError(source, path or role, f"{name!r} is not a detector: it lacks the attribute needs_image")

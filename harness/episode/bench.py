@@ -1,5 +1,6 @@
-"""``harness bench episode``: the real-time factor of one oracle and one
-full-perception (render + Faster R-CNN) episode on one core (the process and
+"""``harness bench episode``: the real-time factor of one oracle, one
+full-perception (render + Faster R-CNN) and one perception-error-model
+(``pem``: the Faster R-CNN's fitted model, no rendering) episode on one core (the process and
 the renderer's threads pinned to it), both on the default navigation (EKF2),
 and of the same oracle episode on the fast ``typical`` navigation (the ratio
 of the two is what EKF2 costs), the oracle loop against bare JSBSim's F450
@@ -130,7 +131,7 @@ def episode_bench(site: str = "L3", seed: int = 0, repeat: int = 1) -> dict:
 
     # the default navigation (EKF2) for both, and the oracle on the fast typical level as well: its baseline
     for name, det, nav in (("oracle", "oracle", "ekf2"), ("oracle_typical", "oracle", "typical"),
-                           ("full", "frcnn", "ekf2")):
+                           ("pem", "pem", "ekf2"), ("full", "frcnn", "ekf2")):
         spec = EpisodeSpec(site=site, detector=det, root_seed=seed, nav=NavSpec(level=nav))
         # warm the per-process caches (imports, model, renderer) outside the timing
         run_episode(spec.replace(timeout_s=1.0))
@@ -152,6 +153,8 @@ def episode_bench(site: str = "L3", seed: int = 0, repeat: int = 1) -> dict:
     res["pinned_core"] = core
     # the baseline of this bench is the image-free loop: what perception costs
     res["perception_slowdown"] = res["oracle_real_time_factor"] / res["full_real_time_factor"]
+    # what the perception error model buys: the same episode without rendering or inference (its target: >= 50x)
+    res["pem_to_full_speedup"] = res["pem_real_time_factor"] / res["full_real_time_factor"]
     # what EKF2 costs against the fast approximation, the same oracle episode flown on both (its target: >= 0.7)
     res["ekf2_to_typical_rtf_ratio"] = res["oracle_real_time_factor"] / res["oracle_typical_real_time_factor"]
     return res
@@ -164,7 +167,7 @@ def episode_bench(site: str = "L3", seed: int = 0, repeat: int = 1) -> dict:
               help="Fly each episode this many times and report the fastest (a shared machine).")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
 def bench_episode_cmd(site, seed, repeat, as_json):
-    """Real-time factor of one full-perception (render + Faster R-CNN) and one oracle episode, one core,
+    """Real-time factor of one full-perception (render + Faster R-CNN), one PEM and one oracle episode, one core,
     with the wall time per control step of each stage of the loop (render, truth, preprocess, detect,
     estimate, control, telemetry, physics, other) and the full loop's projected real-time factor with a
     10 ms detector."""

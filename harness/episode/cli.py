@@ -81,7 +81,7 @@ def write_outputs(out, out_dir: Path, video: bool) -> list[Path]:
 
 @click.command("run")
 @click.argument("site_or_spec", required=False)
-@click.option("--detector", help="frcnn | aruco | gps | oracle | module:Class  [default: the spec's, frcnn]")
+@click.option("--detector", help="frcnn | pem | aruco | gps | oracle | module:Class  [default: the spec's, frcnn]")
 @click.option("--estimator", help="kalman | module:Class  [default: the spec's, kalman]")
 @click.option("--controller", help="paper | improved | module:Class  [default: the spec's, paper]")
 @click.option("--seed", type=click.IntRange(min=0), help="root seed of the episode's streams")

@@ -273,7 +273,7 @@ class _Perception:
     the detection metrics and the detector's CPU time."""
 
     def __init__(self, spec: EpisodeSpec, detector, scene, camera, renderer, streams: Streams, dt_s: float,
-                 sensor=None):
+                 sensor=None, illumination: float = math.nan):
         from harness.perception.metrics import DetectionStats
         from harness.perception.timing import DetectionPipeline, frame_policy
 
@@ -286,6 +286,9 @@ class _Perception:
         self.cpu_s = self.det_wall_s = 0.0
         self.render_s = self.truth_s = self.detect_s = 0.0  # host wall time per stage (StageTimes)
         self.last: _Capture | None = None  # the latest capture
+        self.illumination = float(illumination)
+        # each detector run's (captured frame, detection), where a caller asks for them (harness pem fit)
+        self.frame_log: list | None = None
 
     def capture(self, state: VehicleState, nav: NavState) -> _Capture:
         w0 = time.perf_counter()
@@ -327,7 +330,8 @@ class _Perception:
             # (its own exact broadcast, as in cooperative landings); on the ground, where it was laid
             corners = (self.scene.pad_corners_ned_m if self.scene.carrier is None
                        else self.scene.pad_at(cap.rendered.state.t_s)[1])
-            view = plugins.ReferenceView(cap.rendered.truth, cap.nav, cap.rendered.state, corners)
+            view = plugins.ReferenceView(cap.rendered.truth, cap.nav, cap.rendered.state, corners,
+                                         self.illumination)
             det = _stack_call("detector", self.detector.detect, frame, view)
         else:
             det = _stack_call("detector", self.detector.detect, frame)
@@ -341,6 +345,8 @@ class _Perception:
         for run in res.runs:
             self.stats.add(run.frame.rendered.truth, run.output, run.wall_ms)
             self.det_wall_s += run.wall_ms / 1e3
+            if self.frame_log is not None:
+                self.frame_log.append((run.frame.rendered, run.output))
         return res
 
 
@@ -419,7 +425,7 @@ def build_episode(spec: EpisodeSpec, record_frames: bool = False) -> _Built:
                       lambda t: scene.pad_at(t)[0])
     try:
         perception = _Perception(spec, detector, scene, camera, renderer, streams, dt,
-                                 Sensor(cam_spec, streams.rng("camera")))
+                                 Sensor(cam_spec, streams.rng("camera")), illumination)
         telemetry = TelemetryRecorder(math.ceil((spec.timeout_s + SETTLE_S) * spec.control_hz) + 2)
         ctx = plugins.EpisodeContext(
             camera=camera, control_dt_s=dt, streams=plugins.RoleStreams(streams), priors=site_priors(site, scene, platform),

@@ -1,5 +1,6 @@
 """models/MODEL_CARD.md, generated from the checkpoints' own metadata (so the
-numbers in it are the ones recorded at training time, never typed by hand)."""
+numbers in it are the ones recorded at training time, never typed by hand)
+and from the perception error models' checks beside them (harness.perception.pem.report)."""
 
 from __future__ import annotations
 
@@ -79,8 +80,20 @@ def render_card(models_dir: Path) -> str:
     m1, cfg = blob["meta"], blob["model_config"]
     metas = _stage2_metas(models_dir)
     lines = (_model_section(m1, cfg, s1_path) + _stage1_section(m1) + _stage2_section(metas)
-             + _unseen_section(metas) + _readiness_section(metas) + _limits_section(m1["dataset"]["info"], metas))
+             + _unseen_section(metas) + _readiness_section(metas) + _pem_section(models_dir)
+             + _limits_section(m1["dataset"]["info"], metas))
     return "\n".join(lines)
+
+
+def _pem_section(models_dir: Path) -> list[str]:
+    """The perception error models fitted beside the checkpoints, and how each held against rendered flight."""
+    from harness.perception.pem.report import render_checks
+
+    fitted = sorted(p.name for p in (models_dir / "stage2").glob("*.pem.json"))
+    return ["## Perception error models", "",
+            "Fitted by `harness pem fit --site SITE` (docs/pem.md): " + (", ".join(f"`stage2/{n}`" for n in fitted)
+                                                                      if fitted else "none") + ".", "",
+            render_checks(models_dir).rstrip(), ""]
 
 
 def _model_section(m1: dict, cfg: dict, s1_path: Path) -> list[str]:
