@@ -134,5 +134,9 @@ def test_a_model_for_another_checkpoint_or_site_or_damaged_is_refused(tmp_path):
     bad.write_text(json.dumps({"format": "harness-pem", "format_version": 1}))
     with pytest.raises(HarnessError, match="missing 'provenance'"):
         read_pem(bad, "L3")
+    parts = dict.fromkeys(("provenance", "hits", "false"), {})
+    bad.write_text(json.dumps({"format": "harness-pem", "format_version": 1, **parts, "outcome": {"features": ["x"]}}))
+    with pytest.raises(HarnessError, match="other frame features"):
+        read_pem(bad, "L3")
     with pytest.raises(HarnessError, match="no such file.*harness pem fit --site L3"):
         read_pem(tmp_path / "none.pem.json", "L3")

@@ -10,6 +10,8 @@ Features (all floats; an out-of-view frame has the view features at 0):
 - ``in_view``: 1 when the pad overlaps the image with some of it visible;
 - ``visible_fraction``: share of the pad's area in frame and not occluded;
 - ``in_frame_fraction``: share of the pad's area inside the image;
+- ``occluded_share``: share of the in-frame pad hidden by occluders,
+  1 - visible / in-frame (what an occluder does, apart from the image's edge);
 - ``log_size_px``: log of the square root of the clipped truth box's area, px;
 - ``edge_r``: the clipped box centre's distance from the image centre over
   the half-diagonal (0 centre, 1 corner);
@@ -26,13 +28,15 @@ import numpy as np
 
 from harness.types import CameraModel, FrameTruth, VehicleState
 
-NAMES = ("in_view", "visible_fraction", "in_frame_fraction", "log_size_px", "edge_r", "illumination", "flow_px_s")
+NAMES = ("in_view", "visible_fraction", "in_frame_fraction", "occluded_share", "log_size_px", "edge_r", "illumination",
+         "flow_px_s")
 
 #: Features binned (quantile bins) for the outcome model; ``in_view`` enters as it is.
-BINNED = ("visible_fraction", "in_frame_fraction", "log_size_px", "edge_r", "illumination", "flow_px_s")
+BINNED = ("visible_fraction", "in_frame_fraction", "occluded_share", "log_size_px", "edge_r", "illumination",
+          "flow_px_s")
 
 #: The view features: their bins count only when the pad is in view.
-VIEW_FEATURES = ("visible_fraction", "in_frame_fraction", "log_size_px", "edge_r")
+VIEW_FEATURES = ("visible_fraction", "in_frame_fraction", "occluded_share", "log_size_px", "edge_r")
 
 #: Below this share of the image's area in frame, a box counts as clipped by
 #: the image (chosen here: a pad wholly inside has in_frame_fraction 1 to rounding).
@@ -54,10 +58,26 @@ def frame_features(truth: FrameTruth, state: VehicleState, camera: CameraModel, 
     half_w, half_h = 0.5 * camera.width_px, 0.5 * camera.height_px
     out.update(
         in_view=1.0, visible_fraction=float(truth.visible_fraction), in_frame_fraction=float(truth.in_frame_fraction),
+        occluded_share=occluded_share(truth.visible_fraction, truth.in_frame_fraction),
         log_size_px=math.log(max(1.0, math.sqrt(max(0.0, (x1 - x0) * (y1 - y0))))),
         edge_r=math.hypot((cx - (half_w - 0.5)) / half_w, (cy - (half_h - 0.5)) / half_h) / math.sqrt(2.0),
     )
     return out
+
+
+def occluded_share(visible_fraction, in_frame_fraction):
+    """1 - visible / in-frame, in [0, 1] (0 where nothing is in frame); works on floats and arrays."""
+    vis, inf = np.asarray(visible_fraction, float), np.asarray(in_frame_fraction, float)
+    out = np.clip(1.0 - vis / np.where(inf > 0.0, inf, 1.0), 0.0, 1.0) * (inf > 0.0)
+    return float(out) if out.ndim == 0 else out
+
+
+def with_derived(table):
+    """A frame table with the features derived from its other columns added
+    where it lacks them (a table collected before they were features)."""
+    if "occluded_share" not in table:
+        table = table.assign(occluded_share=occluded_share(table["visible_fraction"], table["in_frame_fraction"]))
+    return table
 
 
 def box_size_px(box_xyxy) -> float:

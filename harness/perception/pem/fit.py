@@ -131,7 +131,8 @@ def fit_outcome(table) -> dict:
         coef.append(fit[0].tolist())
         intercept.append(fit[1].tolist())
         rows.append(int(m.sum()))
-    return {"edges": edges, "coef": coef, "intercept": intercept, "runs_after": rows}
+    return {"features": list(features.NAMES), "edges": edges, "coef": coef, "intercept": intercept,
+            "runs_after": rows}
 
 
 def band_of(clipped: np.ndarray, log_size: np.ndarray, size_edges: dict) -> np.ndarray:
@@ -227,5 +228,6 @@ def fit_false(table, rng: np.random.Generator) -> dict:
 def fit_pem(table, seed: int = 0) -> dict:
     """The model's three parts from a frame table (the fit's random draws,
     only a subsample of false boxes, from ``seed``)."""
+    table = features.with_derived(table)
     return {"outcome": fit_outcome(table), "hits": fit_hits(table),
             "false": fit_false(table, np.random.default_rng(seed))}

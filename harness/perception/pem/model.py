@@ -54,6 +54,9 @@ def read_pem(path: Path, site: str) -> dict:
     for key in ("provenance", "outcome", "hits", "false"):
         if not isinstance(doc.get(key), dict):
             raise HarnessError(f"perception error model {path}: missing {key!r}; refit with `{fit_command(site)}`")
+    if doc["outcome"].get("features") != list(features.NAMES):
+        raise HarnessError(f"perception error model {path}: fitted on other frame features than this harness "
+                           f"computes; refit with `{fit_command(site)}`")
     return doc
 
 

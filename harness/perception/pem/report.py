@@ -1,6 +1,7 @@
-"""The PEM check's figures in words and tables (docs/pem.md's generated block
+"""The PEM checks' figures in words and tables (docs/pem.md's generated block
 ``pem`` and the model card's section), from the documents ``harness pem
-validate`` writes beside each model (``models/stage2/<site>.pem-check.json``).
+validate`` writes beside the models (``models/stage2/<campaign>.pem-check.json``,
+one per checking campaign, each with the sites it flew).
 """
 
 from __future__ import annotations
@@ -14,16 +15,9 @@ from pathlib import Path
 AGREEMENT_TARGET, MCNEMAR_ALPHA = 0.90, 0.05
 
 
-def check_path(models_dir: Path, site: str) -> Path:
-    return models_dir / "stage2" / f"{site}.pem-check.json"
-
-
 def checks(models_dir: Path) -> dict[str, dict]:
-    """Every committed PEM check, site -> its document."""
-    out = {}
-    for p in sorted((models_dir / "stage2").glob("*.pem-check.json")):
-        out[p.name.split(".")[0]] = json.loads(p.read_text())
-    return out
+    """Every committed PEM check, file name -> its document."""
+    return {p.name: json.loads(p.read_text()) for p in sorted((models_dir / "stage2").glob("*.pem-check.json"))}
 
 
 def _f(v, fmt: str = ".2f") -> str:
@@ -48,15 +42,24 @@ def verdict(c: dict) -> str:
             f"**{'met' if met else 'NOT met'}**")
 
 
-def render_site(site: str, doc: dict) -> list[str]:
-    """One site's check as markdown lines."""
+def render_doc(name: str, doc: dict) -> list[str]:
+    """One check (a campaign's): its provenance, all its pairs, then each site."""
     from harness.measured import provenance_sentence
 
+    camp, a = doc["campaign"], doc["all"]
+    lines = [f"Campaign `{camp['name']}` (root seed {camp['root_seed']}; `models/stage2/{name}`): "
+             f"{provenance_sentence(doc['measured'], name)}. Each episode flown rendered with the real detector "
+             f"and on the PEM with the same seeds: {a['agree']} of {a['pairs']} pairs give the same verdict; "
+             f"{verdict(a)}.", ""]
+    for site in doc["sites"]:
+        lines += render_site(site, doc) + [""]
+    return lines
+
+
+def render_site(site: str, doc: dict) -> list[str]:
+    """One site's part of a check as markdown lines."""
     s = doc["sites"][site]
-    camp = doc["campaign"]
-    lines = [f"**{site}**: {provenance_sentence(doc['measured'], f'{site}.pem-check.json')}. Campaign `{camp['name']}` "
-             f"(root seed {camp['root_seed']}), each episode flown rendered with the real detector and on the PEM "
-             f"with the same seeds; {verdict(s)}.", "",
+    lines = [f"**{site}**: {verdict(s)}.", "",
              "| stack | pairs | same verdict | rendered successes (95 %) | PEM successes (95 %) | discordant "
              "(rendered only / PEM only) | McNemar exact p | landing error median, m (rendered / PEM) | KS p |",
              "|---|---|---|---|---|---|---|---|---|", _row("all", s)]
@@ -84,8 +87,8 @@ def render_checks(models_dir: Path) -> str:
     """Every site's check, or a line saying there is none."""
     docs = checks(models_dir)
     if not docs:
-        return "No PEM check is recorded (`harness pem validate SPEC --out models/stage2/<site>.pem-check.json`).\n"
+        return "No PEM check is recorded (`harness pem validate SPEC --out models/stage2/<name>.pem-check.json`).\n"
     lines: list[str] = []
-    for site, doc in docs.items():
-        lines += render_site(site, doc) + [""]
-    return "\n".join(lines)
+    for name, doc in docs.items():
+        lines += render_doc(name, doc)
+    return "\n".join(lines).rstrip() + "\n"

@@ -89,6 +89,7 @@ def calibration(table, model) -> dict:
 
     from harness.perception.pem.fit import previous_outcomes
 
+    table = features.with_derived(table)
     F = table[list(features.NAMES)].to_numpy(float)
     prev = previous_outcomes(table)
     P = np.array([model.outcome_p(F[i], int(prev[i])) for i in range(len(F))])
