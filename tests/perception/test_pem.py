@@ -140,3 +140,29 @@ def test_a_model_for_another_checkpoint_or_site_or_damaged_is_refused(tmp_path):
         read_pem(bad, "L3")
     with pytest.raises(HarnessError, match="no such file.*harness pem fit --site L3"):
         read_pem(tmp_path / "none.pem.json", "L3")
+
+
+def test_false_boxes_are_drawn_at_their_rate_and_where_they_fell():
+    """A planted detector with 10 % false detections, each a box shifted by 0.8 of the pad's size (overlapping
+    it, so kept relative to the pad), and hits otherwise: the model draws false ones at that rate, there."""
+    rng = np.random.default_rng(4)
+    cam = camera()
+    tb = np.asarray(TRUTH.bbox_clipped_xyxy, float)
+    size = features.box_size_px(tb)
+    shift = np.array([0.8, 0.0, 0.8, 0.0]) * size
+    rows = []
+    for ep in range(20):
+        for k in range(300):
+            f = features.frame_features(TRUTH, state(), cam, float(rng.uniform(1, 10)))
+            cls = FALSE if rng.random() < 0.1 else HIT
+            det = tb + shift if cls == FALSE else tb
+            rows.append({**f, "episode": ep, "run": k, "cls": cls, "score": 0.7 if cls == FALSE else 0.95,
+                         "oriented": False, "truth_box": tb, "truth_corners": features.seen_corners(TRUTH.corners_px, cam),
+                         "det_box": det, "det_corners": np.full(8, np.nan)})
+    doc = fit_pem(frames_table(rows))
+    assert len(doc["false"]["in_view"]) == 400 and all(b[0] == 1.0 for b in doc["false"]["in_view"])
+    model = PemModel(doc)
+    dets = _simulate(model, 0.9, 10000)
+    false = [d for d in dets if d is not None and d.score == pytest.approx(0.7)]
+    assert len(false) / len(dets) == pytest.approx(0.1, abs=0.015)
+    assert all(np.allclose(d.bbox_xyxy, np.minimum(tb + shift, [639.5, 479.5, 639.5, 479.5])) for d in false)

@@ -125,3 +125,41 @@ def pem_validate_cmd(spec, workers, out):
     a = doc["all"]
     click.echo(f"wrote {out}: {a['agree']}/{a['pairs']} pairs agree; rendered {a['rendered']['successes']}, "
                f"PEM {a['pem']['successes']}; McNemar p = {a['mcnemar_p']:.3f}")
+
+
+@pem_cmd.command("estimate")
+@click.argument("spec")
+@click.option("--pairs", type=click.IntRange(2, 100000), default=60, show_default=True,
+              help="Episodes flown both rendered and on the PEM (the first ones).")
+@click.option("--pem-episodes", type=click.IntRange(2, 1000000), default=600, show_default=True,
+              help="PEM episodes in all (the pairs' included).")
+@click.option("--workers", type=click.IntRange(1, 256), default=2, show_default=True, help="Worker processes.")
+@click.option("--out", type=click.Path(path_type=Path), default=None, help="Also write the estimate as JSON here.")
+def pem_estimate_cmd(spec, pairs, pem_episodes, workers, out):
+    """The failure probability of campaign SPEC's one Faster R-CNN cell from
+    --pem-episodes PEM episodes, the first --pairs also flown rendered: the
+    control-variate estimate and the exact bound (docs/pem.md)."""
+    from harness import paths
+    from harness.campaign.spec import load_campaign
+    from harness.perception.pem.detector import PemDetector
+    from harness.perception.pem.multifidelity import cell_episodes, run_estimate
+
+    if pem_episodes < pairs:
+        raise HarnessError(f"--pem-episodes {pem_episodes} is fewer than --pairs {pairs}")
+    if out is not None and not out.parent.is_dir():
+        raise HarnessError(f"--out {out}: no such folder")
+    camp = load_campaign(paths.campaign_file(spec))
+    PemDetector().model_for(cell_episodes(camp, 2)[0].site)  # a missing or mismatched model: one line, nothing flown
+    doc = run_estimate(camp, pairs, pem_episodes, workers, lambda d, t: click.echo(f"  {d}/{t}") if d % 20 == 0 else None)
+    e = doc["estimate"]
+    iv = e["cv_interval_95"]
+    click.echo(f"{doc['site']} {doc['controller']}: rendered {e['rendered_failures']}/{e['n_pairs']} failed, "
+               f"PEM {e['pem_failures']}/{e['n_pem']}; rendered only failed in {e['rendered_only_failures']} pairs; "
+               f"rho {e['rho']:.3f}")
+    click.echo(f"  control variate: {100 * e['p_cv']:.2f} %" + (f" (95 %: {100 * iv[0]:.2f}-{100 * iv[1]:.2f} %)" if iv
+               else " (too few rendered failures for its interval)"))
+    click.echo(f"  95 % upper bound: exact {100 * e['exact_upper_95']:.2f} %, rendered alone {100 * e['rendered_upper_95']:.2f} %")
+    click.echo(f"  cost: {doc['cost_rendered_s']:.2f} s rendered, {doc['cost_pem_s']:.3f} s PEM an episode; "
+               f"best PEM episodes per rendered: {doc['optimal_pem_per_rendered']:.1f}")
+    if out is not None:
+        out.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
