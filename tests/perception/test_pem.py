@@ -166,3 +166,30 @@ def test_false_boxes_are_drawn_at_their_rate_and_where_they_fell():
     false = [d for d in dets if d is not None and d.score == pytest.approx(0.7)]
     assert len(false) / len(dets) == pytest.approx(0.1, abs=0.015)
     assert all(np.allclose(d.bbox_xyxy, np.minimum(tb + shift, [639.5, 479.5, 639.5, 479.5])) for d in false)
+
+
+def test_the_check_says_where_the_pem_departs_from_rendered_flight():
+    from harness.perception.pem.report import render_doc, verdict
+    from harness.perception.pem.validate import compare_outcomes
+
+    rendered = [{"success": True, "landing_error_m": 0.1 + 0.01 * i, "detection_accuracy": 0.99, "frames": 300,
+                 "false_detections": 1} for i in range(20)]
+    pem = [dict(r, false_detections=16, success=i != 3) for i, r in enumerate(rendered)]
+    c = compare_outcomes(rendered, pem)
+    assert (c["agree"], c["rendered_only"], c["pem_only"]) == (19, 1, 0) and c["mcnemar_p"] == 1.0
+    assert "**met**" in verdict(c) and "NOT met" in verdict(dict(c, agreement=0.85))
+    cal = {"runs_in_view": 10, "brier": 0.02, "brier_base_rate": 0.01,
+           "bins": [{"lo": 0.9, "hi": 1.0, "n": 10, "predicted": 0.95, "observed": 0.9}]}
+    site = dict(c, calibration=cal, rendered_run_shares={"hit": 0.9, "none": 0.05, "false": 0.05},
+                rendered_episodes={"detection_accuracy_mean": 0.99, "false_per_run_mean": 1 / 300},
+                pem_episodes={"detection_accuracy_mean": 0.98, "false_per_run_mean": 16 / 300},
+                by_controller={"paper": c})
+    doc = {"campaign": {"name": "x", "root_seed": 1}, "all": c, "sites": {"L3": site},
+           "measured": {"date": "2026-12-25", "command": "harness pem validate x", "cpu_model": "AMD EPYC", "cpus": 2,
+                        "numeric_platform": "x86_64 avx2 [00]"},
+           "pairs": [{"site": "L3", "episode": 3, "controller": "paper", "rendered": True, "pem": False,
+                      "rendered_outcome": "LANDED_ON_PAD", "pem_outcome": "LANDED_OFF_PAD"}]}
+    text = "\n".join(render_doc("x.pem-check.json", doc))
+    assert "16.0 times the rendered detector's false detections per run here: pessimistic" in text
+    assert "scores worse than a constant" in text
+    assert "episode 3 (paper): rendered LANDED_ON_PAD, PEM LANDED_OFF_PAD" in text

@@ -42,6 +42,28 @@ def verdict(c: dict) -> str:
             f"**{'met' if met else 'NOT met'}**")
 
 
+#: A PEM figure this many times the rendered one (or its inverse) is called out in words (chosen here).
+CALL_OUT_RATIO = 2.0
+
+
+def _where_wrong(rendered: dict, pem: dict, cal: dict, by_controller: dict) -> list[str]:
+    """Sentences on where the PEM departs from the rendered runs, from the figures above."""
+    out = []
+    for c, v in by_controller.items():
+        if v["landing_error_ks_p"] < MCNEMAR_ALPHA:
+            a, b = v["landing_error_median_m"]
+            out.append(f"With the {c} controller the landing errors differ (KS p {v['landing_error_ks_p']:.3f}): "
+                       f"median {a:.3f} m rendered, {b:.3f} m on the PEM.")
+    r, p = rendered["false_per_run_mean"], pem["false_per_run_mean"]
+    if r > 0 and p > 0 and not (1 / CALL_OUT_RATIO <= p / r <= CALL_OUT_RATIO):
+        out.append(f"The PEM gives {p / r:.1f} times the rendered detector's false detections per run here: "
+                   f"{'pessimistic' if p > r else 'optimistic'} on them.")
+    if cal["brier"] > cal["brier_base_rate"]:
+        out.append("Its per-frame hit probability scores worse than a constant at the observed rate (Brier): "
+                   "over these conditions it does not tell hard frames from easy ones.")
+    return ["", " ".join(out)] if out else []
+
+
 def render_doc(name: str, doc: dict) -> list[str]:
     """One check (a campaign's): its provenance, all its pairs, then each site."""
     from harness.measured import provenance_sentence
@@ -75,6 +97,7 @@ def render_site(site: str, doc: dict) -> list[str]:
               "| predicted hit probability | runs | mean predicted | observed |", "|---|---|---|---|"]
     lines += [f"| {b['lo']:.1f}-{b['hi']:.1f} | {b['n']} | {_f(b['predicted'], '.3f')} | {_f(b['observed'], '.3f')} |"
               for b in cal["bins"] if b["n"]]
+    lines += _where_wrong(re_, pe, cal, s["by_controller"])
     wrong = [p for p in doc["pairs"] if p["site"] == site and p["rendered"] != p["pem"]]
     if wrong:
         lines += ["", "Where the PEM is wrong (the discordant pairs): " + "; ".join(
