@@ -153,13 +153,15 @@ def pem_estimate_cmd(spec, pairs, pem_episodes, workers, out):
     doc = run_estimate(camp, pairs, pem_episodes, workers, lambda d, t: click.echo(f"  {d}/{t}") if d % 20 == 0 else None)
     e = doc["estimate"]
     iv = e["cv_interval_95"]
+    rho = "unknown (one side never failed in the pairs)" if e["rho"] != e["rho"] else f"{e['rho']:.3f}"
     click.echo(f"{doc['site']} {doc['controller']}: rendered {e['rendered_failures']}/{e['n_pairs']} failed, "
                f"PEM {e['pem_failures']}/{e['n_pem']}; rendered only failed in {e['rendered_only_failures']} pairs; "
-               f"rho {e['rho']:.3f}")
+               f"correlation {rho}")
     click.echo(f"  control variate: {100 * e['p_cv']:.2f} %" + (f" (95 %: {100 * iv[0]:.2f}-{100 * iv[1]:.2f} %)" if iv
                else " (too few rendered failures for its interval)"))
     click.echo(f"  95 % upper bound: exact {100 * e['exact_upper_95']:.2f} %, rendered alone {100 * e['rendered_upper_95']:.2f} %")
-    click.echo(f"  cost: {doc['cost_rendered_s']:.2f} s rendered, {doc['cost_pem_s']:.3f} s PEM an episode; "
-               f"best PEM episodes per rendered: {doc['optimal_pem_per_rendered']:.1f}")
+    best = (f"best PEM episodes per rendered: {doc['optimal_pem_per_rendered']:.1f}" if e["rho"] == e["rho"]
+            else "no best split without a correlation")
+    click.echo(f"  cost: {doc['cost_rendered_s']:.2f} s rendered, {doc['cost_pem_s']:.3f} s PEM an episode; {best}")
     if out is not None:
         out.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
