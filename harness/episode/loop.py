@@ -287,7 +287,7 @@ class _Perception:
         self.render_s = self.truth_s = self.detect_s = 0.0  # host wall time per stage (StageTimes)
         self.last: _Capture | None = None  # the latest capture
         self.illumination = float(illumination)
-        # each detector run's (captured frame, detection), where a caller asks for them (harness pem fit)
+        # each detector run's (captured frame less its image, detection), where a caller asks (harness pem fit)
         self.frame_log: list | None = None
 
     def capture(self, state: VehicleState, nav: NavState) -> _Capture:
@@ -346,7 +346,7 @@ class _Perception:
             self.stats.add(run.frame.rendered.truth, run.output, run.wall_ms)
             self.det_wall_s += run.wall_ms / 1e3
             if self.frame_log is not None:
-                self.frame_log.append((run.frame.rendered, run.output))
+                self.frame_log.append((dataclasses.replace(run.frame.rendered, image=None), run.output))
         return res
 
 
