@@ -60,3 +60,17 @@ def test_validate_refuses_a_campaign_without_frcnn(tmp_path, capsys):
     assert main(["pem", "validate", str(spec), "--out", str(tmp_path / "v.json")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no Faster R-CNN (frcnn) episodes" in err[0]
+
+
+def test_a_frame_table_of_another_site_is_refused(tmp_path, capsys):
+    from harness.cli import main
+    from harness.perception.pem.collect import fit_campaign, frames_table, save_frames
+
+    frames = tmp_path / "f.parquet"
+    save_frames(frames, frames_table([]), fit_campaign("L3", "", 1, 0), {})
+    assert main(["pem", "fit", "--site", "L4", "--frames", str(frames), "--out", str(tmp_path / "m.json")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "flown at ['L3']" in err[0] and not (tmp_path / "m.json").exists()
+    frames.write_bytes(b"not parquet")
+    assert main(["pem", "fit", "--site", "L4", "--frames", str(frames), "--out", str(tmp_path / "m.json")]) == 2
+    assert "not a frame table of `harness pem fit`" in capsys.readouterr().err

@@ -38,11 +38,15 @@ def _frames(site: str, ckpt: Path | None, episodes: int, seed: int, workers: int
     exists, else flown (and written there, where given)."""
     from harness.perception.pem.collect import collect, fit_campaign, frames_table, load_frames, save_frames
 
+    campaign = fit_campaign(site, str(ckpt) if ckpt is not None else "", episodes, seed)
     if frames is not None and frames.is_file():
         table, meta = load_frames(frames)
+        flown = meta["campaign"]["campaign"]
+        if flown.get("sites") != [site] or flown.get("detectors") != campaign["campaign"]["detectors"]:
+            raise HarnessError(f"--frames {frames}: flown at {flown.get('sites')} with {flown.get('detectors')}, "
+                               f"not at [{site!r}] with {campaign['campaign']['detectors']}")
         click.echo(f"frames: {len(table)} detector runs from {frames}")
         return table, meta
-    campaign = fit_campaign(site, str(ckpt) if ckpt is not None else "", episodes, seed)
     n = 2 * episodes
     click.echo(f"flying {n} rendered episodes at {site} ({workers} workers) ...")
     rows, outcomes = collect(campaign, workers, lambda d, t: click.echo(f"  {d}/{t}") if d % 10 == 0 else None)
