@@ -14,6 +14,7 @@ from harness.campaign.sampler import sample_episodes
 from harness.campaign.spec import load_campaign
 from harness.config import read_text
 from harness.errors import HarnessError
+from harness.search.confirm import confirm, require_pem
 from harness.search.search import DEFAULT_SHRINK_BUDGET, SAMPLERS, check_settings, run_search
 from harness.search.shrink import DEFAULT_STEPS_PER_DIMENSION
 
@@ -40,6 +41,12 @@ def format_summary(s: dict) -> list[str]:
         lines.append(f"    {f['replay']}")
     if s["not_shrunk"]:
         lines.append(f"  not shrunk (shrink budget spent): {', '.join(s['not_shrunk'])}")
+    if "rendered_confirmation" in s:
+        c = s["rendered_confirmation"]
+        lines.append(f"rendered confirmation (the real detector, same seeds): {c['kept']} of {c['confirmed']} "
+                     "failures kept")
+        lines += [f"  {i}: rendered {e['outcome']}, {'kept' if e['kept'] else 'the PEM alone'}"
+                  for i, e in c["episodes"].items()]
     if "random" in s:
         r = s["random"]
         rate_r = r["failures_per_episode"] or 0.0
@@ -67,10 +74,12 @@ def format_summary(s: dict) -> list[str]:
 @click.option("--scheduler", default=None, metavar="tcp://HOST:PORT", help="Use an existing Dask cluster (implies --executor dask).")
 @click.option("--resume", is_flag=True, help="Finish a search killed half-way: stored episodes are read back, not flown.")
 @click.option("--no-report", is_flag=True, help="Store rows only; skip report.html.")
+@click.option("--confirm-rendered", is_flag=True,
+              help="For a campaign flying the PEM: fly every reported failure again rendered, with the real detector.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def search_cmd(spec, budget, out_dir, sampler, batch, shrink_budget, shrink_steps, compare_random, workers, executor,
-               scheduler, resume, no_report, as_json, quiet):
+               scheduler, resume, no_report, confirm_rendered, as_json, quiet):
     """Search the space of campaign SPEC (a TOML file or a campaign's name) for the episodes closest to failing
     (and failing), and shrink each distinct failure toward the campaign's nominal values."""
     if scheduler:
@@ -81,10 +90,14 @@ def search_cmd(spec, budget, out_dir, sampler, batch, shrink_budget, shrink_step
     spec = paths.campaign_file(spec)
     cspec = load_campaign(spec)  # a malformed spec stops here, before anything is written
     sample_episodes(cspec)  # so does a combination of values no episode can fly
+    if confirm_rendered:
+        require_pem(cspec)
     res = run_search(cspec, out_dir, budget=budget, sampler=sampler, batch=batch, executor=executor, workers=workers,
                      scheduler=scheduler, shrink_budget=shrink_budget, shrink_steps=shrink_steps, resume=resume,
                      spec_text=read_text(spec), progress=not quiet and not as_json, compare_random=compare_random)
     s = res.summary
+    if confirm_rendered:
+        s["rendered_confirmation"] = confirm(res.run_dir, s, workers)
     report = None
     if not no_report:
         from harness.report.build import write_report
