@@ -34,7 +34,7 @@ from harness.perception.pem.collect import ARRAY_COLUMNS, FALSE, HIT, NONE
 N_BINS = 6
 #: L2 strength of the outcome model, scikit-learn's C (chosen here: its default).
 C_REG = 1.0
-#: Score quantiles stored per band.
+#: Score quantiles stored per band (chosen here: every 5 %, enough to redraw the score distribution).
 SCORE_QUANTILES = 21
 #: At most this many false boxes kept per group (chosen here: a few hundred
 #: describe where they fall; the file stays small).
