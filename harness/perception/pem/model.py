@@ -101,7 +101,8 @@ class PemModel:
             p[HIT] = 0.0
         if not (self.false["in_view"] or self.false["out_of_view"]):
             p[FALSE] = 0.0  # never seen: nothing to draw a false box from
-        return p / p.sum()
+        total = p.sum()
+        return p / total if total > 0.0 else np.array([1.0, 0.0, 0.0])  # every class ruled out: nothing detected
 
     def band(self, f: np.ndarray) -> dict:
         clipped = np.array([int(f[features.NAMES.index("in_frame_fraction")] < features.CLIPPED_BELOW)])
