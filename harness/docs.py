@@ -846,7 +846,7 @@ def load_external(baselines: Path) -> dict:
 def render_external(recorded: dict) -> str:
     """The block: each run's provenance, success and landing figures, and the pairs' agreement with the exact
     two-sided test of the discordant pairs (scipy's binomial test)."""
-    from scipy.stats import binomtest
+    from harness.report.metrics import mcnemar_exact_p
 
     ext, ext_m = recorded["external"]
     base, base_m = recorded["external_baseline"]
@@ -868,7 +868,7 @@ def render_external(recorded: dict) -> str:
     pairs = ext.merge(base, on="index", suffixes=("_ext", "_base"))
     a, b = (pairs[f"success_{s}"].fillna(False).astype(bool) for s in ("ext", "base"))
     only_ext, only_base = int((a & ~b).sum()), int((b & ~a).sum())
-    p = binomtest(only_ext, only_ext + only_base).pvalue if only_ext + only_base else 1.0
+    p = mcnemar_exact_p(only_ext, only_ext + only_base)
     lines += ["", "Landing error and time are means over landed episodes; the target error is the median over "
                   "episodes of each episode's median error of the targets the autopilot used, relative to the "
                   "vehicle, against the true pad's (`landing_target_error_m`).",

@@ -33,7 +33,7 @@ from scipy import stats
 from harness.campaign.store import RunStore
 from harness.episode.result import SPEC_COLUMNS
 from harness.errors import HarnessError
-from harness.report.metrics import LANDED, require_verdict
+from harness.report.metrics import LANDED, mcnemar_exact_p, require_verdict
 from harness.types import Outcome
 
 #: The spec columns that name the stack, not the conditions: they may differ between the runs.
@@ -101,7 +101,7 @@ def compare_runs(run_a: Path, run_b: Path, replay=lambda run, eid: f"harness run
     sb = np.array([bool(b.at[e, "success"]) for e in flown])
     a_only, b_only = int((sa & ~sb).sum()), int((~sa & sb).sum())
     n_disc = a_only + b_only
-    mcnemar = float(stats.binomtest(a_only, n_disc, 0.5).pvalue) if n_disc else 1.0
+    mcnemar = mcnemar_exact_p(a_only, n_disc)
     worse = float(stats.binomtest(a_only, n_disc, 0.5, alternative="greater").pvalue) if n_disc else 1.0
     both = [e for e in flown if a.at[e, "outcome"] in LANDED and b.at[e, "outcome"] in LANDED]
     diff = np.array([float(b.at[e, "landing_error_m"]) - float(a.at[e, "landing_error_m"]) for e in both])

@@ -44,6 +44,12 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[f
     return (float(ci.low), float(ci.high))
 
 
+def mcnemar_exact_p(k: int, discordant: int) -> float:
+    """McNemar's exact test: the two-sided binomial p of ``k`` of the ``discordant``
+    pairs going one way at even odds (scipy.stats.binomtest); 1 with no discordant pair."""
+    return float(stats.binomtest(int(k), int(discordant), 0.5).pvalue) if discordant else 1.0
+
+
 def failure_upper_bound(failures: int, n: int, confidence: float = 0.95) -> float:
     """Exact (Clopper-Pearson) one-sided upper confidence bound of the failure
     probability after ``failures`` in ``n`` episodes; nan for n = 0."""

@@ -160,10 +160,9 @@ def fly_sample(rec: Recorded, sample: int, workers: int = 2, env: dict[str, str]
 def compare_sample(rec: Recorded, flown: dict[str, dict], env: dict[str, str] | None = None) -> dict:
     """The comparison of rows ``flown`` again (under ``env``) with ``rec``'s
     recorded ones, as a JSON-ready dict (format_verify prints it)."""
-    from scipy import stats
 
     from harness.numerics import cpu_model, numeric_platform
-    from harness.report.metrics import wilson_interval
+    from harness.report.metrics import mcnemar_exact_p, wilson_interval
     from harness.types import Outcome
 
     env = env or {}
@@ -187,7 +186,7 @@ def compare_sample(rec: Recorded, flown: dict[str, dict], env: dict[str, str] | 
     lost = sum(e["success_then"] and not e["success_now"] for e in episodes)
     won = sum(e["success_now"] and not e["success_then"] for e in episodes)
     flips = lost + won
-    mcnemar_p = float(stats.binomtest(min(lost, won), flips, 0.5).pvalue) if flips else 1.0
+    mcnemar_p = mcnemar_exact_p(min(lost, won), flips)
     total_n = len(rec.rows)
     total_s = int(sum(_bool(v) for v in rec.rows["success"]))
     k_now = sum(e["success_now"] for e in episodes)

@@ -63,6 +63,8 @@ def compare_outcomes(rendered: list[dict], pem: list[dict]) -> dict:
     """Agreement, McNemar's exact test, rates and landing errors of paired rows (same order)."""
     from scipy import stats
 
+    from harness.report.metrics import mcnemar_exact_p
+
     a = np.array([bool(r.get("success")) for r in rendered])
     b = np.array([bool(r.get("success")) for r in pem])
     r_only, p_only = int((a & ~b).sum()), int((~a & b).sum())
@@ -74,7 +76,7 @@ def compare_outcomes(rendered: list[dict], pem: list[dict]) -> dict:
     return {
         "pairs": int(len(a)), "agree": int((a == b).sum()), "agreement": float((a == b).mean()) if len(a) else math.nan,
         "rendered_only": r_only, "pem_only": p_only,
-        "mcnemar_p": float(stats.binomtest(r_only, disc, 0.5).pvalue) if disc else 1.0,
+        "mcnemar_p": mcnemar_exact_p(r_only, disc),
         "rendered": _rates(rendered), "pem": _rates(pem),
         "landing_error_pairs": int(both.sum()),
         "landing_error_median_m": [float(np.median(err_a[both])) if both.any() else math.nan,
