@@ -25,21 +25,11 @@ def require_pem(cspec) -> None:
                            "detector = \"pem\"")
 
 
-def rendered_twin(spec_json: str) -> str:
-    """The same episode with the real detector in the PEM's place."""
-    from harness.episode.spec import EpisodeSpec
-
-    spec = EpisodeSpec.from_json(spec_json)
-    opts = {"checkpoint": spec.detector_options["checkpoint"]} if spec.detector_options.get("checkpoint") else {}
-    return spec.replace(detector="frcnn", detector_options=opts).to_json()
-
-
 def fly_rendered(spec_json: str) -> dict:
-    """A pool task: the rendered twin's outcome."""
-    from harness.episode.loop import run_episode
-    from harness.episode.spec import EpisodeSpec
+    """A pool task: the outcome of the PEM episode ``spec_json`` flown with the real detector."""
+    from harness.perception.pem.validate import fly_row, with_detector
 
-    row = run_episode(EpisodeSpec.from_json(rendered_twin(spec_json))).row
+    row = fly_row(with_detector(spec_json, "frcnn"))
     return {"detector": row["detector"], "outcome": row["outcome"], "success": bool(row["success"]),
             "landing_error_m": row.get("landing_error_m")}
 

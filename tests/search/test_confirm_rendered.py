@@ -5,7 +5,8 @@ the PEM is refused before anything flies."""
 from harness.campaign.store import RunStore
 from harness.episode.loop import run_episode
 from harness.episode.spec import EpisodeSpec
-from harness.search.confirm import confirm, rendered_twin
+from harness.perception.pem.validate import with_detector
+from harness.search.confirm import confirm
 
 
 def test_a_reported_pem_failure_is_flown_rendered_with_the_same_spec(tmp_path):
@@ -14,7 +15,7 @@ def test_a_reported_pem_failure_is_flown_rendered_with_the_same_spec(tmp_path):
     store = RunStore(tmp_path / "run")
     store.create({"campaign": "t"})
     store.put(out.row)
-    twin = EpisodeSpec.from_json(rendered_twin(out.row["spec_json"]))
+    twin = EpisodeSpec.from_json(with_detector(out.row["spec_json"], "frcnn"))
     assert twin.detector == "frcnn" and twin.replace(detector="pem") == spec  # only the detector differs
     res = confirm(tmp_path / "run", {"shrunk": [], "not_shrunk": [out.row["episode_id"]]}, workers=1)
     e = res["episodes"][out.row["episode_id"]]

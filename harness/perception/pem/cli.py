@@ -122,7 +122,7 @@ def pem_validate_cmd(spec, workers, out):
     for site in sorted({s.site for s in specs}):  # a missing or mismatched model: one error line, nothing flown
         PemDetector().model_for(site)
     click.echo(f"flying {len(specs)} episodes rendered and on the PEM ({workers} workers) ...")
-    doc = validate(specs, workers, {}, lambda d, t: click.echo(f"  {d}/{t}") if d % 10 == 0 else None)
+    doc = validate(specs, workers, lambda d, t: click.echo(f"  {d}/{t}") if d % 10 == 0 else None)
     doc["campaign"] = {"name": camp.name, "root_seed": camp.root_seed, "hash": camp.hash()}
     doc["measured"] = measurement_metadata(f"harness pem validate {spec} --out {out}")
     out.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")

@@ -35,12 +35,12 @@ def run_estimate(camp, n_pairs: int, n_pem: int, workers: int, progress=None) ->
     """Fly the pairs and the further PEM episodes; the estimate, the costs and the best split."""
     from harness.campaign.executors import make_pool
     from harness.perception.pem.estimate import estimate, optimal_ratio
-    from harness.perception.pem.validate import fly_pairs, fly_pem, pem_twin
+    from harness.perception.pem.validate import fly_pairs, fly_row, with_detector
 
     specs = cell_episodes(camp, n_pem)
-    rendered, pem, _ = fly_pairs(specs[:n_pairs], workers, {}, progress)
+    rendered, pem, _ = fly_pairs(specs[:n_pairs], workers, progress)
     with make_pool(workers) as pool:
-        more = list(pool.map(fly_pem, [pem_twin(s.to_json(), {}) for s in specs[n_pairs:]], chunksize=8))
+        more = list(pool.map(fly_row, [with_detector(s.to_json(), "pem") for s in specs[n_pairs:]], chunksize=8))
     est = estimate([_failed(r) for r in rendered], [_failed(r) for r in pem], [_failed(r) for r in more])
     cost_r = float(np.mean([r["wall_time_s"] for r in rendered]))
     cost_p = float(np.mean([r["wall_time_s"] for r in pem + more]))

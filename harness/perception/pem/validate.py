@@ -32,19 +32,18 @@ from harness.perception.pem.collect import CLASSES, HIT
 CALIBRATION_BINS = 10
 
 
-def pem_twin(spec_json: str, pem_options: dict) -> str:
-    """The same episode with the PEM in the real detector's place (its checkpoint kept)."""
+def with_detector(spec_json: str, detector: str) -> str:
+    """The same episode with ``detector`` ("pem" or "frcnn") in the other's
+    place: the modelled checkpoint kept, nothing else changed."""
     from harness.episode.spec import EpisodeSpec
 
     spec = EpisodeSpec.from_json(spec_json)
-    opts = {k: v for k, v in dict(pem_options).items()}
-    if spec.detector_options.get("checkpoint"):
-        opts.setdefault("checkpoint", spec.detector_options["checkpoint"])
-    return spec.replace(detector="pem", detector_options=opts).to_json()
+    ckpt = spec.detector_options.get("checkpoint")
+    return spec.replace(detector=detector, detector_options={"checkpoint": ckpt} if ckpt else {}).to_json()
 
 
-def fly_pem(spec_json: str) -> dict:
-    """A pool task: the PEM episode's result row."""
+def fly_row(spec_json: str) -> dict:
+    """A pool task: the episode's result row."""
     from harness.episode.loop import run_episode
     from harness.episode.spec import EpisodeSpec
 
@@ -123,7 +122,7 @@ def episode_stats(rows: list[dict]) -> dict:
             "false_per_run_mean": float(np.mean(fd)) if fd else math.nan}
 
 
-def fly_pairs(specs: list, workers: int, pem_options: dict, progress=None) -> tuple[list, list, list]:
+def fly_pairs(specs: list, workers: int, progress=None) -> tuple[list, list, list]:
     """(rendered rows, PEM rows, rendered runs' records) of ``specs``, paired by order."""
     from concurrent.futures import as_completed
 
@@ -134,7 +133,7 @@ def fly_pairs(specs: list, workers: int, pem_options: dict, progress=None) -> tu
     rendered, pem, logs = [None] * n, [None] * n, [None] * n
     with make_pool(workers) as pool:
         futs = {pool.submit(fly_logged, s.to_json()): ("r", i) for i, s in enumerate(specs)}
-        futs.update({pool.submit(fly_pem, pem_twin(s.to_json(), pem_options)): ("p", i) for i, s in enumerate(specs)})
+        futs.update({pool.submit(fly_row, with_detector(s.to_json(), "pem")): ("p", i) for i, s in enumerate(specs)})
         for done, fut in enumerate(as_completed(futs), 1):
             kind, i = futs[fut]
             if kind == "r":
@@ -146,20 +145,19 @@ def fly_pairs(specs: list, workers: int, pem_options: dict, progress=None) -> tu
     return rendered, pem, logs
 
 
-def validate(specs: list, workers: int, pem_options: dict | None = None, progress=None) -> dict:
+def validate(specs: list, workers: int, progress=None) -> dict:
     """The validation document of the module docstring, per site and over all."""
     from harness.perception.pem.collect import frames_table
     from harness.perception.pem.detector import PemDetector
 
     specs = [s for s in specs if s.detector == "frcnn"]
-    rendered, pem, logs = fly_pairs(specs, workers, pem_options or {}, progress)
+    rendered, pem, logs = fly_pairs(specs, workers, progress)
     out = {"episodes": len(specs), "all": compare_outcomes(rendered, pem), "sites": {}}
     for site in sorted({s.site for s in specs}):
         idx = [i for i, s in enumerate(specs) if s.site == site]
         r, p = [rendered[i] for i in idx], [pem[i] for i in idx]
         table = frames_table([rec for i in idx for rec in logs[i]])
-        det = PemDetector(PemDetector.Options(**{k: v for k, v in (pem_options or {}).items()}))
-        model = det.model_for(site)
+        model = PemDetector().model_for(site)
         out["sites"][site] = {**compare_outcomes(r, p), "calibration": calibration(table, model),
                               "rendered_run_shares": class_shares(table),
                               "rendered_episodes": episode_stats(r), "pem_episodes": episode_stats(p),
