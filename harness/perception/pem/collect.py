@@ -54,6 +54,7 @@ def _record(rendered, det, illumination: float, episode: int, run: int) -> dict:
     """One detector run as a plain dict (picklable, a row of the fit's frame table)."""
     from harness.perception.metrics import IOU_THRESHOLD, iou_xyxy
     from harness.perception.oriented import order_corners
+    from harness.types import Detection
 
     truth = rendered.truth
     row = features.frame_features(truth, rendered.state, rendered.camera, illumination)
@@ -65,10 +66,10 @@ def _record(rendered, det, illumination: float, episode: int, run: int) -> dict:
         return row
     box = np.asarray(det.bbox_xyxy, float)
     hit = truth.visible and iou_xyxy(box, truth.bbox_clipped_xyxy) >= IOU_THRESHOLD
-    from_box = np.array([[box[0], box[1]], [box[2], box[1]], [box[2], box[3]], [box[0], box[3]]])
     corners = np.asarray(det.corners_px, float)
     row.update(cls=HIT if hit else FALSE, score=float(det.score), det_box=box,
-               oriented=not np.allclose(corners, from_box), det_corners=order_corners(corners).ravel())
+               oriented=not np.allclose(corners, Detection.from_box(box).corners_px),
+               det_corners=order_corners(corners).ravel())
     return row
 
 

@@ -31,6 +31,9 @@ from harness.types import CameraModel, FrameTruth, VehicleState
 NAMES = ("in_view", "visible_fraction", "in_frame_fraction", "occluded_share", "log_size_px", "edge_r", "illumination",
          "flow_px_s")
 
+#: Each feature's column in NAMES order (looked up per detector run: a dict, not NAMES.index).
+INDEX = {name: i for i, name in enumerate(NAMES)}
+
 #: Features binned (quantile bins) for the outcome model; ``in_view`` enters as it is.
 BINNED = ("visible_fraction", "in_frame_fraction", "occluded_share", "log_size_px", "edge_r", "illumination",
           "flow_px_s")

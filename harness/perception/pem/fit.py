@@ -72,11 +72,11 @@ def design(F: np.ndarray, edges: dict) -> np.ndarray:
     with the pad in view). Bins as KBinsDiscretizer's transform assigns them
     (searchsorted of the inner edges, side right)."""
     n = len(F)
-    in_view = F[:, features.NAMES.index("in_view")]
+    in_view = F[:, features.INDEX["in_view"]]
     cols = [in_view[:, None]]
     for name in features.BINNED:
         e = np.asarray(edges[name], float)
-        idx = np.searchsorted(e[1:-1], F[:, features.NAMES.index(name)], side="right")
+        idx = np.searchsorted(e[1:-1], F[:, features.INDEX[name]], side="right")
         oh = np.zeros((n, len(e) - 1))
         oh[np.arange(n), idx] = 1.0
         cols.append(oh * in_view[:, None] if name in features.VIEW_FEATURES else oh)

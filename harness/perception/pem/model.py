@@ -105,5 +105,5 @@ class PemModel:
         return p / total if total > 0.0 else np.array([1.0, 0.0, 0.0])  # every class ruled out: nothing detected
 
     def band(self, f: np.ndarray) -> dict:
-        clipped = np.array([int(f[features.NAMES.index("in_frame_fraction")] < features.CLIPPED_BELOW)])
-        return self.bands[int(band_of(clipped, f[None, features.NAMES.index("log_size_px")], self.size_edges)[0])]
+        clipped = np.array([int(f[features.INDEX["in_frame_fraction"]] < features.CLIPPED_BELOW)])
+        return self.bands[int(band_of(clipped, f[None, features.INDEX["log_size_px"]], self.size_edges)[0])]
