@@ -57,7 +57,6 @@ class PemDetector:
     def __init__(self, options: PemDetector.Options | None = None):
         self.options = options or PemDetector.Options()
         self.sampler: PemSampler | None = None
-        self.camera = None
 
     def _paths(self, site: str) -> tuple[Path, Path]:
         from harness.perception.frcnn import default_checkpoint
@@ -82,7 +81,6 @@ class PemDetector:
         return self._paths(site_name)[0]
 
     def reset(self, ctx: EpisodeContext) -> None:
-        self.camera = ctx.camera
         self.sampler = PemSampler(self.model_for(ctx.site_name), ctx.streams.rng("detector"), ctx.camera)
 
     def detect(self, frame: Frame, view: ReferenceView) -> Detection | None:

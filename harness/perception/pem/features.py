@@ -89,11 +89,6 @@ def box_size_px(box_xyxy) -> float:
     return math.sqrt(max(1.0, (x1 - x0) * (y1 - y0)))
 
 
-def as_array(rows: list[dict]) -> np.ndarray:
-    """(N, len(NAMES)) float array of feature dicts, in NAMES order."""
-    return np.array([[r[n] for n in NAMES] for r in rows], dtype=float).reshape(len(rows), len(NAMES))
-
-
 def seen_corners(corners_px, camera: CameraModel) -> np.ndarray:
     """(8,) the true corners clipped to the image (edges at -0.5, W - 0.5) in
     harness.perception.oriented's clockwise order: what a detector's oriented
