@@ -70,13 +70,19 @@ class Table(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
     unknown_hint: ClassVar[str] = ""
 
+    @classmethod
+    def known_keys(cls) -> typing.Iterable[str]:
+        """The keys this table admits (its fields; a table built for the keys a document sets admits more)."""
+        return cls.model_fields
+
     @model_validator(mode="before")
     @classmethod
     def _known_keys(cls, data: Any) -> Any:
         if isinstance(data, dict):
+            known = cls.known_keys()
             for key in data:
-                if key not in cls.model_fields:
-                    raise fail(f"unknown key{did_you_mean(key, cls.model_fields, cls.unknown_hint)}", at=key)
+                if key not in known:
+                    raise fail(f"unknown key{did_you_mean(key, known, cls.unknown_hint)}", at=key)
             for key, f in cls.model_fields.items():
                 if f.is_required() and key not in data and isinstance(f.annotation, type) \
                         and issubclass(f.annotation, Table):

@@ -9,7 +9,6 @@ import click
 
 from harness import paths
 from harness.campaign.executors import EXECUTORS, require_dask
-from harness.campaign.runner import run_campaign
 from harness.campaign.sampler import sample_episodes
 from harness.campaign.spec import load_campaign
 from harness.config import read_text
@@ -104,6 +103,8 @@ def campaign_cmd(spec, out_dir, workers, executor, scheduler, resume, retry_erro
     if executor == "dask":
         require_dask()
     _warn_checkpoints(cspec)
+    from harness.campaign.runner import run_campaign  # pandas and scipy: only once something flies
+
     run = run_campaign(cspec, out_dir, executor=executor, workers=workers, scheduler=scheduler,
                        resume=resume, retry_errors=retry_errors, spec_text=read_text(spec), progress=not quiet,
                        until_bound=until_bound)

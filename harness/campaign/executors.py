@@ -32,13 +32,14 @@ from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
-from typing import Any
-
-import pandas as pd
+from typing import TYPE_CHECKING, Any
 
 from harness.episode.result import error_row
 from harness.episode.spec import EpisodeSpec
 from harness.errors import HarnessError
+
+if TYPE_CHECKING:  # only named in annotations: a command that flies nothing need not import pandas
+    import pandas as pd
 
 EXECUTORS = ("serial", "pool", "dask")
 

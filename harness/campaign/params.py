@@ -353,8 +353,11 @@ def _kind(raw: Any) -> str:
     return next(f"<{k}>" for k in raw if k in DISTRIBUTIONS)
 
 
-def _distribution_type(pname: str, param: Param) -> Any:
-    """The pydantic type of parameter ``pname``'s TOML value (a tagged union)."""
+@functools.cache
+def _distribution_type(pname: str) -> Any:
+    """The pydantic type of parameter ``pname``'s TOML value (a tagged union),
+    built once per process where a document sets it."""
+    param = PARAMS[pname]
     V = param.value_type
     List = Annotated[list[V], BeforeValidator(_non_empty)]
     Pair = Annotated[tuple[V, V], BeforeValidator(_pair)]
@@ -401,6 +404,10 @@ class ParamsTable(Table):
 
     unknown_hint = f"; known: {', '.join(PARAMS)}"
 
+    @classmethod
+    def known_keys(cls):
+        return PARAMS
+
     def distributions(self, order: list[str]) -> dict[str, Distribution]:
         """The Distribution of every parameter set, in ``order`` (the TOML's)."""
         out = {}
@@ -412,12 +419,28 @@ class ParamsTable(Table):
 
 
 @functools.cache
-def params_table() -> type[ParamsTable]:
+def params_table(names: frozenset[str] | None = None) -> type[ParamsTable]:
     """The pydantic model of ``[campaign.params]``, built from PARAMS on first
-    use (only where a spec is loaded: workers never need it)."""
+    use (only where a spec is loaded: workers never need it).
+
+    names: the parameters a document sets; the model then has a field for
+    each of those only, and still knows every name of PARAMS (an unknown key
+    is the same error with the same hint). Building all of them took about
+    0.9 s of every command that reads a spec (some 600 pydantic models; one
+    core here), where a spec sets a handful. None: every parameter.
+    """
+    chosen = PARAMS if names is None else [n for n in PARAMS if n in names]
     return create_model("CampaignParams", __base__=ParamsTable,
-                        **{name: (Optional[_distribution_type(name, p)], None)  # noqa: UP045 (a runtime type)
-                           for name, p in PARAMS.items()})
+                        **{name: (Optional[_distribution_type(name)], None)  # noqa: UP045 (a runtime type)
+                           for name in chosen})
+
+
+def params_table_for(values: Any) -> type[ParamsTable]:
+    """``params_table`` for a document's ``[campaign.params]`` value (anything
+    but a table gets the full model, whose error then says what is wrong)."""
+    if not isinstance(values, dict):
+        return params_table()
+    return params_table(frozenset(k for k in values if k in PARAMS))
 
 
 def parse_settings(settings: typing.Iterable[str], source: str = "--set") -> dict[str, Any]:
@@ -442,7 +465,7 @@ def parse_settings(settings: typing.Iterable[str], source: str = "--set") -> dic
         except tomllib.TOMLDecodeError:
             value = raw.strip()
         values[name] = value
-    validate(params_table(), values, source=source)
+    validate(params_table_for(values), values, source=source)
     check_one_name_per_field(values, source, "params")
     return values
 

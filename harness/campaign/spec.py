@@ -75,7 +75,7 @@ from typing import Annotated, Any
 
 from pydantic import AfterValidator, BeforeValidator, Discriminator, Field, StrictInt, StrictStr, Tag, create_model
 
-from harness.campaign.params import PARAMS, Distribution, check_one_name_per_field, params_table
+from harness.campaign.params import PARAMS, Distribution, check_one_name_per_field, params_table, params_table_for
 from harness.config import ConfigError, config_hash, read_toml
 from harness.plugins import resolve_class, validate_options
 from harness.validation import FiniteFloat, Table, choice_of, fail, table_of, validate
@@ -263,11 +263,17 @@ class CampaignFields(Table):
         default_factory=list, description="further products of sites x stacks")
 
 
+def campaign_table(data: Any = None) -> type[Table]:
+    """The pydantic model of a campaign TOML document (``{campaign = {...}}``)
+    with the parameter table (harness.campaign.params) for the parameters
+    ``data`` (the parsed document) sets."""
+    campaign = data.get("campaign") if isinstance(data, dict) else None
+    params = campaign.get("params") if isinstance(campaign, dict) else None
+    return _campaign_table(params_table_for(params) if params is not None else params_table(frozenset()))
+
+
 @functools.cache
-def campaign_table() -> type[Table]:
-    """The pydantic model of a campaign TOML document (``{campaign = {...}}``),
-    built on first use with the parameter table (harness.campaign.params)."""
-    params = params_table()
+def _campaign_table(params: type[Table]) -> type[Table]:
     table = create_model("CampaignTable", __base__=CampaignFields,
                          params=(params, Field(default_factory=params, description="how the parameters vary")))
 
@@ -314,7 +320,7 @@ def _stack_impls(table, raw: dict, source: str, path: str) -> dict | None:
 
 def campaign_from_dict(data: dict, source: str = "<spec>") -> CampaignSpec:
     """Build and validate a CampaignSpec from a parsed TOML document."""
-    table = validate(campaign_table(), data, source).campaign
+    table = validate(campaign_table(data), data, source).campaign
     _check_sites(table.sites, source, "campaign.sites")
     impls = _stack_impls(table, data["campaign"], source, "campaign")
     if impls is None:
