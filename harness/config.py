@@ -313,7 +313,7 @@ def to_dict(spec: Any) -> Any:
 HASH_SINCE = "hash_since"
 
 
-def _hashed(spec: Any) -> Any:
+def hashed_dict(spec: Any) -> Any:
     """``to_dict`` for hashing: fields marked HASH_SINCE are left out at their default."""
     if dataclasses.is_dataclass(spec) and not isinstance(spec, type):
         out = {}
@@ -321,12 +321,12 @@ def _hashed(spec: Any) -> Any:
             v = getattr(spec, f.name)
             if f.metadata.get(HASH_SINCE) and v == _default_of(f):
                 continue
-            out[f.name] = _hashed(v)
+            out[f.name] = hashed_dict(v)
         return out
     if isinstance(spec, (list, tuple)):
-        return [_hashed(v) for v in spec]
+        return [hashed_dict(v) for v in spec]
     if isinstance(spec, dict):
-        return {k: _hashed(v) for k, v in spec.items()}
+        return {k: hashed_dict(v) for k, v in spec.items()}
     return to_dict(spec)
 
 
@@ -339,5 +339,5 @@ def _default_of(f: dataclasses.Field) -> Any:
 def config_hash(spec: Any) -> str:
     """A short stable hash of a spec's content, for provenance (fields marked
     HASH_SINCE count only where they are set)."""
-    blob = json.dumps(_hashed(spec), sort_keys=True, separators=(",", ":"), default=str)
+    blob = json.dumps(hashed_dict(spec), sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:12]

@@ -138,6 +138,12 @@ ROW_DOCS = {
     "carrier_speed_mps": "the moving carrier's speed over the ground at touchdown, m/s (none on the ground)",
     "deck_roll_deg": "the carrier's roll at touchdown, deg (a ship's deck; 0 on a truck)",
     "deck_pitch_deg": "the carrier's pitch at touchdown, deg",
+    "pad_blocked": "an obstacle's footprint covers part of the pad, so aborting is right (none without obstacles)",
+    "obstacle_clearance_m": "the smallest distance between the airframe (rotor disks and body) and any obstacle "
+                            "over the flight, m; <= 0 is a touch (none without obstacles)",
+    "touchdown_clearance_m": "the airframe's clearance to the obstacles at the first skid contact, m",
+    "obstacle_nearest": "the obstacle the smallest clearance was to",
+    "obstacle_hit": "the obstacle the airframe touched in flight ('' for none)",
     "landing_targets": "an external stack's LANDING_TARGET messages its autopilot used (none in-process)",
     "landing_targets_ignored": "its LANDING_TARGET messages the autopilot ignored (a frame or form it does not "
                                "take, as PX4 or ArduPilot would)",

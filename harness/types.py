@@ -98,11 +98,14 @@ class Setpoint:
     yaw_rate_rps: yaw-rate setpoint about NED down, rad/s.
     land: hand over to the autopilot's own landing (descend at its landing
     speed, hold horizontal velocity at zero, disarm on touchdown).
+    abort: call the landing off (the pad is blocked, say): the episode ends
+    ABORTED, which the verdict counts right only where the pad was blocked.
     """
 
     vel_ned_mps: np.ndarray
     yaw_rate_rps: float = 0.0
     land: bool = False
+    abort: bool = False
 
     @staticmethod
     def hold() -> Setpoint:
@@ -273,7 +276,11 @@ class Outcome(enum.StrEnum):
     pad's footprint or not. CRASHED: as the dynamics judge it. TARGET_LOST: no
     accepted detection for the episode's lost timeout. TIMEOUT: not landed in
     the episode's simulated time limit (a truncation). FLEW_AWAY: beyond the
-    fly-away distance or height. STACK_ERROR: the detector, estimator or
+    fly-away distance or height. CRASHED_OBSTACLE: the airframe touched a
+    solid obstacle in flight (harness.dynamics.obstacles), the episode ends
+    at that physics step. LANDED_ON_OBSTACLE: at rest on an obstacle's top.
+    ABORTED: the stack called the landing off (``Setpoint.abort``): right
+    for a blocked pad, a failure otherwise (harness.verdict). STACK_ERROR: the detector, estimator or
     controller under test raised (its traceback is stored): a failure of that
     stack, counted in every rate. HARNESS_ERROR: the harness itself failed;
     kept out of the rates, and a campaign with one exits non-zero.
@@ -285,6 +292,9 @@ class Outcome(enum.StrEnum):
     TARGET_LOST = "TARGET_LOST"
     TIMEOUT = "TIMEOUT"
     FLEW_AWAY = "FLEW_AWAY"
+    CRASHED_OBSTACLE = "CRASHED_OBSTACLE"
+    LANDED_ON_OBSTACLE = "LANDED_ON_OBSTACLE"
+    ABORTED = "ABORTED"
     STACK_ERROR = "STACK_ERROR"
     HARNESS_ERROR = "HARNESS_ERROR"
 

@@ -1,6 +1,7 @@
 """The verdict: whether an episode succeeded, judged on where and how it came to rest.
 
-A landing succeeds only when the vehicle comes to rest upright on the pad:
+A landing succeeds only when the vehicle comes to rest upright on the pad
+(or, over a pad an obstacle blocks, when the stack aborts):
 the CG at rest over the pad's footprint (``on_pad``), the first skid contact
 no faster than ``max_touchdown_mps``, and, where a campaign asks for them, the
 CG within ``max_error_m`` of the pad centre and the heading within
@@ -81,14 +82,22 @@ def judge(
     touchdown_speed_mps: float | None = None,
     heading_error_rad: float | None = None,
     relative_touchdown_mps: float | None = None,
+    pad_blocked: bool = False,
 ) -> tuple[bool, str]:
     """(success, why not): the verdict of one episode; why not is "" on success.
+
+    pad_blocked: an obstacle stands on the pad (harness.episode.loop.pad_blocked):
+    then aborting is right, and so is a landing on a clear part of the pad
+    (one on the obstacle's top is LANDED_ON_OBSTACLE, a touch CRASHED_OBSTACLE);
+    over a clear pad an abort is a failure.
 
     touchdown_speed_mps: vertical speed at first contact relative to the
     surface touched, m/s, down positive. heading_error_rad: already folded
     into 0..pi/4. relative_touchdown_mps: the speed at first contact relative
     to the surface touched, m/s.
     """
+    if outcome is Outcome.ABORTED:
+        return (True, "") if pad_blocked else (False, "aborted over a clear pad")
     if not outcome.landed:
         return False, outcome.lower().replace("_", " ")
     if criteria.on_pad and outcome is not Outcome.LANDED_ON_PAD:
@@ -136,7 +145,8 @@ def robustness_margin(row: dict, criteria: SuccessCriteria) -> float:
     ``max_error_m - landing_error_m``, ``max_touchdown_mps -
     touchdown_speed_mps``, ``max_heading_deg - heading error``,
     ``max_relative_touchdown_mps - relative_touchdown_mps``. An episode
-    that did not land scores NOT_LANDED_MARGIN; a harness error has no
+    that did not land scores NOT_LANDED_MARGIN (an abort 0 over a blocked
+    pad, where it is right); a harness error has no
     verdict and no margin (nan). One definition beside the verdict, so the
     failure search (harness.search) minimises exactly what the verdict
     judges.
@@ -144,6 +154,8 @@ def robustness_margin(row: dict, criteria: SuccessCriteria) -> float:
     outcome = Outcome(row["outcome"])
     if outcome is Outcome.HARNESS_ERROR:
         return math.nan
+    if outcome is Outcome.ABORTED:  # right exactly where the pad was blocked: at the line either way
+        return 0.0 if row.get("pad_blocked") else NOT_LANDED_MARGIN
     if not outcome.landed:
         return NOT_LANDED_MARGIN
 

@@ -25,6 +25,7 @@ import numpy as np
 
 from harness.camera import textures
 from harness.camera.site import ObjectSpec, OccluderSpec, PadSpec, default_top_m
+from harness.dynamics.obstacles import Ball, Block, Cylinder, Obstacle
 
 GROUND_HALF_SIZE_M = 150.0
 #: Thickness of an occluder lying on the pad, m; occluders are stacked by it so they never z-fight.
@@ -160,9 +161,11 @@ def box_meshes(name, center_ne, L, W, yaw, z_bottom, z_top, top_tex, side_tex, t
     return out
 
 
-def drum_meshes(name, center_ne, diameter, height, tex, segments: int = 16) -> list[MeshSpec]:
-    """An upright cylinder standing on the ground: its side and its top as one mesh."""
+def drum_meshes(name, center_ne, diameter, height, tex, segments: int = 16, base_m: float = 0.0) -> list[MeshSpec]:
+    """An upright cylinder standing on the ground (or on a surface ``base_m``
+    above it): its side and its top as one mesh."""
     r = diameter / 2.0
+    z0, height = (-base_m if base_m else 0.0), height + base_m
     ang = np.linspace(0.0, 2 * math.pi, segments, endpoint=False)
     ring = np.column_stack([np.cos(ang), np.sin(ang)]) * r + np.asarray(center_ne)
     pos, nrm, uv, faces = [], [], [], []
@@ -172,7 +175,7 @@ def drum_meshes(name, center_ne, diameter, height, tex, segments: int = 16) -> l
         p, q = ring[i], ring[j]
         n_i = np.array([math.cos(ang[i]), math.sin(ang[i]), 0.0])
         n_j = np.array([math.cos(ang[j]), math.sin(ang[j]), 0.0])
-        pos += [[*p, -height], [*q, -height], [*q, 0.0], [*p, 0.0]]
+        pos += [[*p, -height], [*q, -height], [*q, z0], [*p, z0]]
         nrm += [n_i, n_j, n_j, n_i]
         uv += [[0, 1], [1, 1], [1, 0], [0, 0]]
         faces += [[k, k + 1, k + 2], [k, k + 2, k + 3]]
@@ -271,3 +274,47 @@ def object_meshes(i: int, obj: ObjectSpec, pad: PadSpec, tex: TextureStream) -> 
         side_tex = tex.lazy(textures.box_side_texture, (0.2, 0.2, 0.2), LazyTexture.RNG, 16)
         return box_meshes(f"tarp{i}", c_ne, L, W, yaw, 0.0, -min(obj.height_m, TARP_MAX_HEIGHT_M), top_tex, side_tex)
     return drum_meshes(f"drum{i}", c_ne, L, obj.height_m, tex.lazy(textures.box_side_texture, color, LazyTexture.RNG))
+
+
+#: Chosen here: the colours obstacles are drawn in (metal, bark and leaves, paint, clothes, concrete, cardboard).
+OBSTACLE_RGB = {"pole": (0.50, 0.50, 0.52), "tree": (0.35, 0.25, 0.15), "car": (0.60, 0.10, 0.10),
+                "person": (0.25, 0.30, 0.50), "wall": (0.60, 0.55, 0.50), "box": DEFAULT_OBJECT_RGB}
+CANOPY_RGB = (0.18, 0.35, 0.12)
+
+
+def sphere_meshes(name, centre_ned, radius_m: float, tex, segments: int = 16, rings: int = 8) -> list[MeshSpec]:
+    """A sphere as one mesh (latitude rings, normals outward)."""
+    lat = np.linspace(0.0, math.pi, rings + 1)
+    lon = np.linspace(0.0, 2 * math.pi, segments + 1)
+    la, lo = np.meshgrid(lat, lon, indexing="ij")
+    nrm = np.stack([np.sin(la) * np.cos(lo), np.sin(la) * np.sin(lo), -np.cos(la)], -1).reshape(-1, 3)
+    pos = np.asarray(centre_ned, float) + radius_m * nrm
+    uv = np.stack([lo / (2 * math.pi), la / math.pi], -1).reshape(-1, 2)
+    faces = []
+    w = segments + 1
+    for i in range(rings):
+        for j in range(segments):
+            a, b = i * w + j, (i + 1) * w + j
+            faces += [[a, b, b + 1], [a, b + 1, a + 1]]
+    return [MeshSpec(name, pos.astype(np.float32), nrm.astype(np.float32), uv.astype(np.float32),
+                     np.array(faces, np.uint32), tex)]
+
+
+def obstacle_meshes(obstacle: Obstacle, tex: TextureStream, color_rgb=None) -> list[MeshSpec]:
+    """An obstacle's solids (harness.dynamics.obstacles) as meshes named ``<name>.<k>``."""
+    color = color_rgb or OBSTACLE_RGB[obstacle.kind]
+    out: list[MeshSpec] = []
+    for k, s in enumerate(obstacle.solids):
+        name = f"{obstacle.name}.{k}"
+        if isinstance(s, Ball):
+            t = tex.lazy(textures.box_side_texture, CANOPY_RGB, LazyTexture.RNG)
+            out += sphere_meshes(name, (*s.centre_ne, -s.centre_height_m), s.radius_m, t)
+        elif isinstance(s, Cylinder):
+            t = tex.lazy(textures.box_side_texture, color, LazyTexture.RNG)
+            out += drum_meshes(name, np.asarray(s.centre_ne), 2 * s.radius_m, s.top_m - s.base_m, t, base_m=s.base_m)
+        elif isinstance(s, Block):
+            top = tex.lazy(textures.box_side_texture, color, LazyTexture.RNG, 64)
+            side = tex.lazy(textures.box_side_texture, np.asarray(color) * 0.85, LazyTexture.RNG)
+            out += box_meshes(name, np.asarray(s.centre_ne), s.length_m, s.width_m, s.yaw_rad, -s.base_m, -s.top_m,
+                              top, side)
+    return out

@@ -26,6 +26,7 @@ from harness.camera.meshes import (
     TextureStream,
     ground_meshes,
     object_meshes,
+    obstacle_meshes,
     occluder_meshes,
     pad_meshes,
     rect_corners,
@@ -68,7 +69,11 @@ class Scene:
     #: (harness.camera.carrier_scene), and the pad's geometry above is at t = 0
     carrier: object = None
     moving: frozenset = frozenset()
+    #: solid obstacles (harness.dynamics.obstacles.Obstacle): the site's and the campaign's, in the world
+    obstacles: tuple = ()
     _pad_c: tuple = ()  # the pad's corners, centre and occluder tops in the carrier frame
+    #: the vertices (N, 3) of each obstacle solid's mesh as drawn, for the truth (what they hide of the pad)
+    solid_points: tuple = ()
 
     @property
     def illumination(self) -> float:
@@ -96,7 +101,7 @@ class Scene:
         """Exact ground truth of the pad for a camera on a vehicle in ``state``
         (on a carrier, of the pad where it is at the state's time)."""
         if self.carrier is None:
-            return compute_truth(camera, state, self.pad_corners_ned_m, self.occluder_tops_ned_m)
+            return compute_truth(camera, state, self.pad_corners_ned_m, self.occluder_tops_ned_m, self.solid_points)
         _, corners, _, occ = self.pad_at(state.t_s)
         return compute_truth(camera, state, corners, occ)
 
@@ -187,6 +192,7 @@ def build_scene(
     platform=None,
     platform_rng: np.random.Generator | None = None,
     duration_s: float = 120.0,
+    obstacle=None,
 ) -> Scene:
     """Build a site's scene (numpy/OpenCV only, no OpenGL).
 
@@ -202,22 +208,17 @@ def build_scene(
     the occluder is part of the episode's conditions.
     platform: the pad's carrier (a PlatformSpec; None: on the ground); a
     moving one's motion comes from ``platform_rng`` (the episode's
-    "platform" stream), its ground is wide enough for ``duration_s`` of its path.
-
-    The draws keep one order, on which every scene ever built depends: the
-    texture seed from ``rng``, the occluder, then the clutter (a carrier's parts last).
+    "platform" stream), its ground is wide enough for ``duration_s`` of its path. obstacle: the
+    campaign's obstacles (harness.dynamics.obstacles.ObstaclePlacement; None: the site's only).
+    The draws keep one order, on which every scene ever built depends: the texture
+    seed from ``rng``, the occluder, the clutter (a carrier's parts, obstacles last).
     """
     illum = _checked_illumination(site, illumination, occlusion, pad_scale)
     if rng is None:
         rng = np.random.default_rng(zlib.crc32(site.name.encode()))
-    key_seed = _stream_state(rng)
-    if episode_rng is not None:
-        key_seed = f"{key_seed}/{_stream_state(episode_rng)}"
+    key_seed = _stream_state(rng) if episode_rng is None else f"{_stream_state(rng)}/{_stream_state(episode_rng)}"
     pad = site.pad
-    L, W = pad.length_m * pad_scale, pad.width_m * pad_scale
-    yaw = math.radians(pad.yaw_deg)
-    top = pad.top_m
-    centre = np.array([pad.north_m, pad.east_m])
+    L, W, yaw, top, centre = _pad_geometry(pad, pad_scale)
     carrier = _carrier(platform, platform_rng, centre, yaw, (L, W), top)
     # the pad and what lies on it: in the world, or in the carrier's frame (centred, unrotated)
     at, at_yaw = (centre, yaw) if carrier is None else (np.zeros(2), 0.0)
@@ -233,10 +234,65 @@ def build_scene(
     light = light_for(illum, site.sun_elevation_deg, site.sun_azimuth_deg, site.shadows)
     key = f"{site.name}|{illum}|{occlusion}|{pad_scale}|{key_seed}"
     centre3 = np.array([at[0], at[1], -top])
+    solids, drawn = _obstacle_parts(site, obstacle, centre, (L, W), yaw, top, pad_corners, tex, carrier)
+    meshes += drawn  # last: every texture drawn before them stays what it was
+    key += f"|{obstacle}" if solids else ""
     if carrier is None:
-        return Scene(site, light, pad_corners, (L, W), yaw, centre3, occ_tops, look_pads, meshes, float(occlusion), key)
+        return Scene(site, light, pad_corners, (L, W), yaw, centre3, occ_tops, look_pads, meshes, float(occlusion), key,
+                     obstacles=solids, solid_points=_solid_points(drawn))
     return _carrier_scene(site, light, carrier, (L, W), pad_corners, centre3, occ_tops, look_pads, meshes, on_pad,
                           tex, float(occlusion), f"{key}|{platform}")
+
+
+def _obstacle_parts(site, placement, centre, size, yaw: float, top: float, pad_corners, tex, carrier):
+    """(obstacles, their meshes) of a scene: the site's and the campaign's (none beside a moving carrier)."""
+    solids = _obstacles(site, placement, centre, size, yaw, top, pad_corners)
+    if solids and carrier is not None:
+        raise HarnessError(f"site {site.name!r}: obstacles beside a moving carrier are not modelled")
+    drawn = []
+    for o, color in solids:
+        drawn += obstacle_meshes(o, tex, color)
+    return tuple(o for o, _ in solids), drawn
+
+
+def _solid_points(drawn) -> tuple:
+    """The vertices of each obstacle solid as drawn (its meshes ``<obstacle>.<k>[.top|.sides]`` together)."""
+    groups: dict[str, list] = {}
+    for m in drawn:
+        groups.setdefault(".".join(m.name.split(".")[:2]), []).append(m.positions_m.astype(float))
+    return tuple(np.vstack(v) for v in groups.values())
+
+
+def scene_obstacles(site: SiteSpec, placement=None, pad_scale: float = 1.0) -> list:
+    """The solid obstacles a scene of ``site`` would hold (``build_scene``'s),
+    without building it: for checks before anything flies."""
+    L, W, yaw, top, centre = _pad_geometry(site.pad, pad_scale)
+    corners = np.column_stack([rect_corners(centre, L, W, yaw), np.full(4, -top)])
+    return [o for o, _ in _obstacles(site, placement, centre, (L, W), yaw, top, corners)]
+
+
+def _pad_geometry(pad, pad_scale: float) -> tuple:
+    """(length m, width m, yaw rad, top's height m, centre (north, east) m) of a site's pad at ``pad_scale``."""
+    return (pad.length_m * pad_scale, pad.width_m * pad_scale, math.radians(pad.yaw_deg), pad.top_m,
+            np.array([pad.north_m, pad.east_m]))
+
+
+def _obstacles(site: SiteSpec, placement, centre, size, yaw: float, top: float, pad_corners) -> list:
+    """(Obstacle, colour) of the site's [[obstacles]] (standing on the pad's
+    top where the centre is over the pad) and the campaign's placement."""
+    from harness.dynamics.obstacles import make_obstacle, placed_obstacles
+    from harness.verdict import pad_margin_m
+
+    out = []
+    for i, spec in enumerate(site.obstacles):
+        c = (spec.north_m, spec.east_m)
+        base = top if pad_margin_m(c, pad_corners) >= 0.0 else 0.0
+        o = make_obstacle(f"{spec.kind}{i}", spec.kind, c, math.radians(spec.yaw_deg), spec.length_m, spec.width_m,
+                          spec.height_m, base)
+        out.append((o, spec.color_rgb))
+    if placement is not None:
+        out += [(o, None) for o in placed_obstacles(placement, centre, size, yaw, top, len(out))]
+    return out
 
 
 def _objects(objects, pad, tex) -> tuple[list[np.ndarray], list[MeshSpec]]:

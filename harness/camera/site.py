@@ -6,7 +6,7 @@ z); metres; angles in degrees in the site files (yaw clockwise from north
 seen from above), radians in code.
 
 A site file is a ``SiteSpec`` in TOML (keys at the top level, ``[pad]``,
-``[[distractors]]``, ``[[occluders]]``, ``[camera]``). ``load_site`` reads and
+``[[distractors]]``, ``[[occluders]]``, ``[[obstacles]]``, ``[camera]``). ``load_site`` reads and
 validates one; harness.camera.scene.build_scene turns it into a Scene. Sites
 are found by name through harness.paths: the scenes/ folders of
 HARNESS_PATH first, then the shipped sites.
@@ -22,6 +22,7 @@ from harness import paths
 from harness.camera.sensor import CameraSpec
 from harness.camera.textures import GROUND_KINDS, OCCLUDER_KINDS, PAD_KINDS, SEA_KINDS
 from harness.config import from_dict, read_toml, spec_field
+from harness.dynamics.obstacles import OBSTACLE_KINDS
 from harness.dynamics.platform_spec import PlatformSpec
 from harness.errors import HarnessError
 from harness.plugins import PRIOR_NAMES
@@ -110,6 +111,30 @@ class OccluderSpec:
 
 
 @dataclass(frozen=True)
+class ObstacleSpec:
+    """A solid obstacle standing in the site (harness.dynamics.obstacles):
+    rendered, in the truth, and something the vehicle can hit.
+
+    kind: pole (a mast or lamp post), tree (trunk and canopy), car, person,
+    wall (a fence or low wall) or box (debris). north_m, east_m: its centre in
+    the site frame, m; yaw_deg: clockwise from north (a block's length axis).
+    length_m, width_m, height_m: its size, m (None: the kind's own,
+    harness.dynamics.obstacles.DEFAULT_SIZE_M; a pole's, a person's and a
+    tree's canopy's diameter is the larger of length and width). It stands on
+    the pad's top where its centre is over the pad, else on the ground.
+    """
+
+    kind: str = spec_field("pole", choices=OBSTACLE_KINDS)
+    north_m: float = spec_field(0.0, lo=-100.0, hi=100.0)
+    east_m: float = spec_field(0.0, lo=-100.0, hi=100.0)
+    yaw_deg: float = spec_field(0.0, lo=-360.0, hi=360.0)
+    length_m: float | None = spec_field(None, lo=0.0, hi=30.0, lo_open=True)
+    width_m: float | None = spec_field(None, lo=0.0, hi=30.0, lo_open=True)
+    height_m: float | None = spec_field(None, lo=0.0, hi=30.0, lo_open=True)
+    color_rgb: tuple[float, float, float] | None = spec_field(None, lo=0.0, hi=1.0)
+
+
+@dataclass(frozen=True)
 class SiteSpec:
     """A landing site: the pad, its ground, the light and what else is in view.
 
@@ -129,6 +154,8 @@ class SiteSpec:
     platform: the pad's carrier ([platform] table, harness.dynamics.
     platform_spec.PlatformSpec): static (on the ground), a truck or a ship; a
     campaign's platform parameters override it.
+    obstacles: solid obstacles ([[obstacles]], ObstacleSpec); a campaign's
+    obstacle parameters add more (harness.dynamics.obstacles.ObstaclePlacement).
     """
 
     name: str = ""
@@ -146,6 +173,7 @@ class SiteSpec:
     priors: tuple[str, ...] = spec_field(PRIOR_NAMES, choices=PRIOR_NAMES)
     camera: CameraSpec = field(default_factory=CameraSpec)
     platform: PlatformSpec = field(default_factory=PlatformSpec)
+    obstacles: list[ObstacleSpec] = spec_field(default_factory=list, since="obstacles")
 
 
 def list_sites() -> list[str]:

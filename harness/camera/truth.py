@@ -12,7 +12,13 @@ so fractions are shares of the pad's physical area, not of its pixel area:
   footprints, where a footprint is the occluder's top face projected from the
   camera centre onto the pad plane (what it hides from this viewpoint). The
   union is exact by inclusion-exclusion over the (few) occluders touching the
-  pad.
+  pad. A solid obstacle (``solids_w``: the vertices of a convex mesh as
+  rendered) hides the convex hull of its vertices so projected: exact for the
+  drawn mesh between the camera and the pad's plane; what lies above the
+  camera or below the plane hides nothing of it, so those vertices are
+  brought to the camera's height or to the plane (exact for the upright
+  prisms and boxes; a sphere straddling either height hides a little less
+  than this says).
 - corners_px: the pad's corners projected with docs/architecture.md's pinhole; a corner
   behind the camera projects to inf.
 - bbox_clipped_xyxy: the box of the in-frame part of the pad, in pixels.
@@ -236,13 +242,38 @@ def _in_frame_polygon(pc, camera: CameraModel, R_WC: np.ndarray, t_WC: np.ndarra
     return poly
 
 
-def _hidden_area(poly, occluders_w: list[np.ndarray], t_WC: np.ndarray, plane_z: float) -> float:
-    """Area of the in-frame pad ``poly`` that the occluders hide, seen from
-    the camera centre: their footprints on the pad's plane, by
+def solid_footprint(points_w: np.ndarray, t_WC: np.ndarray, plane_z: float) -> list | None:
+    """What a convex solid (its vertices (N, 3)) hides on the plane z =
+    plane_z seen from the camera centre: the convex hull of its vertices
+    projected there, in order; None where nothing of it lies between."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    tz = float(t_WC[2])
+    pts = np.asarray(points_w, float)
+    below = pts[:, 2] > tz + 1e-6  # NED: between the camera and the ground
+    if not below.any():
+        return None
+    # what lies above the camera or below the plane hides nothing of the plane: brought to the camera's
+    # height and to the plane (exact for a prism, whose sides are vertical)
+    pts = pts.copy()
+    pts[:, 2] = np.clip(pts[:, 2], tz + 1e-6, plane_z)
+    fp = footprint_on_plane(pts, t_WC, plane_z) if tz + 1e-6 < plane_z else None
+    if fp is None or len(fp) < 3:
+        return None
+    try:
+        hull = ConvexHull(np.asarray(fp))
+    except QhullError:  # flat to the eye: it hides no area
+        return None
+    return [tuple(fp[i]) for i in hull.vertices]
+
+
+def _hidden_area(poly, occluders_w: list[np.ndarray], t_WC: np.ndarray, plane_z: float, solids_w=()) -> float:
+    """Area of the in-frame pad ``poly`` that the occluders and solids hide,
+    seen from the camera centre: their footprints on the pad's plane, by
     inclusion-exclusion (all convex)."""
     feet = []
-    for occ in occluders_w:
-        fp = footprint_on_plane(occ, t_WC, plane_z)
+    for fp in [footprint_on_plane(o, t_WC, plane_z) for o in occluders_w] + \
+            [solid_footprint(s, t_WC, plane_z) for s in solids_w]:
         if fp is None:
             continue
         part = clip_convex(poly, fp)
@@ -280,6 +311,7 @@ def compute_truth(
     state: VehicleState,
     pad_corners_w: np.ndarray,
     occluders_w: list[np.ndarray],
+    solids_w: tuple = (),
 ) -> FrameTruth:
     """Ground truth of one frame (see the module docstring)."""
     R_WC, t_WC = frames.camera_pose_world(state.pos_ned_m, state.euler_rad, camera.R_BC, camera.t_BC_m)
@@ -293,7 +325,9 @@ def compute_truth(
     poly = _in_frame_polygon(pc, camera, R_WC, t_WC, inside)
     in_area = pad_area if poly is pc.pad2 else polygon_area(poly)
     in_frac = min(1.0, in_area / pad_area) if pad_area > 0 else 0.0
-    hidden = _hidden_area(poly, occluders_w, t_WC, pc.plane_z) if in_area > 0 and occluders_w else 0.0
+    hidden = 0.0
+    if in_area > 0 and (occluders_w or solids_w):
+        hidden = _hidden_area(poly, occluders_w, t_WC, pc.plane_z, solids_w)
     vis_frac = max(0.0, min(in_frac, (in_area - hidden) / pad_area)) if pad_area > 0 else 0.0
     clipped = _clipped_box_px(poly, pc, corners_px, bbox, inside, camera, R_WC, t_WC) if in_frac > 0 else None
     truth = FrameTruth(corners_px, bbox, clipped, float(in_frac), float(vis_frac))

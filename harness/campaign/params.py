@@ -35,6 +35,7 @@ from pydantic import BeforeValidator, Discriminator, Field, Tag, create_model, m
 from harness.camera.sensor import CameraSpec
 from harness.dynamics import ekf2_params
 from harness.dynamics.navigation import NavSpec
+from harness.dynamics.obstacles import ObstaclePlacement
 from harness.dynamics.platform_spec import PlatformSpec
 from harness.dynamics.wind import WindSpec
 from harness.episode.spec import EpisodeSpec, StartSpec
@@ -51,7 +52,7 @@ UNIT_SUFFIXES = (("_per_m", "m/m"), ("_mps", "m/s"), ("_dps", "deg/s"), ("_deg",
 UNITS = {
     (EpisodeSpec, "illumination"): "1", (EpisodeSpec, "occlusion"): "1", (EpisodeSpec, "pad_scale"): "1",
     (WindSpec, "power_exponent"): "1", (FaultSpec, "magnitude"): "m | deg",
-    (PlatformSpec, "accel_mps2"): "m/s^2", (PlatformSpec, "sea_state"): "1",
+    (PlatformSpec, "accel_mps2"): "m/s^2", (PlatformSpec, "sea_state"): "1", (ObstaclePlacement, "count"): "1",
     **{(NavSpec, name): ekf2_params.PX4_V112[px4][2] for name, px4 in ekf2_params.CAMPAIGN_NAMES.items()},
     **{(CameraSpec, f): "1" for f in ("exposure_target", "ae_rate", "max_gain", "noise", "gamma",
                                       "distortion_k1", "distortion_k2")},
@@ -152,6 +153,8 @@ class Param(NamedTuple):
         if self.where == "platform":
             return f"the site's [platform], else {shown}"
         if self.default is None:
+            if self.where == "obstacle":
+                return "the kind's own"
             if self.field == "ekf2_aid_mask":
                 return "1 with a GNSS receiver, 0 without, +2 with optical flow"
             if self.field in ekf2_params.CAMPAIGN_NAMES:
@@ -194,6 +197,10 @@ def _params() -> dict[str, Param]:
         "wind_roughness_m": (WindSpec, "roughness_m", "wind"),
         "wind_power_exponent": (WindSpec, "power_exponent", "wind"),
         **_PLATFORM_PARAMS,
+        # solid obstacles around the pad (harness.dynamics.obstacles), beside the site's own
+        "obstacle": (ObstaclePlacement, "kind", "obstacle"),
+        **{f"obstacle_{f}": (ObstaclePlacement, f, "obstacle")
+           for f in ("count", "distance_m", "bearing_deg", "height_m", "on_pad")},
         "start_alt_m": (StartSpec, "alt_m", "start"),
         "start_north_m": (StartSpec, "north_m", "start"),
         "start_east_m": (StartSpec, "east_m", "start"),
@@ -493,9 +500,9 @@ def check_one_name_per_field(names, source: str, path: str) -> None:
 
 def group_values(values: dict[str, Any]) -> dict[str, dict]:
     """Parameter values by where their field sits in an EpisodeSpec ("" for
-    its own fields; wind, start, nav, latency, fault, camera, platform), field -> value."""
+    its own fields; wind, start, nav, latency, fault, camera, platform, obstacle), field -> value."""
     parts: dict[str, dict] = {"": {}, "wind": {}, "start": {}, "nav": {}, "latency": {}, "fault": {}, "camera": {},
-                              "platform": {}}
+                              "platform": {}, "obstacle": {}}
     for name, value in values.items():
         _, fname, where = PARAMS[name]
         parts[where][fname] = value
@@ -506,8 +513,8 @@ def with_params(spec: Any, values: dict[str, Any]) -> Any:
     """``spec`` (an EpisodeSpec) with fixed parameter values applied, each to
     the field it names (``group_values``)."""
     parts = group_values(values)
-    changes = {g: dataclasses.replace(getattr(spec, g), **parts[g]) for g in ("wind", "start", "nav", "latency")
-               if parts[g]}
+    changes = {g: dataclasses.replace(getattr(spec, g), **parts[g])
+               for g in ("wind", "start", "nav", "latency", "obstacle") if parts[g]}
     if parts["camera"]:
         changes["camera"] = {**dict(spec.camera), **parts["camera"]}
     if parts["platform"]:

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import math
 
 from harness.campaign.params import group_values
 from harness.campaign.spec import CampaignSpec
@@ -79,6 +80,7 @@ def build_episode(spec: CampaignSpec, cell: dict, values: dict, index: int) -> E
         faults=(FaultSpec(**fault),) if fault else (),
         camera=dict(parts["camera"]),
         platform=dict(parts["platform"]),
+        obstacle=dataclasses.replace(base.obstacle, **parts["obstacle"]),
         timeout_s=spec.timeout_s,
         success=spec.success,
         gl=spec.gl,
@@ -94,7 +96,30 @@ def sample_episodes(spec: CampaignSpec) -> list[EpisodeSpec]:
     microseconds an episode)."""
     table = cells(spec)
     try:
-        return [episode_spec(spec, i, table) for i in range(spec.n_episodes)]
+        episodes = [episode_spec(spec, i, table) for i in range(spec.n_episodes)]
+        for ep in episodes:
+            problem = start_problem(ep)
+            if problem:
+                raise ValueError(f"episode {ep.index}: {problem}")
+        return episodes
     except (ValueError, TypeError) as e:
         msg = e.message if isinstance(e, ConfigError) else str(e)
         raise ConfigError(spec.source, "campaign.params", f"a sampled episode is invalid: {msg}") from None
+
+
+def start_problem(ep: EpisodeSpec) -> str:
+    """Why episode ``ep`` cannot start -- its airframe inside one of the
+    site's or the campaign's obstacles (harness.dynamics.obstacles) -- or ''."""
+    from harness.camera.site import load_site
+
+    site = load_site(ep.site)
+    if ep.obstacle.kind == "none" and not site.obstacles:
+        return ""
+    from harness.camera.scene import scene_obstacles
+    from harness.dynamics import obstacles
+    from harness.dynamics.vehicle import rotor_hubs_of
+
+    placed = scene_obstacles(site, ep.obstacle if ep.obstacle.kind != "none" else None, ep.pad_scale)
+    st = ep.start
+    return obstacles.start_problem(placed, rotor_hubs_of(ep.aircraft), (st.north_m, st.east_m, -st.alt_m),
+                                   math.radians(st.yaw_deg))

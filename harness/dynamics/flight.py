@@ -95,12 +95,13 @@ FLY_AWAY_DISTANCE_M = 60.0
 
 @dataclass(frozen=True)
 class Surface:
-    """A solid top the skids can stand on (a box pad): its outline in the
-    world's north-east plane, (N, 2) m, convex, and its height above the
-    ground, m (up)."""
+    """A solid top the skids can stand on (a box pad, an obstacle's top): its
+    outline in the world's north-east plane, (N, 2) m, convex, its height
+    above the ground, m (up), and the obstacle it tops ("" for the pad)."""
 
     outline_ne_m: np.ndarray
     top_m: float
+    obstacle: str = ""
 
     def contains(self, north_m: float, east_m: float) -> bool:
         return _inside_convex_xy(self._outline, float(north_m), float(east_m))
@@ -172,6 +173,17 @@ class Touchdown:
 
 
 @dataclass(frozen=True)
+class ObstacleContact:
+    """The airframe's first touch of an obstacle in flight: the physics step's
+    time (s), the obstacle's name and kind, the CG's speed then (m/s)."""
+
+    t_s: float
+    name: str
+    kind: str
+    speed_mps: float
+
+
+@dataclass(frozen=True)
 class FlightStatus:
     """phase: FlightPhase.FLYING, LANDED (at rest on its skids, disarmed or
     spooling down) or CRASHED (harness.types); reason: why, in words; touchdown: the first skid
@@ -211,6 +223,7 @@ class Flight:
         navigation: Navigation | None = None,
         surfaces: tuple[Surface, ...] = (),
         carrier=None,
+        obstacles: tuple = (),
     ):
         self.steps_per_control = _check_rates(physics_hz, control_hz)
         self.physics_hz = float(physics_hz)
@@ -244,12 +257,26 @@ class Flight:
         self._disarmed = False
         self.surfaces = tuple(surfaces)
         self._skids_frd_m = self.vehicle.skid_offsets_frd_m() if self.surfaces else None
+        self._init_obstacles(obstacles)
         self._init_ground(navigation)
         self.navigation = navigation
         # an EKF navigation steps its IMU after every physics step (harness/dynamics/ekf2.py)
         self._nav_hook = navigation.bind(self.vehicle, self.steps_per_control) if navigation is not None else None
         self._nav_state = (navigation.estimate(self.vehicle.state(), self._ground_world_m)
                            if navigation is not None else None)
+
+    def _init_obstacles(self, obstacles) -> None:
+        """The obstacles against this vehicle's airframe (harness.dynamics.obstacles), checked at the physics rate."""
+        self.obstacles = None
+        self.obstacle_clearance_m = math.inf  # the smallest clearance so far, m, and to what
+        self.obstacle_nearest = ""
+        self.touchdown_clearance_m = None  # at the first skid contact
+        self.obstacle_contact: ObstacleContact | None = None
+        self.obstacle_trace: list | None = None  # set to a list: (physics step, exact clearance m) of every step
+        if obstacles:
+            from harness.dynamics.obstacles import ObstacleField, airframe_points_frd_m
+
+            self.obstacles = ObstacleField(obstacles, airframe_points_frd_m(self.vehicle.rotor_hubs_frd_m()))
 
     def _init_ground(self, navigation) -> None:
         """What the skids stand on at the start (module docstring), and on a
@@ -294,6 +321,14 @@ class Flight:
             g = self._ground_world_m
             return truth if g == 0.0 else dataclasses.replace(truth, alt_m=truth.alt_m - g)
         return self._nav_state
+
+    def surface_below(self, north_m: float, east_m: float) -> Surface | None:
+        """The highest surface containing a point of the north-east plane, or None (the ground)."""
+        best = None
+        for s in self.surfaces:
+            if (best is None or s.top_m > best.top_m) and s.contains(north_m, east_m):
+                best = s
+        return best
 
     def ground_height_m(self, north_m: float, east_m: float) -> float:
         """Height of what lies below a point of the north-east plane above the
@@ -417,6 +452,7 @@ class Flight:
         run_one = v.run_one
         gust_step = self._gust_step
         hook = self._nav_hook
+        field = self.obstacles
         k = self._k
         for _ in range(self.steps_per_control):
             if k == gust_step:
@@ -425,6 +461,8 @@ class Flight:
             if hook is not None:
                 hook()
             k += 1
+            if field is not None and self._phase is FlightPhase.FLYING:
+                self._check_obstacles(field, k)
             if c != 0.0:
                 if crash_contact(c):
                     self._crash_contact = True
@@ -433,8 +471,30 @@ class Flight:
                     self._on_first_contact(descending)
         self._k = k
 
+    def _check_obstacles(self, field, k: int) -> None:
+        """The airframe against the obstacles after physics step ``k``: the
+        exact clearance only where a bound says it could be the smallest yet;
+        a touch (clearance <= 0) in flight is a crash, at this step."""
+        v = self.vehicle
+        pos = v.pos_ned_m()
+        if self.obstacle_trace is None and field.lower_bound_m(pos) >= self.obstacle_clearance_m:
+            return
+        c, name = field.clearance_m(pos, frames.R_WB_from_euler(*v.euler_rad()))
+        if self.obstacle_trace is not None:
+            self.obstacle_trace.append((k, c))
+        if c < self.obstacle_clearance_m:
+            self.obstacle_clearance_m, self.obstacle_nearest = c, name
+        if c <= 0.0 and self.obstacle_contact is None:
+            speed = math.hypot(*v.vel_in_frame_mps())
+            kind = field.kind_of(name)
+            self.obstacle_contact = ObstacleContact(k / self.physics_hz, name, kind, speed)
+            self._crash(f"hit {name} (a {kind}) at {speed:.2f} m/s")
+
     def _on_first_contact(self, descending: bool) -> None:
         v = self.vehicle
+        if self.obstacles is not None:
+            self.touchdown_clearance_m = self.obstacles.clearance_m(
+                v.pos_ned_m(), frames.R_WB_from_euler(*v.euler_rad()))[0]
         if self.carrier is not None:
             self._touchdown = self._carrier_touchdown()
         else:

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import functools
 import io
 import math
 import os
@@ -475,6 +476,17 @@ class JSBSimVehicle:
             out[i] = frames.in_to_m(np.array([cg[0] - x, y - cg[1], cg[2] - z]))
         return out
 
+    def rotor_hubs_frd_m(self) -> np.ndarray:
+        """(4, 3) the rotor hubs (where the rotors' thrust acts: the external
+        reactions rotor1..rotor4 of aircraft/f450/f450.xml) relative to the CG
+        in body axes (FRD), m."""
+        cg = [float(self.fdm[f"inertia/cg-{a}-in"]) for a in "xyz"]
+        out = np.empty((4, 3))
+        for k in range(4):
+            x, y, z = (float(self.fdm[f"external_reactions/rotor{k + 1}/location-{a}-in"]) for a in "xyz")
+            out[k] = frames.in_to_m(np.array([cg[0] - x, y - cg[1], cg[2] - z]))
+        return out
+
     def vel_in_frame_mps(self) -> tuple[float, float, float]:
         """The CG's velocity relative to JSBSim's frame (NED, m/s): the
         world's unless a carrier moves, then relative to the carrier's pad."""
@@ -518,3 +530,16 @@ class JSBSimVehicle:
         """Drop the FGFDMExec (the vehicle cannot be stepped after this)."""
         self.fdm = None
         self._run = None
+
+
+@functools.cache
+def rotor_hubs_of(aircraft: str) -> np.ndarray:
+    """An aircraft's rotor hubs (``JSBSimVehicle.rotor_hubs_frd_m``), read once
+    per process: for checks made before anything flies."""
+    v = JSBSimVehicle(aircraft, 240, (0.0, 0.0, -10.0), 0.0, (0.0, 0.0, 0.0))
+    try:
+        hubs = v.rotor_hubs_frd_m()
+    finally:
+        v.close()
+    hubs.setflags(write=False)
+    return hubs

@@ -51,6 +51,7 @@ from harness.seeding import Streams, episode_seed
 from harness.types import (
     Detection,
     Estimate,
+    FlightPhase,
     Frame,
     FrameTruth,
     ImageStates,
@@ -133,7 +134,8 @@ def episode_scene(spec: EpisodeSpec, streams: Streams | None = None):
     scene = build_scene(site, illumination=spec.illumination, occlusion=spec.occlusion,
                         pad_scale=spec.pad_scale, rng=None, episode_rng=streams.rng("occluder"),
                         platform=platform, platform_rng=streams.rng("platform") if platform.moving else None,
-                        duration_s=spec.timeout_s + SETTLE_S)
+                        duration_s=spec.timeout_s + SETTLE_S,
+                        obstacle=spec.obstacle if spec.obstacle.kind != "none" else None)
     return site, scene
 
 
@@ -161,12 +163,15 @@ def _stack_call(role: str, fn, *args, **kwargs):
 
 def pad_surfaces(scene) -> tuple:
     """The solid surfaces of a scene for the flight: the pad's top (a mat's
-    2 cm or a box's height). Chosen here: other objects (drums, distractor
-    boxes) are not solid yet; a vehicle over one descends through it."""
+    2 cm or a box's height) and the flat tops of its solid obstacles (a car,
+    a wall, a box: harness.dynamics.obstacles). Chosen here: the site's
+    distractors and clutter (drums, boxes) are pictures, not solids; a
+    vehicle over one descends through it (an obstacle is what is solid)."""
     from harness.dynamics.flight import Surface
 
     top = scene.pad_corners_ned_m
-    return (Surface(np.asarray(top[:, :2], float), float(-top[0, 2])),)
+    tops = tuple(Surface(o.top.outline_ne_m(), float(o.top.top_m), o.name) for o in scene.obstacles if o.top)
+    return (Surface(np.asarray(top[:, :2], float), float(-top[0, 2])),) + tops
 
 
 def site_priors(site, scene, platform=None) -> plugins.Priors:
@@ -418,8 +423,9 @@ def build_episode(spec: EpisodeSpec, record_frames: bool = False) -> _Built:
         init_vel_ned_mps=np.zeros(3) if carrier is None else np.array([*carrier.pose0.vel_ned_mps[:2], 0.0]),
         wind=spec.wind, streams=streams,
         navigation=make_navigation(spec.nav, streams, faults=spec.faults),
-        surfaces=pad_surfaces(scene) if carrier is None else (), carrier=carrier,
+        surfaces=pad_surfaces(scene) if carrier is None else (), carrier=carrier, obstacles=scene.obstacles,
     )
+    _check_start(flight, scene, st)
     if external is not None:
         external.bind(flight, bool(flight.navigation is not None and getattr(spec.nav, "rangefinder", False)),
                       lambda t: scene.pad_at(t)[0])
@@ -436,6 +442,22 @@ def build_episode(spec: EpisodeSpec, record_frames: bool = False) -> _Built:
         raise
     return _Built(spec, site, scene, illumination, *stack, cam_spec, flight, perception, telemetry, ctx, platform,
                   external)
+
+
+def _check_start(flight, scene, st) -> None:
+    """Bad input, before anything flies: a start pose whose airframe touches
+    or lies inside an obstacle (the flight is closed)."""
+    if flight.obstacles is None:
+        return
+    from harness.dynamics.obstacles import start_problem
+
+    problem = start_problem(scene.obstacles, flight.vehicle.rotor_hubs_frd_m(), (st.north_m, st.east_m, -st.alt_m),
+                            math.radians(st.yaw_deg))
+    if problem:
+        flight.close()
+        from harness.errors import HarnessError
+
+        raise HarnessError(problem)
 
 
 def _external_stack(spec: EpisodeSpec, stack: list):
@@ -470,6 +492,7 @@ class _Flown:
     frames: list
     loop0: float | None
     stage_s: dict
+    obstacles: dict = field(default_factory=dict)  # the flight's obstacle figures (``_obstacle_figures``)
 
 
 class _EndRules:
@@ -488,6 +511,11 @@ class _EndRules:
         """(outcome, reason) once the episode ends, outcome None for a landing; None while it goes on."""
         if est.accepted:
             self.last_seen_t = t
+        contact = flight.obstacle_contact
+        if contact is not None:  # at once: the touch is the end, nothing after it is the stack's landing
+            return Outcome.CRASHED_OBSTACLE, flight.status.reason
+        if sp.abort and flight.phase is FlightPhase.FLYING:
+            return Outcome.ABORTED, f"the stack aborted the landing {flight.nav_state.alt_m:.1f} m up"
         end = self._flight_end(flight, self.timeout_s)
         if end is not None and end[0] in self._at_rest:
             if self.settle_until is None:  # simulate on a little, to see the vehicle at rest
@@ -579,7 +607,25 @@ def fly_episode(ep: _Built, record_frames: bool, stages: StageTimes, wall0: floa
             stage_s["physics"] += clock() - c0
     except StackFault as fault:
         outcome, reason, stack_tb = Outcome.STACK_ERROR, str(fault), fault.traceback or None
-    return _Flown(outcome, reason, stack_tb, flight.state, flight.status.touchdown, frames, loop0, stage_s)
+    return _Flown(outcome, reason, stack_tb, flight.state, flight.status.touchdown, frames, loop0, stage_s,
+                  _obstacle_figures(flight))
+
+
+def _obstacle_figures(flight) -> dict:
+    """What the flight measured of its obstacles: the smallest clearance of
+    the airframe over the flight and at the first skid contact (m), the
+    nearest obstacle, the one it hit, and the obstacle whose top it rests on
+    ("" for none); empty without obstacles."""
+    if flight.obstacles is None:
+        return {}
+    pos = flight.vehicle.pos_ned_m()
+    below = flight.surface_below(pos[0], pos[1])
+    contact = flight.obstacle_contact
+    least = flight.obstacle_clearance_m
+    return {"obstacle_clearance_m": least if math.isfinite(least) else None,
+            "touchdown_clearance_m": flight.touchdown_clearance_m,
+            "obstacle_nearest": flight.obstacle_nearest, "obstacle_hit": contact.name if contact else "",
+            "rest_on": below.obstacle if below is not None else ""}
 
 
 def run_episode(spec: EpisodeSpec, *, record_frames: bool = False) -> EpisodeOutput:
@@ -613,7 +659,7 @@ def score_episode(ep: _Built, flown: _Flown, stages: StageTimes, wall0: float) -
     spec, perception = ep.spec, ep.perception
     row = EpisodeRow(
         **spec_columns(spec, ep.illumination, ep.cam_spec, ep.platform),
-        **_score(spec, ep.scene, flown.outcome, flown.reason, flown.final, flown.touchdown),
+        **_score(spec, ep.scene, flown.outcome, flown.reason, flown.final, flown.touchdown, flown.obstacles),
         **(ep.external.columns() if ep.external is not None else dict.fromkeys(EXTERNAL_COLUMNS)),
         **_perception_columns(ep, telemetry), **navigation_error(telemetry),
         sim_time_s=float(flown.final.t_s), wall_time_s=time.perf_counter() - wall0,
@@ -706,7 +752,8 @@ def _estimate_quality(tel: pd.DataFrame) -> dict:
     return out
 
 
-def _score(spec: EpisodeSpec, scene, outcome: Outcome | None, reason: str, final, touchdown) -> dict:
+def _score(spec: EpisodeSpec, scene, outcome: Outcome | None, reason: str, final, touchdown,
+           obstacles: dict | None = None) -> dict:
     """The outcome and landing metrics of a finished flight, and its verdict.
 
     outcome None means the flight landed: on or off the pad is decided here
@@ -736,11 +783,25 @@ def _score(spec: EpisodeSpec, scene, outcome: Outcome | None, reason: str, final
             rest_height_m=surface_z - float(final.pos_ned_m[2]),
             **_carrier_columns(touchdown),
         )
+    obstacles = obstacles or {}
+    blocked = pad_blocked(scene) if scene.obstacles else None
+    if outcome is None and obstacles.get("rest_on"):
+        outcome, reason = Outcome.LANDED_ON_OBSTACLE, f"at rest on the {obstacles['rest_on']}"
     if outcome is None:
         outcome = landed_outcome(m["pad_margin_m"]) if m["pad_margin_m"] is not None else Outcome.LANDED_OFF_PAD
     success, why = judge(outcome, spec.success, m["landing_error_m"], m["touchdown_speed_mps"], m["heading_error_rad"],
-                         m["relative_touchdown_mps"])
-    return {"outcome": outcome.value, "reason": reason, "success": success, "verdict_reason": why, **m}
+                         m["relative_touchdown_mps"], pad_blocked=bool(blocked))
+    figures = {k: obstacles.get(k) for k in ("obstacle_clearance_m", "touchdown_clearance_m", "obstacle_nearest",
+                                             "obstacle_hit")}
+    return {"outcome": outcome.value, "reason": reason, "success": success, "verdict_reason": why, **m,
+            "pad_blocked": blocked, **figures}
+
+
+def pad_blocked(scene) -> bool:
+    """Whether an obstacle's footprint covers part of the pad's top (harness.dynamics.obstacles.footprint_overlaps)."""
+    from harness.dynamics.obstacles import footprint_overlaps
+
+    return any(footprint_overlaps(o, scene.pad_corners_ned_m[:, :2]) for o in scene.obstacles)
 
 
 def _carrier_columns(touchdown) -> dict:

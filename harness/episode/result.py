@@ -38,7 +38,7 @@ IDENTITY_COLUMNS = ("episode_id", "index", "root_seed", "site", "detector", "est
 _IDENTITY_KINDS = {"index": int, "root_seed": int}
 
 #: Where each parameter's owner sits in an EpisodeSpec, in column order.
-_GROUPS = ("", "wind", "start", "nav", "latency", "camera", "platform", "fault")
+_GROUPS = ("", "wind", "start", "nav", "latency", "camera", "platform", "fault", "obstacle")
 #: Column names that are not the parameter's: ``distortion``'s column has
 #: been ``distortion_k1`` since the camera's parameters reached the rows (kept,
 #: so rows compare across versions).
@@ -68,6 +68,8 @@ _METRIC_KINDS = {
     "pad_margin_m": float, "heading_error_rad": float, "touchdown_speed_mps": float, "mean_descent_speed_mps": float,
     "landing_time_s": float, "rest_height_m": float,
     "relative_touchdown_mps": float, "carrier_speed_mps": float, "deck_roll_deg": float, "deck_pitch_deg": float,
+    "pad_blocked": bool, "obstacle_clearance_m": float, "touchdown_clearance_m": float, "obstacle_nearest": str,
+    "obstacle_hit": str,
     "landing_targets": int, "landing_targets_ignored": int, "landing_target_error_m": float,
     "mavlink_ignored": int, "autopilot_modes": str,
     "detection_accuracy": float, "detection_accuracy_paper": float, "false_detections": int, "frames": int,
@@ -174,7 +176,7 @@ def spec_columns(spec: EpisodeSpec, illumination: float | None = None, camera=No
             camera = CameraSpec()
     fault = spec.faults[0] if spec.faults else None  # the first fault of the episode
     parts = {"": spec, "wind": spec.wind, "start": spec.start, "nav": spec.nav, "latency": spec.latency,
-             "camera": camera, "platform": platform, "fault": fault}
+             "camera": camera, "platform": platform, "fault": fault, "obstacle": spec.obstacle}
     row = {
         "episode_id": episode_id(spec), "index": spec.index, "root_seed": spec.root_seed, "site": spec.site,
         "detector": spec.detector, "estimator": spec.estimator, "controller": spec.controller,

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 from harness.config import from_dict, spec_field, to_dict
 from harness.dynamics.navigation import NavSpec
+from harness.dynamics.obstacles import ObstaclePlacement
 from harness.dynamics.wind import WindSpec
 from harness.faults import FaultSpec
 from harness.perception.timing import LatencySpec
@@ -60,6 +61,8 @@ class EpisodeSpec:
     harness.camera.sensor.CameraSpec); see ``camera_spec``.
     platform: overrides of the site's carrier (field -> value of
     harness.dynamics.platform_spec.PlatformSpec); see ``platform_spec``.
+    obstacle: solid obstacles placed around the pad, beside the site's own
+    (harness.dynamics.obstacles.ObstaclePlacement).
     """
 
     site: str = "L3"
@@ -81,6 +84,7 @@ class EpisodeSpec:
     faults: tuple[FaultSpec, ...] = ()
     camera: dict = field(default_factory=dict)
     platform: dict = spec_field(default_factory=dict, since="moving platforms")
+    obstacle: ObstaclePlacement = spec_field(default_factory=ObstaclePlacement, since="obstacles")
     root_seed: int = spec_field(0, lo=0)
     index: int = spec_field(0, lo=0)
     physics_hz: int = spec_field(240, lo=1, hi=10000)

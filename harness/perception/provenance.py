@@ -25,7 +25,7 @@ import json
 from pathlib import Path
 
 from harness import __version__
-from harness.config import to_dict
+from harness.config import hashed_dict
 from harness.errors import HarnessError
 
 #: The harness sources that decide a checkpoint's training data and weights
@@ -68,8 +68,10 @@ def weights_sha256(state_dict: dict) -> str:
 
 def site_sha256(site) -> str:
     """sha256 of a site as parsed (its SiteSpec), so a comment or a key's
-    order in the TOML is not another site, while every value is."""
-    return canonical_sha256(to_dict(site))
+    order in the TOML is not another site, while every value is; a field
+    added since (HASH_SINCE) counts only where a site sets it, so every site
+    that does not keeps the hash its checkpoints and models were made with."""
+    return canonical_sha256(hashed_dict(site))
 
 
 def code_sha256() -> str:

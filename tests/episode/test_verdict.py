@@ -163,14 +163,15 @@ def test_harness_error_makes_the_campaign_exit_nonzero(tmp_path, monkeypatch, ca
     campaign stores every row, writes the report, and exits 3."""
     import functools
 
-    import harness.campaign.cli as ccli
+    import harness.campaign.runner as crunner
     from harness.campaign.runner import run_campaign
 
     sys.path.insert(0, str(HERE.parent / "campaign"))
     from _tasks import seeded_task
 
     monkeypatch.setenv("HARNESS_TEST_RAISE", "1")
-    monkeypatch.setattr(ccli, "run_campaign", functools.partial(run_campaign, task=seeded_task, executor="serial"))
+    # the campaign command imports the runner when it flies (harness/campaign/cli.py)
+    monkeypatch.setattr(crunner, "run_campaign", functools.partial(run_campaign, task=seeded_task, executor="serial"))
     spec = tmp_path / "c.toml"
     spec.write_text('[campaign]\nname = "c"\nepisodes = 4\nsites = ["L3"]\ndetectors = ["oracle"]\n')
     out = tmp_path / "run"
