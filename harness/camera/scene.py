@@ -18,6 +18,7 @@ import math
 import zlib
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from harness.camera.light import Light, light_for
@@ -96,6 +97,21 @@ class Scene:
         corners_c, centre_c, occ_c = self._pad_c
         yaw = float(self.carrier.pose(float(t_s)).euler_rad[2])
         return (transform(T, centre_c[None])[0], transform(T, corners_c), yaw, [transform(T, o) for o in occ_c])
+
+    def solid_silhouettes_px(self, camera: CameraModel, state: VehicleState) -> list[np.ndarray]:
+        """Each obstacle solid's outline in the image (a convex polygon (K, 2),
+        px: the hull of its drawn vertices projected with the pinhole), for the
+        solids wholly in front of the camera."""
+        from harness import frames
+
+        R_WC, t_WC = frames.camera_pose_world(state.pos_ned_m, state.euler_rad, camera.R_BC, camera.t_BC_m)
+        out = []
+        for pts in self.solid_points:
+            c = frames.world_to_camera(pts, R_WC, t_WC)
+            if (c[:, 2] > 1e-3).all():
+                px = frames.project(c, camera.K).astype(np.float32)
+                out.append(cv2.convexHull(px).reshape(-1, 2).astype(float))
+        return out
 
     def truth(self, camera: CameraModel, state: VehicleState) -> FrameTruth:
         """Exact ground truth of the pad for a camera on a vehicle in ``state``
