@@ -25,6 +25,7 @@ nav:
   - Your own site and checkpoint: your-site.md
   - Campaigns and parameters: campaigns.md
   - Moving platforms: moving.md
+  - Obstacles: obstacles.md
   - Perception error models: pem.md
   - What the stack knows, what the camera sees: camera.md
   - Reading a report: report.md

@@ -811,6 +811,111 @@ def render_moving(rows, measured: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+# -- the obstacles block ----------------------------------------------------------------------------------------
+# The recorded run of scenes/campaigns/obstacles.toml (``harness docs --record-obstacles RUN_DIR`` into
+# reports/baselines/obstacles/): success and clearance per stack, clear pad and blocked, and the targets.
+
+OBSTACLES_CAMPAIGN = "obstacles"
+OBSTACLES_COLUMNS = ("episode_id", "site", "detector", "estimator", "controller", "obstacle", "obstacle_on_pad",
+                     "obstacle_distance_m", "obstacle_height_m", "illumination", "wind_speed_mps", "outcome",
+                     "reason", "success", "verdict_reason", "pad_blocked", "obstacle_clearance_m",
+                     "touchdown_clearance_m", "obstacle_nearest", "obstacle_hit", "landing_error_m",
+                     "detection_accuracy")
+#: Chosen here, the obstacle issue's bars: the share of the improved stack's episodes (judged on at least
+#: MIN_TARGET_EPISODES) that meets each. A clear pad: at rest on it, nothing touched. A blocked pad: neither
+#: at rest on the obstacle nor crashed (an abort, a hold, or a landing on a clear part of the pad).
+OBSTACLE_TARGETS = (("obstacles 0.5 m or more from the pad's edge: on the pad with no contact >= 95 %", False, 0.95),
+                    ("a blocked pad: neither landed on the obstacle nor crashed >= 95 %", True, 0.95))
+#: The distance bands of the clear-pad table, m (the campaign's 0.5-3 m beyond the pad's edge).
+OBSTACLE_BANDS_M = ((0.5, 1.0), (1.0, 2.0), (2.0, 3.0))
+
+
+def require_obstacle_columns(rows, path) -> None:
+    _require_columns(rows, path, OBSTACLES_COLUMNS, "obstacles campaign")
+
+
+def record_obstacles(run_dir: Path, out_dir: Path, command: str | None = None) -> Path:
+    """Copy a finished obstacles run's rows (OBSTACLES_COLUMNS) into ``out_dir`` with measured.json beside them."""
+    return _record_rows(run_dir, out_dir, command, (OBSTACLES_CAMPAIGN,), "scenes/campaigns/obstacles.toml",
+                        OBSTACLES_COLUMNS, require_obstacle_columns)
+
+
+def load_obstacles(folder: Path):
+    return _load_recorded(folder, "episodes.csv",
+                          "record a finished obstacles run with `harness docs --record-obstacles RUN_DIR`",
+                          require_obstacle_columns)
+
+
+def _bool_col(rows, column: str):
+    return rows[column].map(lambda v: str(v).strip().lower() == "true")
+
+
+def _obstacle_target_hit(rows, blocked: bool):
+    """Per episode, whether it meets its cell's bar (OBSTACLE_TARGETS)."""
+    from harness.types import Outcome
+
+    if blocked:
+        return ~rows["outcome"].isin([Outcome.LANDED_ON_OBSTACLE, Outcome.CRASHED_OBSTACLE, Outcome.CRASHED])
+    return (rows["outcome"] == Outcome.LANDED_ON_PAD) & (rows["obstacle_clearance_m"].astype(float) > 0.0)
+
+
+def _obstacle_judged(rows, blocked: bool, minimum: float) -> tuple[str, str]:
+    hit = _obstacle_target_hit(rows, blocked)
+    k, n = int(hit.sum()), len(rows)
+    if not n:
+        return "no episode", "not measured by this run"
+    lo, hi = _wilson(k, n)
+    measured = f"{k}/{n} ({_pct(k / n)}, 95 % interval {_pct(lo)}-{_pct(hi)})"
+    if n < MIN_TARGET_EPISODES:
+        return measured, f"not judged (fewer than {MIN_TARGET_EPISODES} episodes)"
+    return measured, "met" if k / n >= minimum else "NOT met"
+
+
+def _obstacle_stack_line(ctl: str, g) -> str:
+    """One stack's row: success, the ends that matter here, and the clearance (median, smallest)."""
+    from harness.types import Outcome
+
+    counts = [int((g["outcome"] == o).sum()) for o in (Outcome.CRASHED_OBSTACLE, Outcome.LANDED_ON_OBSTACLE,
+                                                        Outcome.ABORTED, Outcome.TARGET_LOST)]
+    clear = g["obstacle_clearance_m"].astype(float)
+    return (f"| {ctl} | {_moving_cell(g)} | " + " / ".join(map(str, counts))
+            + f" | {_num(clear.median(), '.2f')} | {_num(clear.min(), '.3f')} |")
+
+
+def render_obstacles(rows, measured: dict) -> str:
+    """The block: provenance, per stack and cell (clear, blocked) success, ends and clearance, the clear
+    pad's success by distance band, and the targets."""
+    flown = _flown(rows)
+    blocked = _bool_col(flown, "pad_blocked")
+    lines = [f"The obstacles campaign (`{measured.get('spec', 'scenes/campaigns/obstacles.toml')}`: {len(rows)} "
+             f"episodes{', ' + measured['conditions'] if measured.get('conditions') else ''}). "
+             f"{_provenance(measured, 'obstacles/measured.json')}. Clearance: the smallest distance between the "
+             "airframe (rotor disks and body) and the obstacle over the flight, m.", ""]
+    for label, sel in (("clear pad (obstacle 0.5-3 m beyond its edge)", ~blocked), ("blocked pad", blocked)):
+        lines += [f"| {label} | success | hit / landed on it / aborted / target lost | median clearance | "
+                  "smallest |", "|---|---|---|---|---|"]
+        lines += [_obstacle_stack_line(ctl, g) for ctl, g in flown[sel].groupby("controller", sort=True)]
+        lines.append("")
+    clear = flown[~blocked]
+    d = clear["obstacle_distance_m"].astype(float)
+    lines += ["| clear pad, success by gap | " + " | ".join(f"{a:g}-{b:g} m" for a, b in OBSTACLE_BANDS_M) + " |",
+              "|---|" + "---|" * len(OBSTACLE_BANDS_M)]
+    for ctl, g in clear.groupby("controller", sort=True):
+        dg = d[g.index]
+        lines.append(f"| {ctl} | " + " | ".join(_moving_cell(g[(dg >= a) & (dg < b + 1e-9)])
+                                             for a, b in OBSTACLE_BANDS_M) + " |")
+    lines += ["", "The targets (the improved stack), judged from these rows:", ""]
+    target = flown[flown["controller"] == TARGET_CONTROLLER]
+    t_blocked = _bool_col(target, "pad_blocked")
+    for text, is_blocked, minimum in OBSTACLE_TARGETS:
+        what, verdict = _obstacle_judged(target[t_blocked == is_blocked], is_blocked, minimum)
+        lines.append(f"- {text}: measured {what}: **{verdict}**")
+    missing = int(flown["obstacle_clearance_m"].isna().sum())
+    lines.append(f"- the smallest clearance reported for every episode: {len(flown) - missing} of {len(flown)}: "
+                 f"**{'met' if not missing else 'NOT met'}**")
+    return "\n".join(lines) + "\n"
+
+
 # -- the external-stack block --------------------------------------------------------------------------------
 # The recorded runs of scenes/campaigns/external.toml (the example stack in its own process, over MAVLink) and
 # external_baseline.toml (the built-in ArUco stack at the same seed and parameters), ``harness docs
@@ -912,6 +1017,7 @@ RENDERERS = {
     "moving": lambda s: render_moving(*load_moving(s.baselines / "moving")),
     "moving-targets": lambda s: render_moving_targets(*load_moving(s.baselines / "moving")),
     "external": lambda s: render_external(load_external(s.baselines)),
+    "obstacles": lambda s: render_obstacles(*load_obstacles(s.baselines / "obstacles")),
     "pem": lambda s: _pem_checks(s.models),
 }
 RENDERERS.update(guide.RENDERERS)
@@ -1197,6 +1303,8 @@ def render_verify(results: list[dict]) -> str:
 @click.option("--record-external", "record_ext", type=click.Path(file_okay=False, exists=True), default=None,
               metavar="RUN_DIR", help="Record a finished run of external.toml or external_baseline.toml under "
               "BASELINES/external/.")
+@click.option("--record-obstacles", "record_obs", type=click.Path(file_okay=False, exists=True), default=None,
+              metavar="RUN_DIR", help="Record a finished obstacles campaign run under BASELINES/obstacles/.")
 @click.option("--command", "run_command", default=None,
               help="With --record-paper or --record-generalisation: the command that made the run "
                    "[default: harness campaign SPEC].")
@@ -1215,12 +1323,12 @@ def render_verify(results: list[dict]) -> str:
 @click.option("--models", type=click.Path(file_okay=False), default=str(Sources.models), show_default=True)
 @click.option("--guide", type=click.Path(file_okay=False), default=str(Sources.guide), show_default=True,
               help="the user's guide (MkDocs pages), whose generated blocks are kept too")
-def docs_cmd(check, write, record_run, record_gen, record_mov, record_ext, run_command, verify_name, sample,
-             other_numerics, workers, save, readme, baselines, models, guide):
+def docs_cmd(check, write, record_run, record_gen, record_mov, record_ext, record_obs, run_command, verify_name,
+             sample, other_numerics, workers, save, readme, baselines, models, guide):
     """The README's figures and the model card, generated from committed measurements."""
-    if sum(map(bool, (check, write, record_run, record_gen, record_mov, record_ext, verify_name))) > 1:
+    if sum(map(bool, (check, write, record_run, record_gen, record_mov, record_ext, record_obs, verify_name))) > 1:
         raise click.UsageError("give one of --check, --write, --record-paper, --record-generalisation, "
-                               "--record-moving, --record-external, --verify")
+                               "--record-moving, --record-external, --record-obstacles, --verify")
     sources = Sources(Path(readme), Path(baselines), Path(models), Path(guide))
     if verify_name:
         from harness.bench_all import measurement_metadata
@@ -1255,6 +1363,8 @@ def docs_cmd(check, write, record_run, record_gen, record_mov, record_ext, run_c
         click.echo(f"wrote {record_moving(Path(record_mov), sources.baselines / 'moving', run_command)}")
     elif record_ext:
         click.echo(f"wrote {record_external(Path(record_ext), sources.baselines, run_command)}")
+    elif record_obs:
+        click.echo(f"wrote {record_obstacles(Path(record_obs), sources.baselines / 'obstacles', run_command)}")
     elif write:
         changed = write_documents(sources)
         click.echo("regenerated: " + (", ".join(changed) if changed else "nothing (all up to date)"))

@@ -277,8 +277,8 @@ class Outcome(enum.StrEnum):
     accepted detection for the episode's lost timeout. TIMEOUT: not landed in
     the episode's simulated time limit (a truncation). FLEW_AWAY: beyond the
     fly-away distance or height. CRASHED_OBSTACLE: the airframe touched a
-    solid obstacle in flight (harness.dynamics.obstacles), the episode ends
-    at that physics step. LANDED_ON_OBSTACLE: at rest on an obstacle's top.
+    solid obstacle in flight (harness.dynamics.obstacles; the episode ends
+    at that control step), or the vehicle tipped off an obstacle's top. LANDED_ON_OBSTACLE: at rest on an obstacle's top.
     ABORTED: the stack called the landing off (``Setpoint.abort``): right
     for a blocked pad, a failure otherwise (harness.verdict). STACK_ERROR: the detector, estimator or
     controller under test raised (its traceback is stored): a failure of that

@@ -22,7 +22,7 @@ from harness.errors import HarnessError
 
 REPO = Path(__file__).resolve().parents[1]
 ALL_BLOCKS = {"bench", "constants", "paper", "paper-gnss-denied", "detector", "generalisation", "generalisation-calm",
-              "verify", "moving", "moving-targets", "external", "pem"}
+              "verify", "moving", "moving-targets", "external", "pem", "obstacles"}
 GUIDE_BLOCKS = {"ref-parameters", "ref-cli", "ref-columns", "ref-data", "ref-sea", "ref-camera-json"}
 
 

@@ -272,6 +272,7 @@ class Flight:
         self.obstacle_nearest = ""
         self.touchdown_clearance_m = None  # at the first skid contact
         self.obstacle_contact: ObstacleContact | None = None
+        self.tipped_on = ""  # the obstacle whose top's edge it tipped over at rest ("" for none)
         self.obstacle_trace: list | None = None  # set to a list: (physics step, exact clearance m) of every step
         if obstacles:
             from harness.dynamics.obstacles import ObstacleField, airframe_points_frd_m
@@ -552,9 +553,14 @@ class Flight:
             held = on_top.sum() >= 3 and _inside_convex(_convex_hull(feet[on_top]), cg)
             if held:
                 return ""
-            return (f"tipped over the edge of the {self._ground_m:.2f} m box: {int((~on_top).sum())} of "
-                    f"{N_SKIDS} skid feet off its top")
-        return (f"came down on the edge of a {heights.max():.2f} m box: {int((~on_top).sum())} of "
+            top = self.surface_below(*cg)
+            self.tipped_on = top.obstacle if top is not None else ""
+            what = f"{self.tipped_on} ({self._ground_m:.2f} m)" if self.tipped_on else f"the {self._ground_m:.2f} m box"
+            return f"tipped over the edge of {what}: {int((~on_top).sum())} of {N_SKIDS} skid feet off its top"
+        highest = max((s for f in feet if (s := self.surface_below(*f)) is not None), key=lambda s: s.top_m)
+        self.tipped_on = highest.obstacle
+        what = f"{highest.obstacle} ({heights.max():.2f} m)" if highest.obstacle else f"a {heights.max():.2f} m box"
+        return (f"came down on the edge of {what}: {int((~on_top).sum())} of "
                 f"{N_SKIDS} skid feet over its top, the CG beside it")
 
     def _off_carrier_crash(self, td: Touchdown) -> bool:

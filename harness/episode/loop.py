@@ -624,7 +624,8 @@ def _obstacle_figures(flight) -> dict:
     least = flight.obstacle_clearance_m
     return {"obstacle_clearance_m": least if math.isfinite(least) else None,
             "touchdown_clearance_m": flight.touchdown_clearance_m,
-            "obstacle_nearest": flight.obstacle_nearest, "obstacle_hit": contact.name if contact else "",
+            "obstacle_nearest": flight.obstacle_nearest,
+            "obstacle_hit": contact.name if contact else flight.tipped_on,
             "rest_on": below.obstacle if below is not None else ""}
 
 
@@ -786,7 +787,9 @@ def _score(spec: EpisodeSpec, scene, outcome: Outcome | None, reason: str, final
     obstacles = obstacles or {}
     blocked = pad_blocked(scene) if scene.obstacles else None
     if outcome is None and obstacles.get("rest_on"):
-        outcome, reason = Outcome.LANDED_ON_OBSTACLE, f"at rest on the {obstacles['rest_on']}"
+        outcome, reason = Outcome.LANDED_ON_OBSTACLE, f"at rest on {obstacles['rest_on']}"
+    elif outcome is Outcome.CRASHED and obstacles.get("obstacle_hit"):  # tipped off an obstacle's top
+        outcome = Outcome.CRASHED_OBSTACLE
     if outcome is None:
         outcome = landed_outcome(m["pad_margin_m"]) if m["pad_margin_m"] is not None else Outcome.LANDED_OFF_PAD
     success, why = judge(outcome, spec.success, m["landing_error_m"], m["touchdown_speed_mps"], m["heading_error_rad"],

@@ -44,7 +44,9 @@ from harness.types import NavState, Setpoint
 # MAV_RESULT
 ACCEPTED, TEMPORARILY_REJECTED, DENIED, UNSUPPORTED, FAILED = 0, 1, 2, 3, 4
 # MAV_CMD
-CMD_NAV_TAKEOFF, CMD_NAV_LAND, CMD_DO_SET_MODE, CMD_ARM_DISARM = 22, 21, 176, 400
+CMD_NAV_TAKEOFF, CMD_NAV_LAND, CMD_DO_SET_MODE, CMD_ARM_DISARM, CMD_DO_GO_AROUND = 22, 21, 176, 400, 191
+#: The modes that are a landing: leaving one for another before touchdown is the landing aborted.
+_LANDING = frozenset({"land", "precland"})
 # SET_POSITION_TARGET type_mask bits (POSITION_TARGET_TYPEMASK)
 _IGNORE_POS, _IGNORE_VEL, _IGNORE_ACC, _IGNORE_YAW, _IGNORE_YAW_RATE = 0b111, 0b111000, 0b111000000, 1024, 2048
 _FRAMES = {"px4": (1, 8), "ardupilot": (1, 7, 8, 9)}  # MAV_FRAME_LOCAL_NED, LOCAL_OFFSET_NED, BODY_NED, BODY_OFFSET_NED
@@ -116,6 +118,7 @@ class Autopilot:
     def __init__(self, kind: str, nav0: NavState, rangefinder: bool = False):
         self.kind, self.loop, self.rangefinder = kind, LOOP[kind], rangefinder
         self.armed, self.landed = True, False
+        self.aborted = False  # a landing called off: a mode change out of it, or MAV_CMD_DO_GO_AROUND
         self.counters = Counters()
         self.modes: list[str] = []
         self.target: Target | None = None
@@ -147,6 +150,8 @@ class Autopilot:
         if self.landed and mode is not Mode.TAKEOFF:
             return DENIED
         if mode is not self.mode:
+            if str(self.mode) in _LANDING and str(mode) not in _LANDING:
+                self.aborted = True
             self._set_mode(mode, nav)
         return ACCEPTED
 
@@ -169,6 +174,10 @@ class Autopilot:
             if self.landed:
                 return DENIED  # a take-off after the landing: the episode is over
             return self._want_mode(Mode.TAKEOFF, nav)
+        if cmd == CMD_DO_GO_AROUND:  # abort the landing: hold where it is (PX4 and ArduPilot alike here)
+            if str(self.mode) not in _LANDING or self.landed:
+                return DENIED
+            return self._want_mode(Mode.HOLD, nav)
         if cmd == CMD_DO_SET_MODE:
             if not int(p[0]) & 1:  # MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
                 return DENIED

@@ -268,7 +268,9 @@ class ExternalStack:
             for msg in self.endpoint.receive():
                 self.endpoint.handle(msg, nav, self.pilot)
         landed = self.flight.status.phase is FlightPhase.LANDED
-        return self.pilot.setpoint(nav, landed)
+        sp = self.pilot.setpoint(nav, landed)
+        # the autopilot's own way to call a landing off (a mode change out of it, MAV_CMD_DO_GO_AROUND): ABORTED
+        return Setpoint(sp.vel_ned_mps, sp.yaw_rate_rps, sp.land, abort=True) if self.pilot.aborted else sp
 
     def columns(self) -> dict:
         """The row's columns of an external stack."""

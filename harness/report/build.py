@@ -27,7 +27,7 @@ from markupsafe import Markup
 
 from harness.campaign.store import RunStore
 from harness.errors import HarnessError
-from harness.report import moving_plots, plots
+from harness.report import moving_plots, obstacle_plots, plots
 from harness.report.metrics import (
     GROUP_KEYS,
     OUTCOME_COUNTS,
@@ -239,6 +239,10 @@ Replay: <code>{{ f.replay }}</code></p>
 {% if img_moving %}<h2>On moving platforms: against the truck's speed and the sea state</h2>
 <p>Success (Wilson 95 % intervals) and landing error on the carrier (its pad where it is at the end), per stack.</p>
 <img alt="on moving platforms" src="data:image/png;base64,{{ img_moving }}">
+{% endif %}{% if img_obstacles %}<h2>Among obstacles: against the obstacle's distance from the pad</h2>
+<p>Success (Wilson 95 % intervals) and the airframe's smallest clearance to the obstacle, per stack; a blocked
+pad's episodes at 0.</p>
+<img alt="among obstacles" src="data:image/png;base64,{{ img_obstacles }}">
 {% endif %}{% for h in site_heats %}<h2>Success and detection accuracy by site and {{ h.column }}</h2>
 <img alt="by site and {{ h.column }}" src="data:image/png;base64,{{ h.png }}">
 {% endfor %}
@@ -491,6 +495,7 @@ def _figures(df: pd.DataFrame, summary: pd.DataFrame, conditions: list[str],
                     if (png := plots.site_condition_heatmaps(df, c)) is not None],
         img_tracks=_b64(plots.failed_trajectories(tracks)) if tracks else "",
         img_moving=_b64(png) if (png := moving_plots.moving_platform_curves(df)) is not None else "",
+        img_obstacles=_b64(png) if (png := obstacle_plots.obstacle_curves(df)) is not None else "",
     )
 
 

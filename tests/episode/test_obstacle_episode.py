@@ -92,3 +92,10 @@ def test_a_campaign_whose_start_is_inside_an_obstacle_is_refused_before_flying(t
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 2 and res.stderr.count("\n") == 1, res.stderr
     assert "episode 0: the vehicle's start pose is inside car0" in res.stderr and not (tmp_path / "r").exists()
+
+
+def test_tipping_off_a_wall_top_is_a_crash_on_that_obstacle():
+    r = _row(controller="obstacle_plugins:LandHereController", start=StartSpec(alt_m=3.0),
+             obstacle=ObstaclePlacement(kind="wall", on_pad=True))
+    assert r["outcome"] == "CRASHED_OBSTACLE" and r["obstacle_hit"] == "wall0", (r["outcome"], r["reason"])
+    assert "tipped over the edge of wall0" in r["reason"]

@@ -54,3 +54,20 @@ def test_never_seen_in_required_mode_searches_first():
     opportunistic.activate(0.0, nav(0.0, 1.0, 1.0))
     assert opportunistic.step(0.05, nav(0.05, 1.0, 1.0), None).land
     assert opportunistic.state is PrecLandState.FALLBACK
+
+
+def test_a_landing_called_off_through_the_autopilot_is_an_abort():
+    """MAV_CMD_DO_GO_AROUND in a landing, or a mode change out of one, calls the landing off (ABORTED);
+    a go-around outside a landing is denied and leaves nothing aborted."""
+    from harness.external.autopilot import ACCEPTED, CMD_DO_GO_AROUND, CMD_NAV_LAND, DENIED, Autopilot
+
+    for kind in ("px4", "ardupilot"):
+        pilot = Autopilot(kind, nav(0.0, 0.0, 0.0))
+        assert pilot.command(CMD_DO_GO_AROUND, (0,) * 7, nav(0.1, 0.0, 0.0)) == DENIED and not pilot.aborted
+        assert pilot.command(CMD_NAV_LAND, (0,) * 7, nav(0.2, 0.0, 0.0)) == ACCEPTED and not pilot.aborted
+        assert pilot.command(CMD_DO_GO_AROUND, (0,) * 7, nav(0.3, 0.0, 0.0)) == ACCEPTED and pilot.aborted
+        assert pilot.mode == "hold" and not pilot.setpoint(nav(0.35, 0.0, 0.0), False).land
+    px4 = Autopilot("px4", nav(0.0, 0.0, 0.0))
+    px4.command(CMD_NAV_LAND, (0,) * 7, nav(0.1, 0.0, 0.0))
+    px4.command(176, (1, 4, 3, 0, 0, 0, 0), nav(0.2, 0.0, 0.0))  # DO_SET_MODE to AUTO.LOITER: out of landing
+    assert px4.aborted and px4.mode == "hold"

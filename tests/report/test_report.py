@@ -437,3 +437,20 @@ def test_other_numerics_render_other_pixels(tmp_path):
         frames.append(np.load(out).astype(int))
     differ = np.abs(frames[0] - frames[1]).max(axis=-1) > 0
     assert 0 < differ.mean() < 0.01, json.dumps({"share": float(differ.mean())})
+
+
+def test_the_obstacle_figure_is_drawn_for_runs_among_obstacles_only():
+    """Rows flown among obstacles give the report's obstacle figure; rows without any give none."""
+    import pandas as pd
+
+    from harness.dynamics.obstacles import ObstaclePlacement
+    from harness.episode.loop import run_episode
+    from harness.episode.spec import EpisodeSpec, StartSpec
+    from harness.report.obstacle_plots import obstacle_curves
+
+    base = EpisodeSpec(site="L3", detector="oracle", start=StartSpec(alt_m=4.0), root_seed=9)
+    rows = [run_episode(base.replace(index=i, obstacle=ObstaclePlacement(kind="pole", distance_m=0.5 + i))).row
+            for i in range(2)]
+    png = obstacle_curves(pd.DataFrame(rows))
+    assert png is not None and png.startswith(b"\x89PNG")
+    assert obstacle_curves(pd.DataFrame([run_episode(base).row])) is None
