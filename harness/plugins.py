@@ -104,7 +104,8 @@ class Priors:
 
 #: The harness's own random streams (the episode's conditions, the navigation
 #: errors, the latency): a stack's streams are derived beside them, never these.
-HARNESS_STREAMS = ("scenario", "turbulence", "sensor", "latency", "texture", "occluder", "camera", "platform")
+HARNESS_STREAMS = ("scenario", "turbulence", "sensor", "latency", "texture", "occluder", "camera", "platform",
+                   "depth")
 
 
 class RoleStreams:

@@ -13,7 +13,7 @@ import zlib
 
 import numpy as np
 
-STREAMS = ("scenario", "turbulence", "sensor", "latency", "detector", "estimator", "controller", "texture", "gps", "occluder", "camera", "platform")
+STREAMS = ("scenario", "turbulence", "sensor", "latency", "detector", "estimator", "controller", "texture", "gps", "occluder", "camera", "platform", "depth")
 
 
 def _name_key(name: str) -> int:

@@ -165,15 +165,19 @@ class Frame:
     are the harness's (RenderedFrame), never a plug-in's.
 
     t_s: capture time, s. image: (H, W, 3) uint8 RGB, or None for a detector
-    that declares needs_image = False.
+    that declares needs_image = False. depth_m: the downward depth camera's
+    image of the same instant where the episode flies one (``depth_camera``;
+    harness.camera.depth: (48, 64) float32, depth along the optical axis, m,
+    0 for no return), else None.
     """
 
     t_s: float
     image: np.ndarray | None
     camera: CameraModel
+    depth_m: np.ndarray | None = None
 
     def __getattr__(self, name: str):
-        raise AttributeError(f"a detector's Frame has only t_s, image and camera; {name!r} is the harness's "
+        raise AttributeError(f"a detector's Frame has only t_s, image, camera and depth_m; {name!r} is the harness's "
                              "(the truth and the vehicle state are never given to a plug-in)")
 
 

@@ -269,6 +269,7 @@ class _Capture:
     t_s: float
     rendered: RenderedFrame
     nav: NavState
+    depth_m: np.ndarray | None = None  # the depth camera's image of the same instant (harness.camera.depth)
 
 
 class _Perception:
@@ -294,6 +295,7 @@ class _Perception:
         self.illumination = float(illumination)
         # each detector run's (captured frame less its image, detection), where a caller asks (harness pem fit)
         self.frame_log: list | None = None
+        self.depth = _depth_camera(spec, scene, camera, streams)
 
     def capture(self, state: VehicleState, nav: NavState) -> _Capture:
         w0 = time.perf_counter()
@@ -303,7 +305,13 @@ class _Perception:
         else:
             rendered = RenderedFrame(state.t_s, None, state, self.camera, self.scene.truth(self.camera, state))
             self.truth_s += time.perf_counter() - w0
-        self.last = _Capture(state.t_s, rendered, nav)
+        depth = None
+        if self.depth is not None:
+            from harness.camera.depth import sensed_depth_m, true_depth_m
+
+            cam, rng = self.depth
+            depth = sensed_depth_m(true_depth_m(self.scene, cam, state), rng)
+        self.last = _Capture(state.t_s, rendered, nav, depth)
         return self.last
 
     def display(self, state: VehicleState, nav: NavState) -> _Capture:
@@ -328,7 +336,7 @@ class _Perception:
         return truth
 
     def _detect(self, cap: _Capture):
-        frame = Frame(cap.t_s, cap.rendered.image, self.camera)
+        frame = Frame(cap.t_s, cap.rendered.image, self.camera, cap.depth_m)
         w0, c0 = time.perf_counter(), time.process_time()
         if self.reference:
             # on a moving carrier the GPS baseline's surveyed pad is where the carrier says it is at the frame
@@ -527,6 +535,22 @@ class _EndRules:
         elif t - self.last_seen_t > LOST_TIMEOUT_S and not sp.land:  # a committed landing needs no target
             return Outcome.TARGET_LOST, f"no accepted detection for {LOST_TIMEOUT_S:.0f} s"
         return None
+
+
+def _depth_camera(spec: EpisodeSpec, scene, camera, streams: Streams):
+    """(DepthCamera, its noise stream) where the episode flies one (``depth_camera``), else None; on a moving
+    carrier it is not modelled (bad input)."""
+    if not spec.depth_camera:
+        return None
+    from harness.errors import HarnessError
+
+    if scene.carrier is not None:
+        raise HarnessError("depth_camera: a depth image beside a moving carrier is not modelled")
+    if spec.detector == "external":
+        raise HarnessError("depth_camera: the depth image is not streamed to an external stack yet")
+    from harness.camera.depth import depth_camera_for
+
+    return depth_camera_for(camera), streams.rng("depth")
 
 
 def _stamped(det: Detection | None, capture_t_s: float | None) -> Detection | None:

@@ -63,6 +63,8 @@ class EpisodeSpec:
     harness.dynamics.platform_spec.PlatformSpec); see ``platform_spec``.
     obstacle: solid obstacles placed around the pad, beside the site's own
     (harness.dynamics.obstacles.ObstaclePlacement).
+    depth_camera: the detector's Frames carry a downward depth image
+    (harness.camera.depth) captured with each colour frame.
     """
 
     site: str = "L3"
@@ -85,6 +87,7 @@ class EpisodeSpec:
     camera: dict = field(default_factory=dict)
     platform: dict = spec_field(default_factory=dict, since="moving platforms")
     obstacle: ObstaclePlacement = spec_field(default_factory=ObstaclePlacement, since="obstacles")
+    depth_camera: bool = spec_field(False, since="obstacles")
     root_seed: int = spec_field(0, lo=0)
     index: int = spec_field(0, lo=0)
     physics_hz: int = spec_field(240, lo=1, hi=10000)

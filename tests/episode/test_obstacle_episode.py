@@ -5,6 +5,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from harness.dynamics.obstacles import ObstaclePlacement
@@ -99,3 +100,21 @@ def test_tipping_off_a_wall_top_is_a_crash_on_that_obstacle():
              obstacle=ObstaclePlacement(kind="wall", on_pad=True))
     assert r["outcome"] == "CRASHED_OBSTACLE" and r["obstacle_hit"] == "wall0", (r["outcome"], r["reason"])
     assert "tipped over the edge of wall0" in r["reason"]
+
+
+def test_a_detector_gets_the_depth_image_only_where_the_episode_flies_one():
+    from obstacle_plugins import DepthLogger
+
+    spec = EpisodeSpec(site="L3", detector="obstacle_plugins:DepthLogger", start=StartSpec(alt_m=4.0), timeout_s=2.0,
+                       root_seed=4, obstacle=ObstaclePlacement(kind="box", on_pad=True))
+    runs = []
+    for depth in (True, True, False):
+        DepthLogger.seen = []
+        run_episode(spec.replace(depth_camera=depth))
+        runs.append(list(DepthLogger.seen))
+    with_depth, again, without = runs
+    assert with_depth and all(d.shape == (48, 64) and d.dtype == np.float32 for d in with_depth)
+    assert all(np.array_equal(a, b) for a, b in zip(with_depth, again))  # the episode's "depth" stream
+    box_top = 4.0 - 0.42  # the box's top, 0.42 m up, right below: near the image's centre
+    assert abs(float(np.median(with_depth[0][20:28, 28:36])) - box_top) < 0.3
+    assert without and all(d is None for d in without)
