@@ -215,12 +215,15 @@ class Detection:
     capture_t_s: when its frame was captured, s: set by the harness when the
     detection reaches the estimator, which may be later (processing latency);
     None where unknown.
+    zone_clear: whether the pad's area looked clear of hazards (a detector
+    with a depth image: harness.perception.zone); None where unjudged.
     """
 
     corners_px: np.ndarray
     bbox_xyxy: np.ndarray
     score: float = 1.0
     capture_t_s: float | None = None
+    zone_clear: bool | None = None
 
     @staticmethod
     def from_box(bbox_xyxy, score: float = 1.0) -> Detection:
@@ -256,12 +259,15 @@ class Estimate:
     rates: d/dt of (xc, yc, theta, w, h) per second.
     age_s: time since the last accepted measurement, s.
     accepted: whether this step's measurement was accepted (not gated).
+    zone_clear: the latest accepted detection's judgement of the pad's area
+    (Detection.zone_clear); None where none was made.
     """
 
     states: ImageStates | None
     rates: np.ndarray = field(default_factory=lambda: np.zeros(5))
     age_s: float = float("inf")
     accepted: bool = False
+    zone_clear: bool | None = None
 
     @property
     def valid(self) -> bool:

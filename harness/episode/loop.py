@@ -558,7 +558,7 @@ def _stamped(det: Detection | None, capture_t_s: float | None) -> Detection | No
     if det is None:
         return None
     if type(det) is Detection:  # what dataclasses.replace gives, without its introspection
-        return Detection(det.corners_px, det.bbox_xyxy, det.score, capture_t_s)
+        return Detection(det.corners_px, det.bbox_xyxy, det.score, capture_t_s, det.zone_clear)
     return dataclasses.replace(det, capture_t_s=capture_t_s)
 
 

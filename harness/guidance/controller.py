@@ -370,6 +370,10 @@ class ImprovedController:
                                             "final landing")
         feed_forward: bool = spec_field(True, doc="command the tracked navigation velocity error on top (the "
                                         "velocity loop flies the command minus it). Ours (class docstring)")
+        abort_when_blocked: int = spec_field(3, lo=0, doc="call the landing off (Setpoint.abort) once this many "
+                                             "accepted estimates in a row judged the pad's area blocked (a detector "
+                                             "with a depth image: harness.perception.zone); 0: never. Chosen here: "
+                                             "0.15 s of frames, so one noisy depth frame aborts nothing")
 
     def __init__(self, options: ImprovedController.Options | None = None):
         self.opt = options or ImprovedController.Options()
@@ -377,6 +381,7 @@ class ImprovedController:
     def reset(self, ctx: EpisodeContext) -> None:
         o = self.opt
         self.ctx = ctx
+        self.blocked_in_a_row = 0
         self.Kinv = np.linalg.inv(ctx.camera.K)
         self.R_BC = ctx.camera.R_BC
         self.t_BC = np.asarray(ctx.camera.t_BC_m, float)
@@ -591,8 +596,17 @@ class ImprovedController:
         h = max(h_cg_m - float(cam_w[2]), 0.05)  # the camera's height above the pad's top
         return cam_w[:2] + ray_w[:2] * (h / ray_w[2])
 
+    def _blocked(self, estimate: Estimate) -> bool:
+        """Whether to call the landing off: ``abort_when_blocked`` accepted estimates in a row judged the pad blocked."""
+        if not (self.opt.abort_when_blocked and estimate.accepted and estimate.zone_clear is not None):
+            return False
+        self.blocked_in_a_row = 0 if estimate.zone_clear else self.blocked_in_a_row + 1
+        return self.blocked_in_a_row >= self.opt.abort_when_blocked
+
     def step(self, t_s: float, estimate: Estimate, state: NavState) -> Setpoint:
         o = self.opt
+        if self._blocked(estimate):
+            return Setpoint(np.zeros(3), 0.0, abort=True)
         if self.moving and not self.tracker.ready:  # the pad moves as the vehicle does, until seen otherwise
             self.tracker.start_moving(state.vel_ned_mps, self.carrier_prior_sigma_mps)
         if self.on_road:

@@ -106,6 +106,7 @@ class KalmanEstimator:
         self.history: collections.deque = collections.deque(maxlen=HISTORY_STEPS)
         self.gated_in_a_row = 0
         self.moving = False
+        self.zone_clear = self._det_zone = None
 
     def reset(self, ctx: EpisodeContext) -> None:
         self.dt_s = ctx.control_dt_s
@@ -118,6 +119,7 @@ class KalmanEstimator:
         self.K_inv = np.linalg.inv(ctx.camera.K)
         self.R_WC_prev = None
         self.history = collections.deque(maxlen=HISTORY_STEPS)
+        self.zone_clear = self._det_zone = None  # the pad's area as the detections last judged it
 
     def _rotate_prediction(self, R_prev: np.ndarray, R_now: np.ndarray) -> None:
         """Move the state's centroid and theta by the camera rotation from
@@ -199,7 +201,9 @@ class KalmanEstimator:
     def _estimate(self, accepted: bool) -> Estimate:
         x = self.kf.x
         states = ImageStates(float(x[0]), float(x[1]), fold_quarter(float(x[2])), float(x[3]), float(x[4]))
-        return Estimate(states, x[N_STATES:].copy(), self.t_s - self.last_accept_t_s, accepted)
+        if accepted and self._det_zone is not None:
+            self.zone_clear = self._det_zone
+        return Estimate(states, x[N_STATES:].copy(), self.t_s - self.last_accept_t_s, accepted, self.zone_clear)
 
     def _pinhole(self, corners_px: np.ndarray) -> np.ndarray:
         """The detection's corners in pinhole pixels: a calibrated camera's
@@ -215,6 +219,7 @@ class KalmanEstimator:
         """One step at ``t_s``; ``nav`` is the navigation estimate of the frame's
         time (its attitude is used for rotation compensation)."""
         self.t_s = t_s
+        self._det_zone = None if detection is None else detection.zone_clear
         R_WC = None
         if nav is not None and self.opt.rotation_compensation and self.camera is not None:
             R_WC = frames.camera_pose_world(nav.pos_ned_m, nav.euler_rad, self.camera.R_BC, self.camera.t_BC_m)[0]

@@ -71,6 +71,8 @@ class FrcnnDetector:
                                       "detector` times both) or torch (torchvision's model as trained)")
         torch_threads: int = spec_field(1, lo=0, hi=256, doc="intra-op threads of the runtime, torch or onnx (a worker "
                                         "is one core; the name is kept for existing specs); 0 leaves the runtime's own")
+        zone_check: bool = spec_field(True, doc="with a depth image (depth_camera): judge whether the detected pad's "
+                                               "area is clear (harness.perception.zone)")
 
     def __init__(self, options: FrcnnDetector.Options | None = None):
         self.options = options or FrcnnDetector.Options()
@@ -130,6 +132,7 @@ class FrcnnDetector:
 
             torch.set_num_threads(self.options.torch_threads)
         cam = ctx.camera
+        self.pad_height_m = float(ctx.priors.pad_height_m) if "pad_height_m" in ctx.priors else 0.0
         path = self.checkpoint_path if self.options.checkpoint else self._site_checkpoint(ctx.site_name)
         self._load(path, cam.height_px, cam.width_px)
 
@@ -144,8 +147,11 @@ class FrcnnDetector:
         if hit is None:
             return None
         box, score = hit
-        if o.oriented:
-            corners = oriented_corners(gray, box)
-            if corners is not None:
-                return Detection(corners, box, score)
-        return Detection.from_box(box, score)
+        corners = oriented_corners(gray, box) if o.oriented else None
+        det = Detection(corners, box, score) if corners is not None else Detection.from_box(box, score)
+        if frame.depth_m is not None and o.zone_check:
+            from harness.perception.zone import zone_clear
+
+            det = Detection(det.corners_px, det.bbox_xyxy, det.score,
+                            zone_clear=zone_clear(frame.depth_m, box, frame.camera, self.pad_height_m))
+        return det
