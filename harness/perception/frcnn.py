@@ -153,5 +153,5 @@ class FrcnnDetector:
             from harness.perception.zone import zone_clear
 
             det = Detection(det.corners_px, det.bbox_xyxy, det.score,
-                            zone_clear=zone_clear(frame.depth_m, box, frame.camera, self.pad_height_m))
+                            zone_clear=zone_clear(frame.depth_m, det.corners_px, frame.camera, self.pad_height_m))
         return det

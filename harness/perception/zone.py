@@ -9,9 +9,10 @@ in the colour image's pixels.
 
 The check: the depth pixels become points in the camera's frame; the ground
 plane is fitted to them (least squares, twice more without the points far
-from the last fit, so obstacles do not tilt it); the detected pad box's
+from the last fit, so obstacles do not tilt it); the detected pad's
 corners are cast onto that plane, and each point whose foot on the plane
-lies inside that quad and that stands above the plane by more than
+lies inside that quad (the detection's corners, oriented where the
+detector gives them, so a yawed pad's box does not reach past its edges) and that stands above the plane by more than
 HAZARD_M (and by more than NOISE_SIGMAS of the sensor's noise at the pad's
 depth) is a hazard. ZONE_MIN_POINTS of them make the pad blocked. Too few valid depth
 pixels over the pad: no verdict (None).
@@ -62,9 +63,10 @@ def _plane(pts: np.ndarray) -> tuple[np.ndarray, float] | None:
     return n, d
 
 
-def zone_clear(depth_m: np.ndarray, bbox_xyxy_px, camera: CameraModel, pad_height_m: float = 0.0) -> bool | None:
-    """Whether the pad inside ``bbox_xyxy_px`` (the colour image's pixels) is clear of hazards (see the module);
-    ``pad_height_m``: its top above the ground (a site's prior), which is no hazard itself."""
+def zone_clear(depth_m: np.ndarray, corners_px, camera: CameraModel, pad_height_m: float = 0.0) -> bool | None:
+    """Whether the pad inside ``corners_px`` (its four corners in the colour image's pixels, in order around
+    it: a detection's) is clear of hazards (see the module); ``pad_height_m``: its top above the ground (a
+    site's prior), which is no hazard itself."""
     h, w = depth_m.shape
     cam = depth_camera_for(camera, w, h)
     pts = _points(depth_m, cam.K)
@@ -73,10 +75,9 @@ def zone_clear(depth_m: np.ndarray, bbox_xyxy_px, camera: CameraModel, pad_heigh
         return None
     n, d = fit
     s = w / camera.width_px
-    x0, y0, x1, y1 = (float(b) for b in bbox_xyxy_px)
     cx_c, cy_c, cx_d, cy_d = float(camera.K[0, 2]), float(camera.K[1, 2]), float(cam.K[0, 2]), float(cam.K[1, 2])
-    corners = np.array([[(x - cx_c) * s + cx_d, (y - cy_c) * s + cy_d, 1.0] for x, y in
-                        ((x0, y0), (x1, y0), (x1, y1), (x0, y1))]) @ np.linalg.inv(cam.K).T
+    corners = np.array([[(float(x) - cx_c) * s + cx_d, (float(y) - cy_c) * s + cy_d, 1.0]
+                        for x, y in np.asarray(corners_px, float)]) @ np.linalg.inv(cam.K).T
     denom = corners @ n
     if (np.abs(denom) < 1e-9).any():
         return None
@@ -100,4 +101,5 @@ def zone_clear(depth_m: np.ndarray, bbox_xyxy_px, camera: CameraModel, pad_heigh
 
 
 def _ccw(q: np.ndarray) -> bool:
-    return float(np.cross(q[1] - q[0], q[2] - q[1])) >= 0.0
+    a, b = q[1] - q[0], q[2] - q[1]
+    return float(a[0] * b[1] - a[1] * b[0]) >= 0.0
