@@ -111,7 +111,10 @@ def test_error_rows_are_typed_rows():
 
 def test_outcome_and_phase_are_the_strings_rows_and_flights_hold():
     assert [o.value for o in Outcome] == ["LANDED_ON_PAD", "LANDED_OFF_PAD", "CRASHED", "TARGET_LOST", "TIMEOUT",
-                                          "FLEW_AWAY", "STACK_ERROR", "HARNESS_ERROR"]
+                                          "FLEW_AWAY", "CRASHED_OBSTACLE", "LANDED_ON_OBSTACLE", "ABORTED",
+                                          "STACK_ERROR", "HARNESS_ERROR"]
+    # at rest on an obstacle is no landing a lenient judge (on_pad = false) could pass
+    assert not Outcome.LANDED_ON_OBSTACLE.landed and not Outcome.ABORTED.landed
     assert Outcome.CRASHED == "CRASHED" and json.dumps([Outcome.TIMEOUT]) == '["TIMEOUT"]'
     assert Outcome("LANDED_OFF_PAD").landed and not Outcome.HARNESS_ERROR.flown
     # the flight sets its phase only as FlightPhase members, every member somewhere (read from its source)
