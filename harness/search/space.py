@@ -25,7 +25,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from harness.campaign.sampler import build_episode
+from harness.campaign.sampler import build_episode, start_problem
 from harness.campaign.spec import CampaignSpec
 from harness.episode.spec import EpisodeSpec
 from harness.errors import HarnessError
@@ -122,11 +122,16 @@ class SearchSpace:
 
     def episode(self, values: dict, index: int) -> EpisodeSpec:
         """The EpisodeSpec with these dimension values; ValueError where the
-        combination cannot fly (turbulence with no mean wind, say)."""
+        combination cannot fly (turbulence with no mean wind, say; a start
+        inside an obstacle: harness.campaign.sampler.start_problem)."""
         cell = self.cells[values[STACK]] if STACK in values else next(iter(self.cells.values()))
         params = dict(self.fixed)
         params.update({k: v for k, v in values.items() if k != STACK})
-        return build_episode(self.spec, cell, params, index)
+        ep = build_episode(self.spec, cell, params, index)
+        problem = start_problem(ep)
+        if problem:
+            raise ValueError(problem)
+        return ep
 
     def distance(self, a: dict, b: dict) -> float:
         """The largest scaled difference over the dimensions, 0..1."""

@@ -112,3 +112,15 @@ def test_distinct_failures():
     kept = distinct_failures(space, rows)
     assert [r["index"] for r in kept] == [1, 2, 3]
     assert failure_kind(rows[3]) == "touchdown at # m/s, over the # m/s limit"
+
+
+def test_a_trial_whose_start_is_inside_an_obstacle_is_one_no_episode_can_fly():
+    """The search spans the obstacle parameters like any other; a trial that would start inside one is
+    refused as invalid (told failed, never flown), not flown into a harness error."""
+    spec = campaign_from_dict({"campaign": {"name": "o", "detectors": ["oracle"], "params": {
+        "obstacle": {"choice": ["car", "pole"]}, "obstacle_on_pad": True, "start_alt_m": {"uniform": [1.0, 10.0]}}}})
+    space = SearchSpace(spec)
+    assert {"obstacle", "start_alt_m"} <= set(space.names)
+    assert space.episode({"obstacle": "car", "start_alt_m": 8.0}, 0).obstacle.kind == "car"
+    with pytest.raises(ValueError, match="start pose is inside car0"):
+        space.episode({"obstacle": "car", "start_alt_m": 1.0}, 1)
