@@ -27,6 +27,8 @@ def _edge_distance(pts: np.ndarray, polys: list) -> np.ndarray:
 @pytest.mark.parametrize("placement,poses", [
     (ObstaclePlacement(kind="box", on_pad=True), [(0.0, 0.0, 5.0, 0.0), (1.5, -0.8, 4.0, 0.6)]),
     (ObstaclePlacement(kind="pole", distance_m=0.2, bearing_deg=0.0, height_m=3.0), [(2.5, 0.3, 6.0, 0.3)]),
+    # a tree beside the pad whose canopy (a ball, drawn as its mesh) hides part of it, seen from above the canopy
+    (ObstaclePlacement(kind="tree", distance_m=0.0, bearing_deg=90.0, height_m=4.0), [(0.0, 1.2, 6.0, 0.0)]),
 ])
 def test_an_obstacle_hides_what_its_truth_says(renderer, tmp_path, placement, poses):
     site = load_site(str(write_site(tmp_path, 'ground = "road"\n[pad]\nlength_m = 1.2\nwidth_m = 1.0\n')))
