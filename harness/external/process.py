@@ -15,8 +15,8 @@ stack's environment carries (``HARNESS_STACK_TOKEN``, inherited by every
 descendant): ``close`` kills every process whose environment has it. A
 descendant that scrubs its own environment is not found.
 
-Limits (``Limits``, from the stack's ``memory_limit_mb`` and
-``open_files_limit``): set with setrlimit in the child before it runs, so
+Limits (``Limits``, from the stack's ``memory_limit_mb``,
+``open_files_limit`` and ``cpu_limit_s``): set with setrlimit in the child before it runs, so
 its children inherit them; a stack that runs out is a STACK_ERROR whose
 reason names the limit.
 
@@ -105,14 +105,20 @@ def _die_with_parent() -> None:  # pragma: no cover - runs in the child between 
         pass
 
 
+#: Chosen here: the seconds of CPU between RLIMIT_CPU's SIGXCPU and its SIGKILL (a stack may catch the first).
+CPU_GRACE_S = 2
+
+
 @dataclasses.dataclass(frozen=True)
 class Limits:
     """What a stack process may use (set between fork and exec, inherited by
-    its children): address space, MiB (RLIMIT_AS), and open files and sockets
-    (RLIMIT_NOFILE). None: not limited."""
+    its children): address space, MiB (RLIMIT_AS), open files and sockets
+    (RLIMIT_NOFILE), and CPU time, s (RLIMIT_CPU: SIGXCPU at the limit,
+    SIGKILL CPU_GRACE_S later). None: not limited."""
 
     memory_mb: int | None = None
     open_files: int | None = None
+    cpu_s: int | None = None
 
     def apply(self) -> None:  # pragma: no cover - runs in the child between fork and exec
         if self.memory_mb is not None:
@@ -122,6 +128,8 @@ class Limits:
             hard = resource.getrlimit(resource.RLIMIT_NOFILE)[1]
             n = int(self.open_files) if hard == resource.RLIM_INFINITY else min(int(self.open_files), hard)
             resource.setrlimit(resource.RLIMIT_NOFILE, (n, n))
+        if self.cpu_s is not None:
+            resource.setrlimit(resource.RLIMIT_CPU, (int(self.cpu_s), int(self.cpu_s) + CPU_GRACE_S))
 
     def hint(self, returncode: int, tail: str) -> str:
         """The limit a stack that exited with ``returncode`` and last printed
@@ -132,6 +140,8 @@ class Limits:
             return f" (out of memory: its memory_limit_mb is {self.memory_mb} MiB of address space)"
         if self.open_files is not None and "Too many open files" in tail:
             return f" (out of file descriptors: its open_files_limit is {self.open_files})"
+        if self.cpu_s is not None and returncode in (-signal.SIGXCPU, -signal.SIGKILL, 128 + signal.SIGXCPU):
+            return f" (out of CPU time: its cpu_limit_s is {self.cpu_s} s)"
         return ""
 
 

@@ -101,6 +101,10 @@ class ExternalStack:
         open_files_limit: int = spec_field(1024, lo=16, hi=1048576,
                                            doc="files and sockets the stack process may hold open (RLIMIT_NOFILE). "
                                                "Chosen here: Linux's usual soft limit")
+        cpu_limit_s: int = spec_field(3600, lo=1, hi=86400,
+                                      doc="CPU time the stack process may use in its episode (RLIMIT_CPU), s. Chosen "
+                                          "here: an hour of one core, some thirty times a 120 s episode's at full "
+                                          "load, so only a runaway stack meets it")
         realtime_factor: float = spec_field(1.0, lo=0.1, hi=100.0,
                                             doc="without video: simulated seconds per wall second")
         frame_policy: str = spec_field("drop", choices=("drop", "latest"),
@@ -163,7 +167,7 @@ class ExternalStack:
             env["HARNESS_VIDEO_PORT"] = str(self.video.port)
         if o.process:
             self.proc = StackProcess(o.process, env, self._dir / "stack.log",
-                                     limits=Limits(o.memory_limit_mb, o.open_files_limit))
+                                     limits=Limits(o.memory_limit_mb, o.open_files_limit, o.cpu_limit_s))
         self._connect(nav)
         self._wall0 = time.monotonic()
 

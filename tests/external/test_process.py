@@ -103,3 +103,16 @@ def test_the_camera_json_has_exactly_the_documented_keys(tmp_path):
     info = json.loads(camera_info(default_camera(), tmp_path / "camera.json").read_text())
     assert list(info) == list(CAMERA_INFO_FIELDS)
     assert set(info["stream"]) == {"header", "answer"}
+
+
+def test_a_stack_that_spins_past_its_cpu_limit_is_stopped_and_the_reason_names_it(tmp_path):
+    import signal
+
+    from harness.external.process import Limits
+
+    spin = StackProcess(("python", "-c", "while True: pass"), {}, tmp_path / "spin.log", limits=Limits(cpu_s=1))
+    rc = spin.proc.wait(30)  # SIGXCPU after 1 s of CPU (SIGKILL CPU_GRACE_S later), well within the wait
+    spin.close()
+    assert rc == -signal.SIGXCPU
+    assert "cpu_limit_s is 1 s" in spin.limits.hint(rc, "")
+    assert Limits(cpu_s=1).hint(1, "") == "" and Limits().hint(-signal.SIGXCPU, "") == ""
