@@ -46,6 +46,12 @@ ideal navigation see the height above that surface. Mean wind
 (harness.dynamics.wind): set each step to the wind at the CG's height on the
 wind's profile.
 
+Solid obstacles (``obstacles``, harness.dynamics.obstacles): after every
+physics step the airframe's rotor disks and body are tested against them;
+the first touch in flight is a crash at that step (``obstacle_contact``),
+and the smallest clearance and what it was to are kept. An obstacle's flat
+top is one of the ``surfaces``, so a vehicle can come to rest on it.
+
 A moving carrier (``carrier``, harness.dynamics.carrier.Carrier): JSBSim flies
 in a frame that translates with the carrier's pad, the frame's acceleration an
 inertial force (JSBSimVehicle.set_frame, updated every control step, its
