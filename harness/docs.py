@@ -565,8 +565,13 @@ def _flown(rows):
     from harness.types import Outcome
 
     flown = rows[rows["outcome"] != Outcome.HARNESS_ERROR].copy()
-    flown["success"] = flown["success"].map(lambda v: str(v).strip().lower() == "true")
+    flown["success"] = _bool_col(flown, "success")
     return flown
+
+
+def _bool_col(rows, column: str):
+    """A recorded CSV column of booleans as bools (read back as text or as bools)."""
+    return rows[column].map(lambda v: str(v).strip().lower() == "true")
 
 
 def _metric(rows, metric: str) -> float:
@@ -762,12 +767,17 @@ def judge_moving_target(flown, target: MovingTarget) -> tuple[str, str]:
     sel = sel[(x >= target.lo - 1e-9) & (x <= target.hi + 1e-9)]
     if not len(sel):
         return "no episode", "not measured by this run"
-    k, n = int(sel["success"].sum()), len(sel)
+    return _judged_rate(int(sel["success"].sum()), len(sel), target.minimum)
+
+
+def _judged_rate(k: int, n: int, minimum: float) -> tuple[str, str]:
+    """(``k/n (rate, Wilson interval)``, its verdict against ``minimum``): "not judged" below
+    MIN_TARGET_EPISODES episodes."""
     lo, hi = _wilson(k, n)
     measured = f"{k}/{n} ({_pct(k / n)}, 95 % interval {_pct(lo)}-{_pct(hi)})"
     if n < MIN_TARGET_EPISODES:
         return measured, f"not judged (fewer than {MIN_TARGET_EPISODES} episodes)"
-    return measured, "met" if k / n >= target.minimum else "NOT met"
+    return measured, "met" if k / n >= minimum else "NOT met"
 
 
 def render_moving_targets(rows, measured: dict) -> str:
@@ -846,10 +856,6 @@ def load_obstacles(folder: Path):
                           require_obstacle_columns)
 
 
-def _bool_col(rows, column: str):
-    return rows[column].map(lambda v: str(v).strip().lower() == "true")
-
-
 def _obstacle_target_hit(rows, blocked: bool):
     """Per episode, whether it meets its cell's bar (OBSTACLE_TARGETS)."""
     from harness.types import Outcome
@@ -860,15 +866,9 @@ def _obstacle_target_hit(rows, blocked: bool):
 
 
 def _obstacle_judged(rows, blocked: bool, minimum: float) -> tuple[str, str]:
-    hit = _obstacle_target_hit(rows, blocked)
-    k, n = int(hit.sum()), len(rows)
-    if not n:
+    if not len(rows):
         return "no episode", "not measured by this run"
-    lo, hi = _wilson(k, n)
-    measured = f"{k}/{n} ({_pct(k / n)}, 95 % interval {_pct(lo)}-{_pct(hi)})"
-    if n < MIN_TARGET_EPISODES:
-        return measured, f"not judged (fewer than {MIN_TARGET_EPISODES} episodes)"
-    return measured, "met" if k / n >= minimum else "NOT met"
+    return _judged_rate(int(_obstacle_target_hit(rows, blocked).sum()), len(rows), minimum)
 
 
 def _obstacle_stack_line(ctl: str, g) -> str:

@@ -120,6 +120,6 @@ def start_problem(ep: EpisodeSpec) -> str:
     from harness.dynamics.vehicle import rotor_hubs_of
 
     placed = scene_obstacles(site, ep.obstacle if ep.obstacle.kind != "none" else None, ep.pad_scale)
+    field = obstacles.ObstacleField(placed, obstacles.airframe_points_frd_m(rotor_hubs_of(ep.aircraft)))
     st = ep.start
-    return obstacles.start_problem(placed, rotor_hubs_of(ep.aircraft), (st.north_m, st.east_m, -st.alt_m),
-                                   math.radians(st.yaw_deg))
+    return obstacles.start_problem(field, (st.north_m, st.east_m, -st.alt_m), math.radians(st.yaw_deg))

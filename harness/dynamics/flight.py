@@ -340,11 +340,8 @@ class Flight:
     def ground_height_m(self, north_m: float, east_m: float) -> float:
         """Height of what lies below a point of the north-east plane above the
         ground, m: the highest surface containing it, else 0."""
-        h = 0.0
-        for s in self.surfaces:
-            if s.top_m > h and s.contains(north_m, east_m):
-                h = s.top_m
-        return h
+        s = self.surface_below(north_m, east_m)
+        return s.top_m if s is not None and s.top_m > 0.0 else 0.0
 
     @property
     def ground_below_m(self) -> float:

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from harness.config import spec_field
+from harness.frames import R_WB_from_euler
 
 OBSTACLE_KINDS = ("pole", "tree", "car", "person", "wall", "box")
 #: Chosen here (length, width, height, m) where a site gives none: a lamp post
@@ -307,14 +308,12 @@ def footprint_overlaps(obstacle: Obstacle, outline_ne_m: np.ndarray, samples: in
     return False
 
 
-def start_problem(obstacles, hubs_frd_m: np.ndarray, pos_ned_m, yaw_rad: float) -> str:
+def start_problem(field: ObstacleField | None, pos_ned_m, yaw_rad: float) -> str:
     """Why a vehicle cannot start at ``pos_ned_m`` (level, heading ``yaw_rad``)
-    among ``obstacles`` -- its airframe touches or lies inside one -- or ''."""
-    if not obstacles:
+    among the obstacles of ``field`` -- its airframe touches or lies inside one -- or ''."""
+    if field is None or not field.obstacles:
         return ""
-    field = ObstacleField(obstacles, airframe_points_frd_m(hubs_frd_m))
-    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
-    clearance, name = field.clearance_m(pos_ned_m, np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]))
+    clearance, name = field.clearance_m(pos_ned_m, R_WB_from_euler(0.0, 0.0, yaw_rad))
     if clearance > 0.0:
         return ""
     return (f"the vehicle's start pose is inside {name} (a {field.kind_of(name)}; clearance {clearance:.2f} m): "

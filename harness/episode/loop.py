@@ -433,7 +433,7 @@ def build_episode(spec: EpisodeSpec, record_frames: bool = False) -> _Built:
         navigation=make_navigation(spec.nav, streams, faults=spec.faults),
         surfaces=pad_surfaces(scene) if carrier is None else (), carrier=carrier, obstacles=scene.obstacles,
     )
-    _check_start(flight, scene, st)
+    _check_start(flight, st)
     if external is not None:
         external.bind(flight, bool(flight.navigation is not None and getattr(spec.nav, "rangefinder", False)),
                       lambda t: scene.pad_at(t)[0])
@@ -452,15 +452,14 @@ def build_episode(spec: EpisodeSpec, record_frames: bool = False) -> _Built:
                   external)
 
 
-def _check_start(flight, scene, st) -> None:
+def _check_start(flight, st) -> None:
     """Bad input, before anything flies: a start pose whose airframe touches
     or lies inside an obstacle (the flight is closed)."""
     if flight.obstacles is None:
         return
     from harness.dynamics.obstacles import start_problem
 
-    problem = start_problem(scene.obstacles, flight.vehicle.rotor_hubs_frd_m(), (st.north_m, st.east_m, -st.alt_m),
-                            math.radians(st.yaw_deg))
+    problem = start_problem(flight.obstacles, (st.north_m, st.east_m, -st.alt_m), math.radians(st.yaw_deg))
     if problem:
         flight.close()
         from harness.errors import HarnessError
