@@ -3,15 +3,23 @@ the harness from an empty folder renders a site, passes ``doctor`` and flies the
 campaign by name (the Faster R-CNN detector among its stacks); then the same venv with an editable
 install of a checkout (what ``make install`` does).
 
-Slow (a few minutes: torch and the rest are installed) and it writes a venv of
-about 2 GB, so it runs when asked: ``make test`` asks (HARNESS_TEST_INSTALL=1),
-a bare ``python -m pytest`` skips it. The package index is whatever pip is set
-up to use; nothing else is downloaded (the build's pybind11 and setuptools come
+Slow (a few minutes: the dependencies are installed and EKF2 compiled), so it runs when asked:
+``make test`` asks (HARNESS_TEST_INSTALL=1), a bare ``python -m pytest`` skips it. The package index
+is whatever pip is set up to use; nothing else is downloaded (the build's pybind11 and setuptools come
 from it too).
+
+torch, torchvision and torch's CUDA wheels (triton, nvidia-*, cuda-*: 5.3 GB of the 6.8 GB a venv
+holds) are not copied a second time: the fresh venv sees this venv's installed copies through a
+``.pth`` file, at the versions pyproject pins (``pip check`` and pip's resolver judge them as any
+installed distribution). Everything else is installed into the fresh venv from the index, so a
+dependency pyproject forgets still fails here. Chosen here because copying them filled a CI machine's
+disk, and they are the wheels this project does not build or configure.
 """
 
 import csv
+import importlib.metadata
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -41,11 +49,42 @@ def _source_copy(dest: Path) -> Path:
     return dest
 
 
+_SHARED_DISTRIBUTIONS = re.compile(r"^(torch|torchvision|triton|nvidia-.*|cuda-.*)$")
+
+
+def _norm(name: str) -> str:
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
+def _torch_wheels() -> list[importlib.metadata.Distribution]:
+    """The installed distributions of torch, torchvision and torch's CUDA wheels (by name, not by
+    requirement tree: torch asks for cuda-toolkit with extras, whose wheels are named alike)."""
+    found = {_norm(d.metadata["Name"]): d for d in importlib.metadata.distributions()
+             if _SHARED_DISTRIBUTIONS.match(_norm(d.metadata["Name"]))}
+    return list(found.values())
+
+
+def _share_torch_wheels(venv: Path, shared: Path) -> list[str]:
+    """Links this venv's installed torch wheels into ``shared`` and puts it on ``venv``'s path; their names."""
+    shared.mkdir()
+    dists = _torch_wheels()
+    for dist in dists:
+        site = Path(dist.locate_file(""))
+        for top in {Path(str(f)).parts[0] for f in dist.files or []} - {".."}:
+            if not (shared / top).exists():
+                (shared / top).symlink_to(site / top)
+    site_dir = next((venv / "lib").glob("python*/site-packages"))
+    (site_dir / "_harness_test_shared_torch.pth").write_text(f"{shared}\n")
+    return sorted(_norm(d.metadata["Name"]) for d in dists)
+
+
 def test_pip_install_gives_a_working_harness_from_any_folder(tmp_path):
     src = _source_copy(tmp_path / "src")
     venv = tmp_path / "venv"
     base_python = getattr(sys, "_base_executable", sys.executable)
     subprocess.run([base_python, "-m", "venv", str(venv)], check=True)
+    shared = _share_torch_wheels(venv, tmp_path / "shared")
+    assert {"torch", "torchvision"} <= set(shared), shared
     bin_ = venv / "bin"
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYOPENGL_PLATFORM", "VIRTUAL_ENV")}
     env["HARNESS_CACHE_DIR"] = str(tmp_path / "cache")
@@ -53,6 +92,8 @@ def test_pip_install_gives_a_working_harness_from_any_folder(tmp_path):
     # --no-compile, as make install: modules are compiled when first imported, not every file at install
     subprocess.run([str(bin_ / "pip"), "install", "-q", "--no-compile", str(src)], check=True, env=env, cwd=tmp_path)
     install_s = time.perf_counter() - t0
+    site_dir = next((venv / "lib").glob("python*/site-packages"))
+    assert not (site_dir / "torch").exists(), "pip installed torch again instead of taking the shared copy"
     shutil.rmtree(src)  # nothing may be read from the source tree any more
 
     empty = tmp_path / "empty"
