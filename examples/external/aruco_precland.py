@@ -66,6 +66,7 @@ class Stack:
         cam = json.loads(open(os.environ["HARNESS_CAMERA_INFO"]).read())
         self.K, self.dist = np.array(cam["K"]), np.array([*cam["dist_k"], 0.0, 0.0])
         self.R_BC, self.t_BC = np.array(cam["R_BC"]), np.array(cam["t_BC_m"])
+        self.depth_follows = "depth" in cam  # a depth_camera episode: each frame's depth image comes after it
         port = int(os.environ["HARNESS_MAVLINK_PORT"])
         self.link = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=1, source_component=191)
         params = cv2.aruco.DetectorParameters()
@@ -137,6 +138,9 @@ def main() -> None:
         try:
             magic, seq, capture_us, w, h, ch, _ = HEADER.unpack(recv_exact(video, HEADER.size))
             image = np.frombuffer(recv_exact(video, w * h * ch), np.uint8).reshape(h, w, ch)
+            if stack.depth_follows:  # Z16: u16 millimetres, 0 = no return; read (and unused by this stack)
+                _, _, _, dw, dh, dch, _ = HEADER.unpack(recv_exact(video, HEADER.size))
+                recv_exact(video, dw * dh * dch * 2)
         except EOFError:
             return  # the episode is over
         stack.answer(capture_us, image)

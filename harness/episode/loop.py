@@ -436,7 +436,7 @@ def build_episode(spec: EpisodeSpec, record_frames: bool = False) -> _Built:
     _check_start(flight, st)
     if external is not None:
         external.bind(flight, bool(flight.navigation is not None and getattr(spec.nav, "rangefinder", False)),
-                      lambda t: scene.pad_at(t)[0])
+                      lambda t: scene.pad_at(t)[0], spec.depth_camera)
     try:
         perception = _Perception(spec, detector, scene, camera, renderer, streams, dt,
                                  Sensor(cam_spec, streams.rng("camera")), illumination)
@@ -545,8 +545,6 @@ def _depth_camera(spec: EpisodeSpec, scene, camera, streams: Streams):
 
     if scene.carrier is not None:
         raise HarnessError("depth_camera: a depth image beside a moving carrier is not modelled")
-    if spec.detector == "external":
-        raise HarnessError("depth_camera: the depth image is not streamed to an external stack yet")
     from harness.camera.depth import depth_camera_for
 
     return depth_camera_for(camera), streams.rng("depth")

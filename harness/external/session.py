@@ -140,13 +140,15 @@ class ExternalStack:
             if why is not None:
                 raise ValueError(why)
 
-    def bind(self, flight, rangefinder: bool, pad_centre_at) -> None:
-        """Attach the episode's flight (its navigation and land detector) before ``reset``;
+    def bind(self, flight, rangefinder: bool, pad_centre_at, depth_camera: bool = False) -> None:
+        """Attach the episode's flight (its navigation and land detector) before ``reset``; ``depth_camera``:
+        the frames carry a depth image, streamed after each colour frame (harness.external.video);
         ``pad_centre_at(t_s)``: the pad's true centre (NED, m), for the row's target error only: the
         horizontal error of the target relative to the vehicle (the target less the navigation's position
         at capture) against the truth's (the pad less the true position), so the navigation's own error,
         which moves target and vehicle alike, is not counted against the stack's perception."""
         self.flight, self._rangefinder, self._pad_centre_at = flight, rangefinder, pad_centre_at
+        self._depth_camera = depth_camera
 
     def reset(self, ctx) -> None:
         """Start the endpoint, the stream and the process, and wait for the stack to connect."""
@@ -154,7 +156,12 @@ class ExternalStack:
         sweep_stale_dirs()  # those a killed campaign left
         self._dir = stack_dir()
         port = o.mavlink_port or free_udp_port()
-        info = camera_info(ctx.camera, self._dir / "camera.json")
+        depth = None
+        if self._depth_camera:
+            from harness.camera.depth import depth_camera_for
+
+            depth = depth_camera_for(ctx.camera)
+        info = camera_info(ctx.camera, self._dir / "camera.json", depth)
         self.endpoint = Endpoint(port, o.autopilot, self._rangefinder, ctx.camera, info.as_uri())
         nav = self.flight.nav_state
         self.pilot = Autopilot(o.autopilot, nav, self._rangefinder)
@@ -219,7 +226,7 @@ class ExternalStack:
         if self.video is None or (self.proc is not None and self.proc.returncode() == 0):
             return None  # no camera stream, or the stack has finished: nobody reads the camera
         try:
-            seq = self.video.send(frame.t_s, frame.image)
+            seq = self.video.send(frame.t_s, frame.image, frame.depth_m)
             deadline = time.monotonic() + self.options.answer_timeout_s
             if not self.video.wait_ack(seq, deadline, lambda: kept.extend(self._poll())):
                 raise StackFault(f"the stack did not answer the frame captured at t = {frame.t_s:.2f} s within "

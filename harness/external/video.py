@@ -9,8 +9,17 @@ everything it sends about a frame (its LANDING_TARGET, a setpoint, a mode
 change, or nothing) it answers ``b"HACK"`` and the sequence number (u32):
 that answer is what lockstep waits for (harness.external.session).
 
+Where the episode flies a depth camera (``depth_camera``), each colour frame
+is followed by its depth image under the same sequence number and capture
+time: one channel, pixel format 1 (Z16: u16 little-endian, millimetres along
+the optical axis, 0 where the sensor has no return), the convention of
+RealSense's Z16 and ROS's 16UC1 depth images. The stack answers once, after
+both. Millimetres, chosen here: the sensor's 18 m range fits u16 with room,
+and a millimetre is far below its noise (harness.camera.depth).
+
 The camera's intrinsics, lens and mount are a JSON file (``camera_info``)
-whose path the stack gets in HARNESS_CAMERA_INFO.
+whose path the stack gets in HARNESS_CAMERA_INFO; with a depth camera it has
+a ``depth`` object too.
 """
 
 from __future__ import annotations
@@ -24,11 +33,19 @@ from pathlib import Path
 
 import numpy as np
 
+from harness.camera.depth import MAX_RANGE_M, MIN_RANGE_M, NOISE_PER_M, DepthCamera
 from harness.types import CameraModel
 
 HEADER = struct.Struct("<4sIQHHBB")
 ACK = struct.Struct("<4sI")
 MAGIC, ACK_MAGIC = b"HFRM", b"HACK"
+#: the header's pixel formats: 8-bit RGB, and depth in millimetres (u16, 0 = no return)
+FORMAT_RGB8, FORMAT_Z16_MM = 0, 1
+
+
+def depth_z16_mm(depth_m: np.ndarray) -> np.ndarray:
+    """A depth image in metres (0: no return) as the stream's Z16: u16 millimetres, rounded."""
+    return np.clip(np.rint(np.asarray(depth_m, float) * 1000.0), 0, 65535).astype("<u2")
 
 
 class StreamClosed(Exception):
@@ -60,17 +77,25 @@ class FrameServer:
         self.conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         return True
 
-    def send(self, t_s: float, image: np.ndarray) -> int:
-        """Send one frame captured at ``t_s`` (s); returns its sequence number."""
+    def send(self, t_s: float, image: np.ndarray, depth_m: np.ndarray | None = None) -> int:
+        """Send one frame captured at ``t_s`` (s), and after it its depth image (m) where given;
+        returns its sequence number."""
         img = np.ascontiguousarray(image, dtype=np.uint8)
-        h, w = img.shape[:2]
-        ch = 1 if img.ndim == 2 else img.shape[2]
         self.seq += 1
+        t_us = int(round(t_s * 1e6))
+        data = self._packed(t_us, img, FORMAT_RGB8)
+        if depth_m is not None:
+            data += self._packed(t_us, depth_z16_mm(depth_m), FORMAT_Z16_MM)
         try:
-            self.conn.sendall(HEADER.pack(MAGIC, self.seq, int(round(t_s * 1e6)), w, h, ch, 0) + img.tobytes())
+            self.conn.sendall(data)
         except OSError as e:
             raise StreamClosed(f"the video connection broke: {e}") from None
         return self.seq
+
+    def _packed(self, t_us: int, pixels: np.ndarray, fmt: int) -> bytes:
+        h, w = pixels.shape[:2]
+        ch = 1 if pixels.ndim == 2 else pixels.shape[2]
+        return HEADER.pack(MAGIC, self.seq, t_us, w, h, ch, fmt) + pixels.tobytes()
 
     def wait_ack(self, seq: int, deadline: float, poll) -> bool:
         """Wait for the answer to frame ``seq`` until ``deadline`` (time.monotonic()),
@@ -120,15 +145,19 @@ CAMERA_INFO_FIELDS: dict[str, tuple[str, str, str]] = {
     "axes": ("string", "-", "the camera axes' convention (OpenCV: x right, y down, z along the optical axis)"),
     "stream": ("object", "-", "the raw stream's wire format: `header` (the struct of each frame's header before its "
                "pixels) and `answer` (the struct a stack sends back for each frame)"),
+    "depth": ("object", "-", "only where the episode flies a depth camera (`depth_camera`): its `width_px`, "
+              "`height_px` and `K` (same centre and axes as the colour camera), `range_m` (nearest and farthest "
+              "return), `noise_per_m` (the standard deviation is noise_per_m z^2) and `format` (its frames' pixel "
+              "format: 1, u16 millimetres, 0 = no return)"),
 }
 
 
-def camera_info(camera: CameraModel, path: Path) -> Path:
+def camera_info(camera: CameraModel, path: Path, depth: DepthCamera | None = None) -> Path:
     """Write the camera model a stack needs to ``path`` (JSON): image size
     (px), intrinsic matrix K (px), radial distortion (k1, k2; OpenCV's
     model), the mount (R_BC: camera axes to body FRD; t_BC_m: the camera's
-    offset from the CG in body axes, m), the frame rate (Hz) and the stream's
-    wire format."""
+    offset from the CG in body axes, m), the frame rate (Hz), the stream's
+    wire format and, where ``depth`` is given, the depth camera's."""
     info = {
         "width_px": int(camera.width_px), "height_px": int(camera.height_px),
         "K": np.asarray(camera.K, float).tolist(), "dist_k": [float(k) for k in (camera.dist_k or (0.0, 0.0))],
@@ -137,5 +166,9 @@ def camera_info(camera: CameraModel, path: Path) -> Path:
         "stream": {"header": "<4sIQHHBB: b'HFRM', seq, capture time us, width, height, channels, format 0 = RGB8",
                    "answer": "<4sI: b'HACK', seq"},
     }
+    if depth is not None:
+        info["depth"] = {"width_px": int(depth.width_px), "height_px": int(depth.height_px),
+                         "K": np.asarray(depth.K, float).tolist(), "range_m": [MIN_RANGE_M, MAX_RANGE_M],
+                         "noise_per_m": NOISE_PER_M, "format": FORMAT_Z16_MM}
     path.write_text(json.dumps(info, indent=1))
     return path

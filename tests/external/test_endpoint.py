@@ -203,3 +203,26 @@ def test_the_endpoint_takes_mavlink_only_from_its_stack(link):
         assert link.command(21) == ACCEPTED and link.pilot.mode is Mode.LAND  # the stack itself still can
     finally:
         intruder.close()
+
+
+def test_obstacle_distance_is_taken_and_not_acted_on_while_landing(link):
+    """PX4's collision prevention (CP_DIST) works in Position mode only: in LAND and OFFBOARD an
+    OBSTACLE_DISTANCE from a companion computer changes no setpoint, and is not an unknown command."""
+    assert link.command(176, 1, 6, 0) == TEMPORARILY_REJECTED
+    link.client.mav.set_position_target_local_ned_send(0, 1, 1, MAV_FRAME_LOCAL_NED, 0b100111000111,
+                                                       0, 0, 0, 0.5, 0, 0, 0, 0, 0, 0.0, 0)
+    link.step()
+    assert link.command(176, 1, 6, 0) == ACCEPTED
+    for mode_cmd in ((), (21,)):
+        if mode_cmd:
+            assert link.command(*mode_cmd) == ACCEPTED and link.pilot.mode is Mode.LAND
+        before = link.pilot.setpoint(nav_at(link.t), landed=False)
+        # 72 sectors of 5 degrees, an obstacle 0.3 m away in every one (cm; MAV_DISTANCE_SENSOR_INFRARED)
+        link.client.mav.obstacle_distance_send(int(link.t * 1e6), 3, [30] * 72, 5, 20, 2000)
+        got = link.vehicle.receive(0.5)
+        assert [m.get_type() for m in got] == ["OBSTACLE_DISTANCE"]
+        for msg in got:
+            link.vehicle.handle(msg, nav_at(link.t), link.pilot)
+        after = link.pilot.setpoint(nav_at(link.t), landed=False)
+        assert np.array_equal(before.vel_ned_mps, after.vel_ned_mps) and before.land == after.land
+    assert link.pilot.counters.ignored == 0 and link.vehicle.foreign == 0

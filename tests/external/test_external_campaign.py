@@ -137,6 +137,47 @@ def test_a_stack_that_waits_for_a_frame_before_it_speaks_gets_its_frame(tmp_path
     assert "frame 1 captured at 0 us, before any MAVLink" in row.traceback
 
 
+def test_a_depth_camera_streams_each_frame_s_depth_after_it_under_its_sequence_number(tmp_path):
+    """depth_camera with an external stack: after each colour frame its 64 x 48 depth image, Z16 in mm
+    (harness.external.video), under the same sequence number and capture time; camera.json describes it.
+    The stack reads three pairs, says what it got and exits, so its words come back in the row."""
+    reader = tmp_path / "depth_reader.py"
+    reader.write_text(textwrap.dedent("""\
+        import json, os, socket, struct, sys
+        import numpy as np
+        HEADER = struct.Struct("<4sIQHHBB")
+        video = socket.create_connection(("127.0.0.1", int(os.environ["HARNESS_VIDEO_PORT"])))
+        def exact(n):
+            b = b""
+            while len(b) < n:
+                b += video.recv(n - len(b))
+            return b
+        info = json.load(open(os.environ["HARNESS_CAMERA_INFO"]))["depth"]
+        print("depth info", info["width_px"], info["height_px"], info["format"], info["range_m"], file=sys.stderr)
+        for _ in range(3):
+            _, seq, t_us, w, h, ch, fmt = HEADER.unpack(exact(HEADER.size))
+            exact(w * h * ch)
+            _, dseq, dt_us, dw, dh, dch, dfmt = HEADER.unpack(exact(HEADER.size))
+            depth = np.frombuffer(exact(dw * dh * dch * 2), "<u2").reshape(dh, dw)
+            centre = depth[dh // 2 - 1:dh // 2 + 1, dw // 2 - 1:dw // 2 + 1].mean() / 1000.0
+            print(f"frame {seq} {w}x{h}x{ch} format {fmt}; depth {dseq} at {dt_us - t_us} us {dw}x{dh}x{dch} "
+                  f"format {dfmt} centre {centre:.2f} m", file=sys.stderr, flush=True)
+            video.sendall(struct.pack("<4sI", b"HACK", seq))
+        sys.exit(5)
+        """))
+    params = {"start_north_m": 0.0, "start_east_m": 0.0, "start_alt_m": 5.0, "depth_camera": True}
+    row = fly(tmp_path, campaign({"process": ["python", str(reader)]}, params=params)).iloc[0]
+    assert row.outcome == "STACK_ERROR", row.reason  # its exit (or the closed stream, whichever is seen first)
+    assert "depth info 64 48 1 [0.5, 18.0]" in row.traceback
+    lines = [ln for ln in row.traceback.splitlines() if ln.startswith("frame ")]
+    assert len(lines) == 3, row.traceback
+    for i, ln in enumerate(lines, 1):
+        assert ln.startswith(f"frame {i} 640x480x3 format 0; depth {i} at 0 us 64x48x1 format 1 centre "), ln
+        centre_m = float(ln.split("centre ")[1].split()[0])
+        # the camera 5 m up (less its mount and the pad's thickness); the noise's sigma is 0.25 m at 5 m
+        assert 4.0 < centre_m < 5.5, ln
+
+
 def test_a_stack_that_exits_before_connecting_is_a_stack_error_at_once(tmp_path):
     t0 = time.monotonic()
     row = fly(tmp_path, campaign({"process": ["python", "-c", "print('nothing to do')"]})).iloc[0]

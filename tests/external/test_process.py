@@ -97,12 +97,52 @@ def test_a_stack_runs_under_its_limits_and_a_stack_out_of_memory_names_the_limit
 def test_the_camera_json_has_exactly_the_documented_keys(tmp_path):
     import json
 
+    from harness.camera.depth import depth_camera_for
     from harness.camera.renderer import default_camera
     from harness.external.video import CAMERA_INFO_FIELDS, camera_info
 
     info = json.loads(camera_info(default_camera(), tmp_path / "camera.json").read_text())
-    assert list(info) == list(CAMERA_INFO_FIELDS)
+    assert list(info) == [k for k in CAMERA_INFO_FIELDS if k != "depth"]  # no depth camera, no depth key
     assert set(info["stream"]) == {"header", "answer"}
+    depth = depth_camera_for(default_camera())
+    info = json.loads(camera_info(default_camera(), tmp_path / "camera.json", depth).read_text())
+    assert list(info) == list(CAMERA_INFO_FIELDS)
+    assert (info["depth"]["width_px"], info["depth"]["height_px"], info["depth"]["format"]) == (64, 48, 1)
+    assert info["depth"]["K"] == depth.K.tolist()
+
+
+def test_a_frame_and_its_depth_image_arrive_as_the_header_says():
+    """The raw stream's bytes as a stack reads them: RGB8, then Z16 millimetres (0: no return) under the
+    same sequence number and capture time."""
+    import socket
+
+    import numpy as np
+
+    from harness.external.video import FORMAT_RGB8, FORMAT_Z16_MM, HEADER, FrameServer
+
+    server = FrameServer()
+    client = socket.create_connection(("127.0.0.1", server.port))
+    assert server.accept(5.0)
+    image = np.arange(4 * 6 * 3, dtype=np.uint8).reshape(4, 6, 3)
+    depth_m = np.array([[0.0, 0.5, 1.2344], [1.2346, 17.9999, 0.0]], np.float32)
+    seq = server.send(1.25, image, depth_m)
+    server.send(1.30, image)  # no depth: the next header is the next frame's
+    want = HEADER.size * 3 + image.nbytes * 2 + depth_m.size * 2
+    data = b""
+    while len(data) < want:
+        data += client.recv(want - len(data))
+    client.close()
+    server.close()
+    _, s1, t1, w, h, ch, f1 = HEADER.unpack_from(data)
+    assert (s1, t1, w, h, ch, f1) == (seq, 1_250_000, 6, 4, 3, FORMAT_RGB8)
+    assert np.array_equal(np.frombuffer(data, np.uint8, image.nbytes, HEADER.size).reshape(4, 6, 3), image)
+    at = HEADER.size + image.nbytes
+    _, s2, t2, w, h, ch, f2 = HEADER.unpack_from(data, at)
+    assert (s2, t2, w, h, ch, f2) == (seq, 1_250_000, 3, 2, 1, FORMAT_Z16_MM)
+    mm = np.frombuffer(data, "<u2", depth_m.size, at + HEADER.size).reshape(2, 3)
+    assert mm.tolist() == [[0, 500, 1234], [1235, 18000, 0]]
+    _, s3, t3, *_, f3 = HEADER.unpack_from(data, at + HEADER.size + depth_m.size * 2)
+    assert (s3, t3, f3) == (seq + 1, 1_300_000, FORMAT_RGB8)
 
 
 def test_a_stack_that_spins_past_its_cpu_limit_is_stopped_and_the_reason_names_it(tmp_path):
