@@ -92,18 +92,22 @@ def write_outputs(out, out_dir: Path, video: bool) -> list[Path]:
 @click.option("--json", "as_json", is_flag=True, help="print the result row as one JSON object")
 @click.option("--ulog", "ulog_path", type=click.Path(dir_okay=False), default=None,
               help="also write the episode's telemetry as a PX4 ULog (Flight Review, PlotJuggler, Foxglove)")
+@click.option("--mcap", "mcap_path", type=click.Path(dir_okay=False), default=None,
+              help="also write the episode as MCAP with Foxglove's schemas: camera frames with the detections "
+                   "drawn, the vehicle, camera, pad and obstacles in 3D, every telemetry column")
 @click.option("--set", "settings", multiple=True, metavar="NAME=VALUE",
               help="set a campaign parameter, validated like a spec (repeatable): --set nav=ideal --set gnss=none "
                    "--set illumination=2; `harness campaign --explain` lists them")
 def run_cmd(site_or_spec, detector, estimator, controller, seed, out_dir, video, from_dir, episode_id, as_json, ulog_path,
-            settings):
+            mcap_path, settings):
     """Fly one landing episode (SITE_OR_SPEC: a site name or an episode TOML), or replay a stored one."""
     from harness.episode.loop import run_episode
     from harness.episode.result import comparable
 
     stored = None
-    if ulog_path:
-        _check_writable(Path(ulog_path))
+    for path in (ulog_path, mcap_path):
+        if path:
+            _check_writable(Path(path))
     if from_dir:
         if not episode_id:
             raise HarnessError("--from needs --episode ID")
@@ -133,14 +137,19 @@ def run_cmd(site_or_spec, detector, estimator, controller, seed, out_dir, video,
         from harness.campaign.params import parse_settings, with_params
 
         spec = with_params(spec, parse_settings(settings))
-    out = run_episode(spec, record_frames=bool(video))
+    out = run_episode(spec, record_frames=bool(video) or bool(mcap_path))
     _print_row(out.row, as_json)
+    written = []
     if ulog_path:
         from harness.episode.ulog import write_ulog
 
-        written = write_ulog(out.telemetry, out.row, ulog_path)
-        if not as_json:
-            click.echo(f"wrote {written}")
+        written.append(write_ulog(out.telemetry, out.row, ulog_path))
+    if mcap_path:
+        from harness.episode.mcap_log import write_mcap
+
+        written.append(write_mcap(out.telemetry, out.frames, out.scene, out.camera, mcap_path))
+    if written and not as_json:
+        click.echo(f"wrote {', '.join(str(p) for p in written)}")
     if out_dir:
         paths = write_outputs(out, Path(out_dir), bool(video))
         if not as_json:

@@ -49,6 +49,7 @@ from harness.faults import CAMERA_FAULTS
 from harness.guidance.states import fold_quarter
 from harness.seeding import Streams, episode_seed
 from harness.types import (
+    CameraModel,
     Detection,
     Estimate,
     FlightPhase,
@@ -70,8 +71,10 @@ SETTLE_S = 1.0  # simulated after the land detector fires, to see the vehicle at
 @dataclass
 class EpisodeOutput:
     """row: the result row (harness.episode.result.EpisodeRow, as its dict). telemetry: one row per
-    control step, truth and estimates side by side. frames: RGB images with
-    their detections when recording was asked for, else empty. stages: the
+    control step, truth and estimates side by side. frames: (RGB image,
+    detection, truth, estimate, time s) of each step when recording was asked
+    for, else empty; scene and camera: the built scene and the camera model
+    then (for the MCAP's 3D and calibration), else None. stages: the
     host's wall time per stage of the loop (StageTimes): machine-dependent,
     so kept out of the row, which must be the same on every machine."""
 
@@ -79,6 +82,8 @@ class EpisodeOutput:
     telemetry: pd.DataFrame
     frames: list = field(default_factory=list)
     stages: StageTimes | None = None
+    scene: object = None
+    camera: CameraModel | None = None
 
 
 #: The stages of one control step, in loop order, as StageTimes reports them.
@@ -597,7 +602,7 @@ def step_episode(ep: _Built, state: VehicleState, record_frames: bool, stage_s: 
     stage_s["control"] += c2 - c1
     stage_s["telemetry"] += c4 - c3
     if shown is not None and shown.rendered.image is not None:
-        frames.append((shown.rendered.image, det, truth, est))
+        frames.append((shown.rendered.image, det, truth, est, t))
     return est, sp
 
 
@@ -699,7 +704,9 @@ def score_episode(ep: _Built, flown: _Flown, stages: StageTimes, wall0: float) -
     # an EKF2 navigation reads two around each physics step's IMU and two around its control-rate sensors
     stages.clock_reads = 11 * steps + int(getattr(ep.flight.navigation, "clock_reads", 0))
     stages.finish_s = time.perf_counter() - finish0
-    return EpisodeOutput(row, telemetry, flown.frames, stages)
+    recorded = bool(flown.frames)
+    return EpisodeOutput(row, telemetry, flown.frames, stages, ep.scene if recorded else None,
+                         ep.ctx.camera if recorded else None)
 
 
 #: The columns of what a stack detected and estimated, which the harness cannot see inside an external stack's

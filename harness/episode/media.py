@@ -112,14 +112,14 @@ def overlay(image: np.ndarray, truth: FrameTruth | None = None, detection: Detec
 
 
 def write_video(frames: list, path: Path, fps: float = 20.0) -> Path:
-    """frames: (image RGB, detection, truth, estimate) tuples, as run_episode records them."""
+    """frames: (image RGB, detection, truth, estimate, time s) tuples, as run_episode records them."""
     path = Path(path)
     h, w = frames[0][0].shape[:2]
     vw = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
     if not vw.isOpened():
         raise RuntimeError(f"cannot open a video writer for {path}")
     try:
-        for image, det, truth, est in frames:
+        for image, det, truth, est, _ in frames:
             vw.write(cv2.cvtColor(overlay(image, truth, det, est), cv2.COLOR_RGB2BGR))
     finally:
         vw.release()
