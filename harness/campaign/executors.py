@@ -46,10 +46,11 @@ EXECUTORS = ("serial", "pool", "dask")
 
 @dataclass
 class TaskResult:
-    """What one episode hands back: its row and its telemetry (or None)."""
+    """What one episode hands back: its row, its telemetry (or None) and the files it keeps (name -> bytes)."""
 
     row: dict
     telemetry: pd.DataFrame | None = None
+    files: dict | None = None
 
 
 class WorkerDied(HarnessError):
@@ -72,7 +73,7 @@ def run_task(spec: EpisodeSpec, episode_fn: Callable | None = None) -> TaskResul
             from harness.episode.loop import run_episode as episode_fn
 
         out = episode_fn(spec)
-        return TaskResult(dict(out.row), getattr(out, "telemetry", None))
+        return TaskResult(dict(out.row), getattr(out, "telemetry", None), getattr(out, "files", None) or None)
     except Exception as e:  # stored with its traceback; the campaign goes on
         return TaskResult(error_row(spec, f"{type(e).__name__}: {e}", traceback.format_exc(), time.perf_counter() - t0))
 

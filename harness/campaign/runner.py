@@ -156,7 +156,7 @@ def run_campaign(
     tally = _Tally(kept, until_bound)
 
     def on_result(res: TaskResult) -> None:
-        store.put(res.row, res.telemetry)
+        store.put(res.row, res.telemetry, res.files)
         tally.add(res.row)
         if tally.n:
             bar.set_postfix_str(f"success {100.0 * tally.ok / tally.n:.0f}%", refresh=False)

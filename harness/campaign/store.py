@@ -6,13 +6,15 @@ Layout of a run directory::
     RUN_DIR/rows/<episode_id>.json     one finished episode's row (harness.episode.result.COLUMNS),
                                        its spec_json the EpisodeSpec it was flown from (``stored_episode``)
     RUN_DIR/telemetry/<episode_id>.parquet   its 20 Hz telemetry (when it produced any)
+    RUN_DIR/stack/<episode_id>/stack.log, mavlink.tlog   an external stack's output (its last MiB)
+                                       and the MAVLink traffic both ways (harness.external)
     RUN_DIR/episodes.parquet, episodes.csv   all rows merged, in index order
 
 Every file is written to a temporary name in the same folder and then
 ``os.replace``d, so a killed process leaves either the whole file or none: a
 row file that exists is a finished episode, and ``--resume`` runs exactly the
-episodes without one. Telemetry is written before the row, so a row never
-points at missing telemetry. Floats are stored as JSON ``repr``s, which
+episodes without one. Telemetry and kept files are written before the row,
+so a row never points at a missing one. Floats are stored as JSON ``repr``s, which
 round-trip bit-exactly.
 """
 
@@ -83,11 +85,17 @@ class RunStore:
     def telemetry_path(self, episode_id: str) -> Path:
         return self.telemetry_dir / f"{episode_id}.parquet"
 
-    def put(self, row: dict, telemetry: pd.DataFrame | None = None) -> None:
-        """Store one finished episode (telemetry first, then the row that marks it done)."""
+    def files_dir(self, episode_id: str) -> Path:
+        return self.dir / "stack" / episode_id
+
+    def put(self, row: dict, telemetry: pd.DataFrame | None = None, files: dict | None = None) -> None:
+        """Store one finished episode (telemetry and its files first, then the row that marks it done)."""
         eid = row["episode_id"]
         if telemetry is not None and len(telemetry):
             atomic_write_bytes(self.telemetry_path(eid), telemetry.to_parquet(index=False), fsync=False)
+        for name, data in (files or {}).items():
+            self.files_dir(eid).mkdir(parents=True, exist_ok=True)
+            atomic_write_bytes(self.files_dir(eid) / name, data, fsync=False)
         atomic_write_bytes(self.row_path(eid), json.dumps(row, default=_plain, sort_keys=True).encode())
 
     def done_ids(self) -> set[str]:

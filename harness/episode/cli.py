@@ -73,6 +73,9 @@ def write_outputs(out, out_dir: Path, video: bool) -> list[Path]:
     out.telemetry.to_csv(out_dir / "telemetry.csv", index=False)
     (out_dir / "result.json").write_text(json.dumps({k: _jsonable(v) for k, v in out.row.items()}, indent=1))
     written += [out_dir / "telemetry.parquet", out_dir / "result.json"]
+    for name, data in out.files.items():  # an external stack's output and its MAVLink traffic
+        (out_dir / name).write_bytes(data)
+        written.append(out_dir / name)
     if video and out.frames:
         written.append(write_video(out.frames, out_dir / "episode.mp4"))
     written.append(trajectory_plot(out.telemetry, out.row, out_dir / "trajectory.png"))

@@ -74,7 +74,8 @@ class EpisodeOutput:
     control step, truth and estimates side by side. frames: (RGB image,
     detection, truth, estimate, time s) of each step when recording was asked
     for, else empty; scene and camera: the built scene and the camera model
-    then (for the MCAP's 3D and calibration), else None. stages: the
+    then (for the MCAP's 3D and calibration), else None. files: name -> bytes
+    an episode keeps beside its row (an external stack's output and tlog). stages: the
     host's wall time per stage of the loop (StageTimes): machine-dependent,
     so kept out of the row, which must be the same on every machine."""
 
@@ -84,6 +85,7 @@ class EpisodeOutput:
     stages: StageTimes | None = None
     scene: object = None
     camera: CameraModel | None = None
+    files: dict = field(default_factory=dict)
 
 
 #: The stages of one control step, in loop order, as StageTimes reports them.
@@ -706,7 +708,7 @@ def score_episode(ep: _Built, flown: _Flown, stages: StageTimes, wall0: float) -
     stages.finish_s = time.perf_counter() - finish0
     recorded = bool(flown.frames)
     return EpisodeOutput(row, telemetry, flown.frames, stages, ep.scene if recorded else None,
-                         ep.ctx.camera if recorded else None)
+                         ep.ctx.camera if recorded else None, dict(ep.external.files) if ep.external else {})
 
 
 #: The columns of what a stack detected and estimated, which the harness cannot see inside an external stack's

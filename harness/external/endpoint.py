@@ -63,13 +63,40 @@ _LANDED_STATE = {"ground": 1, "air": 2, "takeoff": 3, "landing": 4}
 _RANGE_CM = (10, 500)
 
 
-class _Out:
-    """The file pymavlink writes to: one datagram to the stack's port."""
+#: Chosen here: the most MAVLink traffic an episode's tlog keeps (a stack that floods the link is not
+#: worth more disk than this; what comes later is counted, not kept), bytes
+TLOG_MAX_BYTES = 16 * 1024 * 1024
 
-    def __init__(self, sock: socket.socket, addr: tuple[str, int]):
-        self.sock, self.addr = sock, addr
+
+class Tlog:
+    """The link's traffic, both ways, as QGroundControl's telemetry log (.tlog) holds it: each packet
+    after its time as a big-endian u64 of microseconds. The times are simulated time since the episode's
+    start (so a replay's tlog is the same file); pymavlink and QGroundControl read them as 1970 dates."""
+
+    def __init__(self, max_bytes: int = TLOG_MAX_BYTES):
+        self.parts: list[bytes] = []
+        self.size, self.max_bytes, self.dropped = 0, max_bytes, 0
+        self.now_s = 0.0
+
+    def add(self, packet: bytes) -> None:
+        if self.size + 8 + len(packet) > self.max_bytes:
+            self.dropped += 1
+            return
+        self.parts.append(int(round(self.now_s * 1e6)).to_bytes(8, "big") + bytes(packet))
+        self.size += 8 + len(packet)
+
+    def data(self) -> bytes:
+        return b"".join(self.parts)
+
+
+class _Out:
+    """The file pymavlink writes to: one datagram to the stack's port (and its copy in the tlog)."""
+
+    def __init__(self, sock: socket.socket, addr: tuple[str, int], tlog: Tlog):
+        self.sock, self.addr, self.tlog = sock, addr, tlog
 
     def write(self, buf: bytes) -> None:
+        self.tlog.add(buf)
         try:
             self.sock.sendto(buf, self.addr)
         except OSError:  # nobody listening yet (ICMP port unreachable): the stack has not bound its port
@@ -91,7 +118,8 @@ class Endpoint:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
         self.sock.setblocking(False)
-        self.mav = M.MAVLink(_Out(self.sock, ("127.0.0.1", int(port))), srcSystem=1, srcComponent=1)
+        self.tlog = Tlog()
+        self.mav = M.MAVLink(_Out(self.sock, ("127.0.0.1", int(port)), self.tlog), srcSystem=1, srcComponent=1)
         self.mav.robust_parsing = True
         self.camera_mav = M.MAVLink(self.mav.file, srcSystem=1, srcComponent=M.MAV_COMP_ID_CAMERA)
         self.heard = False
@@ -135,6 +163,7 @@ class Endpoint:
                     self.foreign += 1
                     continue
                 self.heard = True
+                self.tlog.add(msg.get_msgbuf())
                 out.append(msg)
         return out
 
@@ -143,6 +172,7 @@ class Endpoint:
     def publish(self, nav: NavState, pilot: ap.Autopilot) -> None:
         """The streams due at ``nav.t_s``, then any STATUSTEXT the autopilot has to say."""
         t = nav.t_s
+        self.tlog.now_s = t
         for mid, interval in self.intervals.items():
             if interval is None or interval <= 0:
                 continue
@@ -215,6 +245,7 @@ class Endpoint:
     def handle(self, msg, nav: NavState, pilot: ap.Autopilot) -> None:
         """Act on one message from the stack: commands answered with COMMAND_ACK, setpoints and
         landing targets to the autopilot, TIMESYNC answered; anything else is not for the autopilot."""
+        self.tlog.now_s = nav.t_s
         kind = msg.get_type()
         if kind in ("COMMAND_LONG", "COMMAND_INT"):
             if msg.target_system not in (0, 1) or msg.target_component not in (0, 1, M.MAV_COMP_ID_CAMERA):

@@ -131,6 +131,7 @@ class ExternalStack:
         self._target_err: list[float] = []
         self._published_t: float | None = None
         self._wall0 = 0.0
+        self.files: dict[str, bytes] = {}  # what the episode keeps of the stack (``close``)
 
     # --- the harness's side ---------------------------------------------------
 
@@ -153,6 +154,7 @@ class ExternalStack:
     def reset(self, ctx) -> None:
         """Start the endpoint, the stream and the process, and wait for the stack to connect."""
         o = self.options
+        self.files = {}
         sweep_stale_dirs()  # those a killed campaign left
         self._dir = stack_dir()
         port = o.mavlink_port or free_udp_port()
@@ -294,16 +296,33 @@ class ExternalStack:
                 "autopilot_modes": None if self.pilot is None else ">".join(self.pilot.modes)}
 
     def close(self) -> None:
-        """Stop the process and close the sockets; nothing of the stack is left."""
+        """Stop the process and close the sockets; nothing of the stack is left but ``files``: its output
+        (``stack.log``, the last STACK_LOG_MAX_BYTES) and the link's traffic (``mavlink.tlog``)."""
         try:
             if self.proc is not None:
                 self.proc.close()
+                self.files["stack.log"] = _log_tail(self.proc.log_path)
+            if self.endpoint is not None:
+                self.files["mavlink.tlog"] = self.endpoint.tlog.data()
         finally:
             for part in (self.video, self.endpoint):
                 if part is not None:
                     part.close()
             if self._dir is not None:
                 shutil.rmtree(self._dir, ignore_errors=True)
+
+
+#: Chosen here: the most of a stack's output an episode keeps, its last bytes (where a failure is told)
+STACK_LOG_MAX_BYTES = 1024 * 1024
+
+
+def _log_tail(path: Path) -> bytes:
+    try:
+        with open(path, "rb") as f:
+            f.seek(max(0, f.seek(0, 2) - STACK_LOG_MAX_BYTES))
+            return f.read()
+    except OSError:
+        return b""
 
 
 def _priors(priors) -> dict:

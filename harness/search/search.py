@@ -134,7 +134,7 @@ class _Flyer:
             row = dict(res.row)
             row.update(extra[row["episode_id"]])
             row["robustness_margin"] = robustness_margin(row, self.criteria)
-            self.store.put(row, res.telemetry)
+            self.store.put(row, res.telemetry, res.files)
             out[row["episode_id"]] = row
             self.bar.update(1)
 

@@ -70,6 +70,32 @@ def test_the_external_stack_lands_where_the_builtin_one_does(beside):
     assert builtin.detection_accuracy.notna().all()
 
 
+def test_the_run_keeps_the_stack_s_output_and_its_mavlink_traffic_as_a_tlog(beside):
+    """RUN/stack/<episode_id>/: what the stack printed, and the link both ways as a tlog that pymavlink
+    reads as QGroundControl's (each packet after its simulated time in microseconds)."""
+    from pymavlink import mavutil
+
+    out, df = beside
+    eid = df[df.detector == "external"].episode_id.iloc[0]
+    kept = out / "external" / "stack" / eid
+    assert (kept / "stack.log").is_file()
+    log = mavutil.mavlink_connection(str(kept / "mavlink.tlog"))
+    kinds: dict[tuple[int, str], int] = {}
+    times = []
+    while (msg := log.recv_match()) is not None:
+        if msg.get_type() == "BAD_DATA":
+            raise AssertionError(f"the tlog holds what is not MAVLink: {msg}")
+        kinds[msg.get_srcSystem(), msg.get_type()] = kinds.get((msg.get_srcSystem(), msg.get_type()), 0) + 1
+        times.append(msg._timestamp)
+    row = df[df.detector == "external"].iloc[0]
+    # the vehicle's streams (system 1) and the stack's messages, its targets as many as the row counts
+    assert {(1, "HEARTBEAT"), (1, "ATTITUDE"), (1, "LOCAL_POSITION_NED")} <= set(kinds)
+    stack_targets = sum(n for (sysid, kind), n in kinds.items() if kind == "LANDING_TARGET")
+    assert stack_targets >= row.landing_targets > 20
+    assert (1, "COMMAND_ACK") in kinds  # the answer to its mode change
+    assert times == sorted(times) and 0.0 <= times[0] and times[-1] <= row.sim_time_s + 0.05
+
+
 def test_a_rerun_gives_the_same_rows(beside, tmp_path):
     out, df = beside
     ext = df[df.detector == "external"].iloc[:1]
