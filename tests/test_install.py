@@ -1,7 +1,8 @@
 """The install a new user does: ``pip install .`` (not editable) into a fresh virtual environment, then
 the harness from an empty folder renders a site, passes ``doctor`` and flies the shipped ``smoke``
-campaign by name (the Faster R-CNN detector among its stacks); then the same venv with an editable
-install of a checkout (what ``make install`` does).
+campaign by name (the Faster R-CNN detector among its stacks). What ``make install`` does, an
+editable install of the checkout, is the venv this suite runs in: the last test runs its entry point
+from an empty folder and finds the checkout's data through setuptools' finder.
 
 Slow (a few minutes: the dependencies are installed and EKF2 compiled), so it runs when asked:
 ``make test`` asks (HARNESS_TEST_INSTALL=1), a bare ``python -m pytest`` skips it. The package index
@@ -30,11 +31,8 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 
-pytestmark = [
-    pytest.mark.slow,
-    pytest.mark.skipif(not os.environ.get("HARNESS_TEST_INSTALL"),
-                       reason="a fresh-venv install takes minutes; set HARNESS_TEST_INSTALL=1"),
-]
+_ASKED = pytest.mark.skipif(not os.environ.get("HARNESS_TEST_INSTALL"),
+                            reason="a fresh-venv install takes minutes; set HARNESS_TEST_INSTALL=1")
 
 
 def _source_copy(dest: Path) -> Path:
@@ -78,6 +76,8 @@ def _share_torch_wheels(venv: Path, shared: Path) -> list[str]:
     return sorted(_norm(d.metadata["Name"]) for d in dists)
 
 
+@pytest.mark.slow
+@_ASKED
 def test_pip_install_gives_a_working_harness_from_any_folder(tmp_path):
     src = _source_copy(tmp_path / "src")
     venv = tmp_path / "venv"
@@ -134,13 +134,18 @@ def test_pip_install_gives_a_working_harness_from_any_folder(tmp_path):
     assert dask.stderr.strip().splitlines() == [
         "error: --executor dask needs the Python package 'distributed', which is not installed; "
         "install it with: pip install 'harness[dask]'"]
-    # make install's way: an editable install of a checkout (the package_dir mapping under setuptools' finder)
-    edit = _source_copy(tmp_path / "checkout")
-    subprocess.run([str(bin_ / "pip"), "install", "-q", "--no-deps", "-e", str(edit)], check=True, env=env,
-                   cwd=tmp_path)
-    listed = harness("scenes", "list")
-    assert listed.returncode == 0 and "L3" in listed.stdout.split(), listed.stderr
-    doctor = harness("doctor", "--quick")  # where the data is found now: the full checks ran above
-    assert doctor.returncode == 0, doctor.stdout
-    assert f"harness: {edit / 'harness'} (data: {edit})" in doctor.stdout
     print(f"fresh-venv install: {install_s:.0f} s")
+
+
+def test_the_checkout_s_editable_install_runs_from_any_folder(tmp_path):
+    """``make install``'s editable install (the package_dir mapping of scenes/, models/, ... into the
+    package under setuptools' finder) as the venv's ``harness`` sees it from outside the checkout."""
+    exe = Path(sys.executable).parent / "harness"
+    if not exe.is_file():
+        pytest.skip(f"no harness entry point beside {sys.executable}: not a make install venv")
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "HARNESS_PATH")}
+    listed = subprocess.run([str(exe), "scenes", "list"], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert listed.returncode == 0 and "L3" in listed.stdout.split(), listed.stderr
+    doctor = subprocess.run([str(exe), "doctor", "--quick"], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert doctor.returncode == 0, doctor.stdout
+    assert f"harness: {REPO / 'harness'} (data: {REPO})" in doctor.stdout, doctor.stdout
