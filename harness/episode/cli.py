@@ -82,6 +82,20 @@ def write_outputs(out, out_dir: Path, video: bool) -> list[Path]:
     return written
 
 
+def _write_logs(out, ulog_path: str | None, mcap_path: str | None) -> list[Path]:
+    """The episode in the field's formats where asked: a PX4 ULog, an MCAP for Foxglove."""
+    written = []
+    if ulog_path:
+        from harness.episode.ulog import write_ulog
+
+        written.append(write_ulog(out.telemetry, out.row, ulog_path))
+    if mcap_path:
+        from harness.episode.mcap_log import write_mcap
+
+        written.append(write_mcap(out.telemetry, out.frames, out.scene, out.camera, mcap_path))
+    return written
+
+
 @click.command("run")
 @click.argument("site_or_spec", required=False)
 @click.option("--detector", help="frcnn | pem | aruco | gps | oracle | module:Class  [default: the spec's, frcnn]")
@@ -142,15 +156,7 @@ def run_cmd(site_or_spec, detector, estimator, controller, seed, out_dir, video,
         spec = with_params(spec, parse_settings(settings))
     out = run_episode(spec, record_frames=bool(video) or bool(mcap_path))
     _print_row(out.row, as_json)
-    written = []
-    if ulog_path:
-        from harness.episode.ulog import write_ulog
-
-        written.append(write_ulog(out.telemetry, out.row, ulog_path))
-    if mcap_path:
-        from harness.episode.mcap_log import write_mcap
-
-        written.append(write_mcap(out.telemetry, out.frames, out.scene, out.camera, mcap_path))
+    written = _write_logs(out, ulog_path, mcap_path)
     if written and not as_json:
         click.echo(f"wrote {', '.join(str(p) for p in written)}")
     if out_dir:
