@@ -110,6 +110,8 @@ class ExternalStack:
         frame_policy: str = spec_field("drop", choices=("drop", "latest"),
                                        doc="frames offered while the stack is busy: dropped or the latest kept")
         env: dict[str, str] = spec_field(default_factory=dict, doc="more environment variables for the process")
+        name: str = spec_field("", since="stack-name",
+                               doc="the stack's name in the report and summary; empty: its program's file name")
 
         def __post_init__(self):
             if self.video_port and self.process:

@@ -32,9 +32,11 @@ from harness.report.metrics import (
     GROUP_KEYS,
     OUTCOME_COUNTS,
     failure_sentence,
+    landing_target_counts,
     require_verdict,
     summarize,
     summary_table,
+    with_stack_names,
 )
 from harness.report.paper import table_ii, table_iii
 from harness.types import Outcome
@@ -171,7 +173,8 @@ img { max-width: 100%; border: 1px solid #ddd; margin: 0.3em 0; }
 <table class="verdict"><thead><tr><th>landing stack</th><th>flown</th><th>successes (Wilson 95%)</th><th>failure probability, 95% upper bound</th><th>how it failed</th><th>failed episodes</th></tr></thead><tbody>
 {% for v in verdicts %}<tr><td>{{ v.stack }}</td><td>{{ v.flown }}</td><td>{{ v.success }}</td><td>{{ v.bound }}</td><td{% if v.modes != "-" %} class="bad"{% endif %}>{{ v.modes }}</td><td>{% for e in v.failed %}<a href="#ep-{{ e }}">{{ e }}</a>{% if not loop.last %}, {% endif %}{% endfor %}{% if v.more %} and {{ v.more }} more{% endif %}{% if not v.failed %}-{% endif %}</td></tr>
 {% endfor %}</tbody></table>
-<p>Each stack alone, never pooled with another. Success: at rest on the pad within the criteria ({{ criteria }}).
+{% for w in stack_warnings %}<p class="bad">{{ w }}</p>
+{% endfor %}<p>Each stack alone, never pooled with another. Success: at rest on the pad within the criteria ({{ criteria }}).
 The bound: {% for s in bounds_by_stack %}{{ s }}{% if not loop.last %} {% endif %}{% endfor %}
 Each failed episode's replay command is in <a href="#failed">Failed episodes</a>.</p>
 <table class="meta">
@@ -259,7 +262,7 @@ re-rendered from their telemetry, truth green, detection red, estimate yellow.</
 {% endfor %}</tbody></table>
 {% else %}<p>No failed episodes.</p>{% endif %}
 {% if stack_errors %}<h2>Exceptions raised by the stack under test</h2>
-{% for e in stack_errors %}<details><summary>{{ e.id }}: {{ e.reason }} &mdash; <code>{{ e.cmd }}</code></summary><pre>{{ e.traceback }}</pre></details>
+{% for e in stack_errors %}<details><summary>{{ e.id }}: {{ e.reason }} &mdash; <code>{{ e.cmd }}</code></summary>{% if e.kept %}<p>All it printed, and its MAVLink traffic: <code>{{ e.kept }}</code></p>{% endif %}<pre>{{ e.traceback }}</pre></details>
 {% endfor %}{% endif %}
 {% if error_rows %}<h2>Harness errors</h2>
 <p class="bad">The harness itself failed in these episodes; they are in no rate, and the campaign exited non-zero.</p>
@@ -314,6 +317,7 @@ def write_report(run_dir: str | Path) -> Path:
     df = store.merge()
     if df.empty:
         raise HarnessError(f"{run_dir}: no stored episodes to report")
+    df = with_stack_names(df)
     conditions = grid_columns(manifest, df)
     summary = summary_table(df, GROUP_KEYS + conditions)
     summary.to_csv(run_dir / "summary.csv", index=False)
@@ -425,6 +429,20 @@ def _by_stack(df: pd.DataFrame) -> tuple[list[dict], list[str]]:
     return verdicts, bounds
 
 
+def _target_warnings(df: pd.DataFrame, run_dir: Path) -> list[str]:
+    """A line per external stack whose LANDING_TARGETs the autopilot mostly ignored (its frame or validity
+    not what the autopilot takes): such a stack lands without its vision and fails quietly otherwise."""
+    out = []
+    for (d, e, c), g in df.groupby(["detector", "estimator", "controller"], sort=True):
+        t = landing_target_counts(g)
+        used, ignored = t.get("landing_targets", 0), t.get("landing_targets_ignored", 0)
+        if ignored > used:
+            out.append(f"{d} / {e} / {c}: the autopilot ignored {ignored} of its {used + ignored} LANDING_TARGET "
+                       "messages (the frame or validity it takes: see the STATUSTEXT in "
+                       f"{run_dir}/stack/<episode_id>/mavlink.tlog); the landings did not use its vision.")
+    return out
+
+
 def _overview(run_dir: Path, manifest: dict, df: pd.DataFrame, overall: dict) -> dict:
     """The report's head: the campaign, its counts and outcomes, the success
     and failure bound of each landing stack, the criteria and provenance."""
@@ -436,6 +454,7 @@ def _overview(run_dir: Path, manifest: dict, df: pd.DataFrame, overall: dict) ->
         successes=overall["successes"], n_failed=overall["failures"], errors=overall["errors"],
         outcome_text=outcome_text,
         **dict(zip(("verdicts", "bounds_by_stack"), _by_stack(df), strict=True)),
+        stack_warnings=_target_warnings(df, run_dir),
         criteria=_criteria_text(manifest),
         **_knowledge_text(df),
         seed=manifest.get("root_seed"), chash=manifest.get("campaign_hash"), version=manifest.get("version"),
@@ -477,7 +496,9 @@ SUMMARY_FIGURES = ("flown", "successes", "errors", "success_rate",
 def _summary_context(summary: pd.DataFrame, conditions: list[str]) -> dict:
     """The summary table (stack, grid conditions, then the figures; each row's
     failure bound is its failure_rate_upper95 column, the stacks' in words head the report)."""
-    show = [*SUMMARY_SHOWN, *conditions, *SUMMARY_FIGURES]
+    show = [*SUMMARY_SHOWN, *conditions, *SUMMARY_FIGURES,
+            *(c for c in ("landing_targets", "landing_targets_ignored", "landing_target_error_median_m")
+              if c in summary)]
     return dict(
         summary_html=Markup(_table_html(summary[show], pct=("success_rate", "success_lo95", "success_hi95",
                                                              "failure_rate_upper95", "landed_rate"))),
@@ -505,7 +526,8 @@ def _failure_lists(run_dir: Path, df: pd.DataFrame, failed_rows: pd.DataFrame, v
 
     def rows_with_traceback(outcome: str) -> list[dict]:
         return [{"id": r["episode_id"], "reason": r["reason"], "traceback": r["traceback"] or "(no traceback)",
-                 "cmd": replay_command(run_dir, r["episode_id"])}
+                 "cmd": replay_command(run_dir, r["episode_id"]),
+                 "kept": str(kept) if (kept := RunStore(run_dir).files_dir(r["episode_id"])).is_dir() else ""}
                 for _, r in df[df["outcome"] == outcome].iterrows()]
 
     return dict(

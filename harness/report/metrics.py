@@ -151,6 +151,52 @@ def summarize(df: pd.DataFrame) -> dict:
     }
 
 
+#: The interpreters an external stack's command line may start with: its program is the argument after
+_INTERPRETERS = ("python", "python3", "python3.11", "uv", "node", "bash", "sh")
+
+
+def external_stack_name(options: dict) -> str:
+    """An external stack's name: its ``name`` option, else its program's file name (the first argument
+    of its command line that is not an interpreter or an option), else "running" (a stack started
+    outside the harness)."""
+    import os
+
+    if options.get("name"):
+        return str(options["name"])
+    for arg in options.get("process") or ():
+        base = os.path.basename(str(arg))
+        if base not in _INTERPRETERS and not base.startswith("-") and not base.startswith("python"):
+            return base
+    return "running"
+
+
+def with_stack_names(df: pd.DataFrame) -> pd.DataFrame:
+    """The rows with each external stack named in its detector column (``external:aruco_precland.py``),
+    from its spec (``spec_json``): two external stacks in one campaign are two groups, and a report names
+    them; other rows as they are."""
+    import json
+
+    if "spec_json" not in df or not (df["detector"] == "external").any():
+        return df
+    out = df.copy()
+    ext = out["detector"] == "external"
+    out.loc[ext, "detector"] = [f"external:{external_stack_name(json.loads(js).get('detector_options') or {})}"
+                                for js in out.loc[ext, "spec_json"]]
+    return out
+
+
+def landing_target_counts(df: pd.DataFrame) -> dict:
+    """An external stack's LANDING_TARGETs over a group: used and ignored by the autopilot, and the median
+    of the episodes' median target errors (m); {} for rows of no external stack."""
+    if "landing_targets" not in df or df["landing_targets"].isna().all():
+        return {}
+    err = pd.to_numeric(df["landing_target_error_m"], errors="coerce").dropna()
+    return {"landing_targets": int(pd.to_numeric(df["landing_targets"], errors="coerce").fillna(0).sum()),
+            "landing_targets_ignored": int(pd.to_numeric(df["landing_targets_ignored"], errors="coerce")
+                                           .fillna(0).sum()),
+            "landing_target_error_median_m": float(err.median()) if len(err) else math.nan}
+
+
 def summary_table(df: pd.DataFrame, by: tuple[str, ...] = GROUP_KEYS) -> pd.DataFrame:
     """One summary row per group (default: site x detector x estimator x controller)."""
     if df.empty:
@@ -158,7 +204,7 @@ def summary_table(df: pd.DataFrame, by: tuple[str, ...] = GROUP_KEYS) -> pd.Data
     out = []
     for keys, g in df.groupby(list(by), sort=True, dropna=False):
         keys = keys if isinstance(keys, tuple) else (keys,)
-        out.append({**dict(zip(by, keys)), **summarize(g)})
+        out.append({**dict(zip(by, keys)), **summarize(g), **landing_target_counts(g)})
     return pd.DataFrame(out)
 
 

@@ -96,6 +96,30 @@ def test_the_run_keeps_the_stack_s_output_and_its_mavlink_traffic_as_a_tlog(besi
     assert times == sorted(times) and 0.0 <= times[0] and times[-1] <= row.sim_time_s + 0.05
 
 
+def test_the_report_names_the_external_stack_and_counts_its_targets(beside, tmp_path):
+    import shutil
+
+    from harness.report.build import write_report
+
+    out, df = beside
+    run = tmp_path / "external"
+    shutil.copytree(out / "external", run)
+    page = write_report(run).read_text()
+    summary = pd.read_csv(run / "summary.csv")
+    (row,) = summary.to_dict("records")
+    ext = df[df.detector == "external"].iloc[0]
+    assert row["detector"] == "external:aruco_precland.py" and "external:aruco_precland.py / external" in page
+    assert (row["landing_targets"], row["landing_targets_ignored"]) == (ext.landing_targets, 0)
+    assert row["landing_target_error_median_m"] == pytest.approx(ext.landing_target_error_m)
+    assert "the autopilot ignored" not in page
+    # a name of the user's own, in place of the program's
+    from harness.report.metrics import external_stack_name
+
+    assert external_stack_name({"process": ["python3", "-u", "stacks/mine.py", "--fast"]}) == "mine.py"
+    assert external_stack_name({"process": ["./lander"], "name": "vision v2"}) == "vision v2"
+    assert external_stack_name({"process": []}) == "running"
+
+
 def test_a_rerun_gives_the_same_rows(beside, tmp_path):
     out, df = beside
     ext = df[df.detector == "external"].iloc[:1]
@@ -118,6 +142,12 @@ def test_px4_ignores_a_landing_target_in_body_ned_and_counts_it(tmp_path):
     assert row.landing_targets == 0 and row.landing_targets_ignored > 20
     assert row.autopilot_modes == "hold>precland"  # the mode switch went through; no target ever did
     assert not row.success
+    # the report says so in a line of its own, naming the stack by its program
+    from harness.report.build import write_report
+
+    page = write_report(tmp_path / "run").read_text()
+    assert (f"external:aruco_precland.py / external / external: the autopilot ignored "
+            f"{row.landing_targets_ignored} of its {row.landing_targets_ignored} LANDING_TARGET") in page
 
 
 def test_a_stack_that_hangs_is_a_stack_error_with_its_last_words(tmp_path):
