@@ -113,12 +113,15 @@ CPU_GRACE_S = 2
 class Limits:
     """What a stack process may use (set between fork and exec, inherited by
     its children): address space, MiB (RLIMIT_AS), open files and sockets
-    (RLIMIT_NOFILE), and CPU time, s (RLIMIT_CPU: SIGXCPU at the limit,
-    SIGKILL CPU_GRACE_S later). None: not limited."""
+    (RLIMIT_NOFILE), CPU time, s (RLIMIT_CPU: SIGXCPU at the limit,
+    SIGKILL CPU_GRACE_S later), and the size of any file it writes, MiB
+    (RLIMIT_FSIZE: its output, which goes to a file, and its own files;
+    SIGXFSZ at the limit, and writes past it fail). None: not limited."""
 
     memory_mb: int | None = None
     open_files: int | None = None
     cpu_s: int | None = None
+    output_mb: int | None = None
 
     def apply(self) -> None:  # pragma: no cover - runs in the child between fork and exec
         if self.memory_mb is not None:
@@ -130,11 +133,17 @@ class Limits:
             resource.setrlimit(resource.RLIMIT_NOFILE, (n, n))
         if self.cpu_s is not None:
             resource.setrlimit(resource.RLIMIT_CPU, (int(self.cpu_s), int(self.cpu_s) + CPU_GRACE_S))
+        if self.output_mb is not None:
+            n = int(self.output_mb) * 1024 * 1024
+            resource.setrlimit(resource.RLIMIT_FSIZE, (n, n))
 
-    def hint(self, returncode: int, tail: str) -> str:
-        """The limit a stack that exited with ``returncode`` and last printed
-        ``tail`` most likely ran into, as a clause of its STACK_ERROR's
-        reason ("" where nothing points to one)."""
+    def hint(self, returncode: int, tail: str, output_bytes: int = 0) -> str:
+        """The limit a stack that exited with ``returncode``, last printed
+        ``tail`` and printed ``output_bytes`` in all most likely ran into, as a
+        clause of its STACK_ERROR's reason ("" where nothing points to one). A
+        Python stack ignores SIGXFSZ (the interpreter does) and exits on the
+        write that failed, with no room left to say so: its output's size
+        tells."""
         if self.memory_mb is not None and ("MemoryError" in tail or "std::bad_alloc" in tail
                                            or "Cannot allocate memory" in tail):
             return f" (out of memory: its memory_limit_mb is {self.memory_mb} MiB of address space)"
@@ -142,6 +151,11 @@ class Limits:
             return f" (out of file descriptors: its open_files_limit is {self.open_files})"
         if self.cpu_s is not None and returncode in (-signal.SIGXCPU, -signal.SIGKILL, 128 + signal.SIGXCPU):
             return f" (out of CPU time: its cpu_limit_s is {self.cpu_s} s)"
+        if self.output_mb is not None and (returncode in (-signal.SIGXFSZ, 128 + signal.SIGXFSZ)
+                                           or "File too large" in tail
+                                           or output_bytes >= self.output_mb * 1024 * 1024):
+            return (f" (it wrote past its output_limit_mb of {self.output_mb} MiB: what it printed, or a file "
+                    "of its own)")
         return ""
 
 
@@ -201,6 +215,13 @@ class StackProcess:
     def returncode(self) -> int | None:
         """The exit status, None while it runs."""
         return self.proc.poll()
+
+    def output_bytes(self) -> int:
+        """How much it has printed so far."""
+        try:
+            return self.log_path.stat().st_size
+        except OSError:
+            return 0
 
     def tail(self, lines: int = 12) -> str:
         """The last ``lines`` lines of what it printed."""

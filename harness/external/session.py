@@ -105,6 +105,10 @@ class ExternalStack:
                                       doc="CPU time the stack process may use in its episode (RLIMIT_CPU), s. Chosen "
                                           "here: an hour of one core, some thirty times a 120 s episode's at full "
                                           "load, so only a runaway stack meets it")
+        output_limit_mb: int = spec_field(1024, lo=1, hi=1048576, since="output-limit",
+                                          doc="the largest file the stack process may write (RLIMIT_FSIZE), its "
+                                              "printed output included, MiB. Chosen here: a GiB, so two workers' "
+                                              "stacks printing without end cannot fill the temporary disk")
         realtime_factor: float = spec_field(1.0, lo=0.1, hi=100.0,
                                             doc="without video: simulated seconds per wall second")
         frame_policy: str = spec_field("drop", choices=("drop", "latest"),
@@ -178,7 +182,8 @@ class ExternalStack:
             env["HARNESS_VIDEO_PORT"] = str(self.video.port)
         if o.process:
             self.proc = StackProcess(o.process, env, self._dir / "stack.log",
-                                     limits=Limits(o.memory_limit_mb, o.open_files_limit, o.cpu_limit_s))
+                                     limits=Limits(o.memory_limit_mb, o.open_files_limit, o.cpu_limit_s,
+                                                 o.output_limit_mb))
         self._connect(nav)
         self._wall0 = time.monotonic()
 
@@ -213,7 +218,8 @@ class ExternalStack:
         rc = self.proc.returncode() if self.proc is not None else None
         if rc not in (None, 0):
             tail = self._tail()
-            raise StackFault(f"the stack process exited with status {rc}{self.proc.limits.hint(rc, tail)}", tail)
+            why = self.proc.limits.hint(rc, tail, self.proc.output_bytes())
+            raise StackFault(f"the stack process exited with status {rc}{why}", tail)
 
     def _publish(self, nav: NavState) -> None:
         if self._published_t != nav.t_s:

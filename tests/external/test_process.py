@@ -156,3 +156,21 @@ def test_a_stack_that_spins_past_its_cpu_limit_is_stopped_and_the_reason_names_i
     assert rc == -signal.SIGXCPU
     assert "cpu_limit_s is 1 s" in spin.limits.hint(rc, "")
     assert Limits(cpu_s=1).hint(1, "") == "" and Limits().hint(-signal.SIGXCPU, "") == ""
+
+
+def test_a_stack_that_prints_without_end_is_stopped_at_its_output_limit(tmp_path):
+    import signal
+
+    from harness.external.process import Limits
+
+    loud_c = "exec 2>&1; while :; do printf '%01000d\\n' 0; done"  # a program that takes SIGXFSZ as it comes
+    for argv, want_rc in ((("sh", "-c", loud_c), -signal.SIGXFSZ),
+                          (("python", "-c", "while True: print('x' * 1000, flush=True)"), 1)):  # Python ignores it
+        loud = StackProcess(argv, {}, tmp_path / "loud.log", limits=Limits(output_mb=1))
+        rc = loud.proc.wait(60)  # at the write that takes its output file past 1 MiB
+        tail, size = loud.tail(), loud.output_bytes()
+        loud.close()
+        assert rc == want_rc, argv
+        assert size <= 1024 * 1024 and (tmp_path / "loud.log").stat().st_size == size
+        assert "output_limit_mb of 1 MiB" in loud.limits.hint(rc, tail, size)
+    assert Limits(output_mb=1).hint(1, "ValueError") == "" and Limits().hint(-signal.SIGXFSZ, "") == ""
