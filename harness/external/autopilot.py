@@ -197,7 +197,9 @@ class Autopilot:
         if pos is None and vel is None:
             self.counters.ignore("setpoint", "neither position nor velocity (acceleration targets unsupported)")
             return
-        if any(v is not None and not np.isfinite(v).all() for v in (pos, vel)):
+        yaw_sp = None if mask & _IGNORE_YAW else float(msg.yaw)
+        yaw_rate_sp = None if mask & _IGNORE_YAW_RATE else float(msg.yaw_rate)
+        if any(v is not None and not np.isfinite(v).all() for v in (pos, vel, yaw_sp, yaw_rate_sp)):
             self.counters.ignore("setpoint", "non-finite target")
             return
         yaw = float(nav.euler_rad[2])
@@ -207,9 +209,7 @@ class Autopilot:
             pos = None if pos is None else rot @ pos
         if pos is not None and frame in (7, 8, 9):  # offsets from the vehicle (BODY_NED's position too, ArduPilot)
             pos = pos + np.asarray(nav.pos_ned_m, float)
-        self._sp = OffboardSetpoint(nav.t_s, pos, vel,
-                                    None if mask & _IGNORE_YAW else float(msg.yaw),
-                                    None if mask & _IGNORE_YAW_RATE else float(msg.yaw_rate))
+        self._sp = OffboardSetpoint(nav.t_s, pos, vel, yaw_sp, yaw_rate_sp)
         self.counters.setpoints += 1
 
     def landing_target(self, msg, nav: NavState) -> None:

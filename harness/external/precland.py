@@ -91,6 +91,8 @@ def ardupilot_target(msg, t_s: float, nav: NavState, rangefinder: bool = False) 
         return None, "the line of sight does not point down"
     dist = float(msg.distance) if msg.distance > 0 else float(nav.alt_m) / los_n[2]
     rel = los_n * dist
+    if not np.isfinite(rel).all():
+        return None, "non-finite distance"
     return Target(_stamp_s(msg.time_usec, t_s), np.asarray(nav.pos_ned_m, float) + rel), ""
 
 

@@ -226,3 +226,42 @@ def test_obstacle_distance_is_taken_and_not_acted_on_while_landing(link):
         after = link.pilot.setpoint(nav_at(link.t), landed=False)
         assert np.array_equal(before.vel_ned_mps, after.vel_ned_mps) and before.land == after.land
     assert link.pilot.counters.ignored == 0 and link.vehicle.foreign == 0
+
+
+@pytest.mark.parametrize("kind", ["px4", "ardupilot"])
+def test_non_finite_fields_never_reach_the_autopilot(kind):
+    """NaN or infinite fields in a setpoint (position, velocity, an unmasked yaw or yaw rate) or a landing
+    target (position, distance, angles) are ignored and counted; the same message with finite fields is taken."""
+    nan, inf = float("nan"), float("inf")
+    pilot = Autopilot(kind, nav_at(0.0))
+    nav = nav_at(1.0)
+
+    class Msg:
+        def __init__(self, **kw):
+            self.__dict__.update(kw)
+
+    vel_only = 0b010111000111  # velocity and yaw rate taken; position, acceleration and yaw ignored
+    frame = MAV_FRAME_LOCAL_NED
+    bad_setpoints = [dict(vx=nan, vy=0.0, vz=0.0, yaw=0.0, yaw_rate=0.0, type_mask=vel_only),
+                     dict(vx=0.5, vy=0.0, vz=0.0, yaw=0.0, yaw_rate=inf, type_mask=vel_only),
+                     dict(vx=0.5, vy=0.0, vz=0.0, yaw=nan, yaw_rate=0.0, type_mask=0b100111000111)]  # yaw taken
+    for sp in bad_setpoints:
+        pilot.offboard_setpoint(Msg(x=0.0, y=0.0, z=0.0, coordinate_frame=frame, **sp), nav)
+    assert pilot.counters.setpoints == 0 and pilot.counters.ignored == len(bad_setpoints)
+    pilot.offboard_setpoint(Msg(x=0.0, y=0.0, z=0.0, coordinate_frame=frame, **{**bad_setpoints[0], "vx": 0.5}), nav)
+    assert pilot.counters.setpoints == 1
+
+    if kind == "px4":
+        target = dict(frame=MAV_FRAME_LOCAL_NED, position_valid=1, distance=0.0, angle_x=0.0, angle_y=0.0)
+        bad = [dict(x=nan, y=0.0, z=0.0), dict(x=0.0, y=inf, z=0.0)]
+    else:
+        target = dict(frame=MAV_FRAME_BODY_FRD, x=0.0, y=0.0, z=5.0)
+        bad = [dict(position_valid=1, distance=nan), dict(position_valid=0, distance=inf, angle_x=0.1, angle_y=0.0),
+               dict(position_valid=0, distance=5.0, angle_x=nan, angle_y=0.0)]
+    for b in bad:
+        pilot.landing_target(Msg(time_usec=0, **{**target, "x": 0.0, "y": 0.0, "z": 5.0, "distance": 5.0,
+                                                "angle_x": 0.0, "angle_y": 0.0, **target, **b}), nav)
+    assert pilot.target is None and pilot.counters.landing_targets_ignored == len(bad)
+    pilot.landing_target(Msg(time_usec=0, **{"x": 0.3, "y": 0.0, "z": 5.0, "distance": 5.0, "angle_x": 0.0,
+                                            "angle_y": 0.0, **target, "position_valid": 1}), nav)
+    assert pilot.counters.landing_targets == 1 and np.isfinite(pilot.target.pos_ned_m).all()
