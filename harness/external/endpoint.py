@@ -63,6 +63,12 @@ _LANDED_STATE = {"ground": 1, "air": 2, "takeoff": 3, "landing": 4}
 _RANGE_CM = (10, 500)
 
 
+#: Chosen here: datagrams read per receive call (several calls a control step). A stack sends a few
+#: messages a step; 1,000 is a flood's worth, at some 20 ms of the harness's reading
+RECEIVE_BUDGET = 1000
+#: Chosen here: datagrams of a flood dropped unread per call beyond the budget (a few ms); the socket's
+#: buffer, and the kernel's own drops, take the rest
+FLOOD_DRAIN = 10_000
 #: Chosen here: the most MAVLink traffic an episode's tlog keeps (a stack that floods the link is not
 #: worth more disk than this; what comes later is counted, not kept), bytes
 TLOG_MAX_BYTES = 16 * 1024 * 1024
@@ -126,6 +132,7 @@ class Endpoint:
         self.bad_bytes = 0
         self.peer: tuple | None = None  # ((host, port), system id) of the stack, from its first message
         self.foreign = 0  # messages from another address, port or system id: ignored
+        self.flooded = 0  # datagrams past a call's RECEIVE_BUDGET: dropped unread
         self.intervals = dict(STREAMS)
         if not rangefinder:
             self.intervals[M.MAVLINK_MSG_ID_DISTANCE_SENSOR] = None
@@ -142,15 +149,17 @@ class Endpoint:
     # --- receiving ------------------------------------------------------------
 
     def receive(self, wait_s: float = 0.0) -> list:
-        """Every message waiting, after waiting up to ``wait_s`` (wall clock) for the first."""
+        """Every message waiting, after waiting up to ``wait_s`` (wall clock) for the first; at most
+        RECEIVE_BUDGET datagrams a call, and a flood beyond it drained (up to FLOOD_DRAIN more) and
+        counted in ``flooded``, so a stack that sends faster than the harness reads cannot hold the loop."""
         if wait_s > 0.0:
             select.select([self.sock], [], [], wait_s)
         out = []
-        while True:
+        for _ in range(RECEIVE_BUDGET):
             try:
                 data, addr = self.sock.recvfrom(65535)
             except (BlockingIOError, InterruptedError):
-                break
+                return out
             except ConnectionRefusedError:  # an ICMP error of an earlier send: the stack's port was closed
                 continue
             for msg in self.mav.parse_buffer(data) or ():
@@ -165,7 +174,19 @@ class Endpoint:
                 self.heard = True
                 self.tlog.add(msg.get_msgbuf())
                 out.append(msg)
+        self._drain()
         return out
+
+    def _drain(self) -> None:
+        """Past the budget: read and drop what is waiting (up to FLOOD_DRAIN datagrams), counting it."""
+        for _ in range(FLOOD_DRAIN):
+            try:
+                self.sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                return
+            except ConnectionRefusedError:
+                continue
+            self.flooded += 1
 
     # --- sending --------------------------------------------------------------
 

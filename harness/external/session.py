@@ -300,7 +300,7 @@ class ExternalStack:
         return {"landing_targets": None if c is None else c.landing_targets,
                 "landing_targets_ignored": None if c is None else c.landing_targets_ignored,
                 "landing_target_error_m": float(np.median(err)) if err else None,
-                "mavlink_ignored": None if c is None else c.ignored + self.endpoint.foreign,
+                "mavlink_ignored": None if c is None else c.ignored + self.endpoint.foreign + self.endpoint.flooded,
                 "autopilot_modes": None if self.pilot is None else ">".join(self.pilot.modes)}
 
     def close(self) -> None:

@@ -265,3 +265,23 @@ def test_non_finite_fields_never_reach_the_autopilot(kind):
     pilot.landing_target(Msg(time_usec=0, **{"x": 0.3, "y": 0.0, "z": 5.0, "distance": 5.0, "angle_x": 0.0,
                                             "angle_y": 0.0, **target, "position_valid": 1}), nav)
     assert pilot.counters.landing_targets == 1 and np.isfinite(pilot.target.pos_ned_m).all()
+
+
+def test_a_flood_is_read_up_to_its_budget_and_the_rest_dropped_and_counted(link, monkeypatch):
+    """A receive call reads at most RECEIVE_BUDGET datagrams, then drops at most FLOOD_DRAIN more unread
+    and counts them, so a stack that sends faster than the harness reads cannot hold the loop (budgets made
+    small here so that the socket's own buffer, some 250 small datagrams, holds a flood of them)."""
+    from harness.external import endpoint
+
+    monkeypatch.setattr(endpoint, "RECEIVE_BUDGET", 40)
+    monkeypatch.setattr(endpoint, "FLOOD_DRAIN", 100)
+    while link.vehicle.receive(0.1):  # what the fixture's client sent before
+        pass
+    for _ in range(200):
+        link.client.mav.heartbeat_send(18, 8, 0, 0, 4)
+    got = link.vehicle.receive(0.5)
+    assert len(got) == 40 and link.vehicle.flooded == 100
+    rest = link.vehicle.receive(0.5)
+    assert len(rest) == 40 and link.vehicle.flooded == 120  # 60 were left: 40 read, 20 dropped
+    link.client.mav.command_long_send(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)
+    assert [m.get_type() for m in link.vehicle.receive(0.5)] == ["COMMAND_LONG"]
