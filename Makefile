@@ -26,14 +26,17 @@ system-deps:
 	fi
 
 # the compiled EKF2 (setup.py) is rebuilt by the editable install when its sources change.
-# --no-compile: Python compiles each module when it is first imported instead of pip compiling every file of
-# every package at install (torch's alone: about half a minute of a fresh install here, measured)
+# Bytecode is compiled at install (pip's default, and compileall for the harness's own modules): where
+# PYTHONDONTWRITEBYTECODE is set, as on this project's machines, Python never writes it at import, so
+# without it every process compiles every module it imports again (torch alone: 3.1 s against 1.9 s an
+# import here), and a fresh clone's `make test` took 884 s of pytest against 400 s once compiled (measured)
 ECL_SOURCES := harness/dynamics/_ecl.cpp $(wildcard third_party/px4-ecl/*.h third_party/px4-ecl/EKF/*)
 
 $(STAMP): pyproject.toml setup.py Makefile $(ECL_SOURCES) | system-deps
 	@[ -x $(BIN)/python ] || $(PY) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q --no-compile -e '.[$(EXTRAS)]'
+	$(BIN)/pip install -q -e '.[$(EXTRAS)]'
+	$(BIN)/python -m compileall -q harness
 	@touch $(STAMP)
 
 demo: system-deps $(STAMP)

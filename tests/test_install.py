@@ -89,8 +89,8 @@ def test_pip_install_gives_a_working_harness_from_any_folder(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYOPENGL_PLATFORM", "VIRTUAL_ENV")}
     env["HARNESS_CACHE_DIR"] = str(tmp_path / "cache")
     t0 = time.perf_counter()
-    # --no-compile, as make install: modules are compiled when first imported, not every file at install
-    subprocess.run([str(bin_ / "pip"), "install", "-q", "--no-compile", str(src)], check=True, env=env, cwd=tmp_path)
+    # pip's own default: bytecode compiled at install (make install does the same, see the Makefile)
+    subprocess.run([str(bin_ / "pip"), "install", "-q", str(src)], check=True, env=env, cwd=tmp_path)
     install_s = time.perf_counter() - t0
     site_dir = next((venv / "lib").glob("python*/site-packages"))
     assert not (site_dir / "torch").exists(), "pip installed torch again instead of taking the shared copy"
