@@ -178,7 +178,7 @@ class ExternalStack:
                "HARNESS_CAMERA_INFO": str(info),
                "HARNESS_PRIORS": json.dumps(_priors(ctx.priors)), **o.env}
         if self.needs_image:
-            self.video = FrameServer(o.video_port)
+            self.video = FrameServer(o.video_port, send_timeout_s=o.answer_timeout_s)
             env["HARNESS_VIDEO_PORT"] = str(self.video.port)
         if o.process:
             self.proc = StackProcess(o.process, env, self._dir / "stack.log",

@@ -56,7 +56,8 @@ class FrameServer:
     """The harness's end of the raw-frame stream: ``port`` to give the stack,
     ``accept`` once, then ``send`` a frame and ``wait_ack`` for its answer."""
 
-    def __init__(self, port: int = 0):
+    def __init__(self, port: int = 0, send_timeout_s: float = 20.0):
+        self.send_timeout_s = float(send_timeout_s)
         self._listen = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         self._listen.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         self._listen.bind(("127.0.0.1", int(port)))
@@ -75,6 +76,7 @@ class FrameServer:
             return False
         self.conn, _ = self._listen.accept()
         self.conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.conn.settimeout(self.send_timeout_s)  # a stack that stops reading cannot hold sendall for ever
         return True
 
     def send(self, t_s: float, image: np.ndarray, depth_m: np.ndarray | None = None) -> int:
@@ -88,6 +90,9 @@ class FrameServer:
             data += self._packed(t_us, depth_z16_mm(depth_m), FORMAT_Z16_MM)
         try:
             self.conn.sendall(data)
+        except TimeoutError:
+            raise StreamClosed(f"the stack stopped reading its frames: frame {self.seq} could not be sent within "
+                               f"{self.send_timeout_s:g} s (wall clock)") from None
         except OSError as e:
             raise StreamClosed(f"the video connection broke: {e}") from None
         return self.seq
@@ -107,6 +112,8 @@ class FrameServer:
                 if magic != ACK_MAGIC:
                     raise StreamClosed(f"the stack sent {magic!r} on the video connection, not an answer b'HACK'")
                 self._buf = self._buf[ACK.size:]
+                if got > self.seq:
+                    raise StreamClosed(f"the stack answered frame {got}, which was never sent (the last was {self.seq})")
                 if got >= seq:
                     return True
             left = deadline - time.monotonic()

@@ -234,6 +234,24 @@ def test_a_depth_camera_streams_each_frame_s_depth_after_it_under_its_sequence_n
         assert 4.0 < centre_m < 5.5, ln
 
 
+@pytest.mark.parametrize("behaviour,reason", [
+    # answers every frame at once and never reads one: the harness's sends fill the socket and stall
+    ("for seq in range(1, 100000):\n    video.sendall(struct.pack('<4sI', b'HACK', seq))\n    time.sleep(0.01)",
+     "the stack stopped reading its frames"),
+    ("video.recv(22)\nvideo.sendall(struct.pack('<4sI', b'HACK', 7))\ntime.sleep(30)",
+     "the stack answered frame 7, which was never sent"),
+])
+def test_a_video_client_that_breaks_the_stream_s_rules_is_a_stack_error_in_time(tmp_path, behaviour, reason):
+    script = tmp_path / "rude.py"
+    script.write_text("import os, socket, struct, time\n"
+                      "video = socket.create_connection(('127.0.0.1', int(os.environ['HARNESS_VIDEO_PORT'])))\n"
+                      + behaviour + "\n")
+    t0 = time.monotonic()
+    row = fly(tmp_path, campaign({"process": ["python", str(script)], "answer_timeout_s": 3.0})).iloc[0]
+    assert row.outcome == "STACK_ERROR" and reason in row.reason, row.reason
+    assert time.monotonic() - t0 < 25  # the send's own timeout, never a hang of the harness
+
+
 def test_a_stack_that_exits_before_connecting_is_a_stack_error_at_once(tmp_path):
     t0 = time.monotonic()
     row = fly(tmp_path, campaign({"process": ["python", "-c", "print('nothing to do')"]})).iloc[0]
