@@ -47,6 +47,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
         'Check that this installation can render, detect and fly; say what to install or set for each failure.'),
     'pem': ('harness.perception.pem.cli:pem_cmd',
         "Perception error models: the detector's behaviour fitted on rendered frames, flown without rendering."),
+    'fuzz-stacks': ('harness.external.fuzz:fuzz_stacks_cmd',
+        'Fly hostile external stacks (random traffic, timing and ends) and check that the harness holds.'),
     'nav': ('harness.dynamics.cli:nav_cmd',
         "The vehicle's navigation: fit the fast levels (typical, poor) to EKF2."),
 }

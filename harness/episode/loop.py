@@ -43,7 +43,7 @@ from harness.camera.sensor import Sensor
 from harness.episode.result import EpisodeRow, provenance_columns, spec_columns
 from harness.episode.spec import EpisodeSpec, camera_spec
 from harness.episode.telemetry import TelemetryRecorder
-from harness.external.session import EXTERNAL_COLUMNS
+from harness.external.session import EXTERNAL_COLUMNS, HARNESS_SIDE
 from harness.external.session import StackFault as ExternalFault
 from harness.faults import CAMERA_FAULTS
 from harness.guidance.states import fold_quarter
@@ -157,7 +157,9 @@ class StackFault(Exception):
 
 
 def _stack_call(role: str, fn, *args, **kwargs):
-    """fn(*args) of the stack under test; whatever it raises is the stack's fault."""
+    """fn(*args) of the stack under test; whatever it raises is the stack's fault, except where ``fn`` is
+    the harness's own side of an external stack (its autopilot and endpoint), whose exceptions are the
+    harness's: only what the stack's process did (an ExternalFault) is the stack's there."""
     try:
         return fn(*args, **kwargs)
     except ExternalFault as e:  # an external stack's failure: what its process printed, not our traceback
@@ -165,6 +167,8 @@ def _stack_call(role: str, fn, *args, **kwargs):
         fault.args = (f"external stack: {e}",)
         raise fault from e
     except Exception as e:
+        if isinstance(getattr(fn, "__self__", None), HARNESS_SIDE):
+            raise  # the harness's own code in an external stack's place: its fault, a harness error
         raise StackFault(role, f"{type(e).__name__}: {e}", traceback.format_exc()) from e
 
 

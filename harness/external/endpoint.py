@@ -54,6 +54,10 @@ _SENSORS = 1 | 2 | 4 | 8 | 32 | 1024 | 2048 | 4096 | 8192 | 16384 | 32768 | 0x20
 _CAPS = 1 | 2 | 8 | 128 | 8192
 _REQUESTABLE = frozenset(STREAMS) | {M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, M.MAVLINK_MSG_ID_CAMERA_INFORMATION}
 _CMD_REQUEST_CAMERA_INFO = 521
+#: The commands whose first N parameters the vehicle reads as whole numbers (a message id, an interval in
+#: microseconds, mode flags and custom modes): a NaN, an infinity or one past 32 bits there is a malformed
+#: command, DENIED and counted, never converted
+_WHOLE_PARAMS = {_CMD_SET_INTERVAL: 2, _CMD_REQUEST_MESSAGE: 1, ap.CMD_DO_SET_MODE: 3}
 #: CAMERA_INFORMATION's pixel pitch, mm. Chosen here: the camera is a pinhole
 #: in pixels; a pitch only turns K's focal length into MAVLink's millimetres
 #: (3 um, a small VGA sensor's). K itself is in HARNESS_CAMERA_INFO.
@@ -275,6 +279,11 @@ class Endpoint:
                       if kind == "COMMAND_LONG" else
                       (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z))
             cmd = int(msg.command)
+            whole = _WHOLE_PARAMS.get(cmd, 0)
+            if not all(math.isfinite(v) and abs(v) < 2 ** 31 for v in params[:whole]):
+                pilot.counters.ignore("command", f"MAV_CMD {cmd} with a parameter that is no whole number")
+                self.mav.command_ack_send(cmd, ap.DENIED, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
+                return
             requested = self._requested(cmd, params)
             if requested is not None:  # acknowledged, then sent, as PX4 does
                 result = ap.ACCEPTED if requested in _REQUESTABLE else ap.UNSUPPORTED

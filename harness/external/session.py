@@ -376,3 +376,8 @@ class ExternalController:
 
     def step(self, t_s: float, estimate: Estimate, nav: NavState) -> Setpoint:
         raise RuntimeError("the external controller flies only with the external detector (campaign.stack)")
+
+
+#: The harness's own code in an external stack's three places: an exception raised in them, other than a
+#: StackFault (what the stack did), is a fault of the harness (harness.episode.loop._stack_call)
+HARNESS_SIDE = (ExternalStack, _EstimatorFace, _ControllerFace, ExternalController)

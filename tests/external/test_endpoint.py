@@ -285,3 +285,15 @@ def test_a_flood_is_read_up_to_its_budget_and_the_rest_dropped_and_counted(link,
     assert len(rest) == 40 and link.vehicle.flooded == 120  # 60 were left: 40 read, 20 dropped
     link.client.mav.command_long_send(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)
     assert [m.get_type() for m in link.vehicle.receive(0.5)] == ["COMMAND_LONG"]
+
+
+def test_a_command_whose_whole_number_parameter_is_not_one_is_denied_and_counted(link):
+    """A message id, an interval or a mode that is NaN, infinite or past 32 bits (the fuzzer's find:
+    MAV_CMD_SET_MESSAGE_INTERVAL with an infinite id raised inside the endpoint) is DENIED, never converted."""
+    inf, nan = float("inf"), float("nan")
+    assert link.command(511, inf, 1e6) == DENIED  # SET_MESSAGE_INTERVAL
+    assert link.command(511, 30, nan) == DENIED
+    assert link.command(512, nan) == DENIED  # REQUEST_MESSAGE
+    assert link.command(176, 1, 3e9, 0) == DENIED  # DO_SET_MODE
+    assert link.pilot.counters.ignored == 4
+    assert link.command(511, 30, 1e5) == ACCEPTED and link.pilot.counters.ignored == 4  # a whole one is taken
