@@ -9,8 +9,8 @@ hostile stack must not do to the harness):
 - every episode ends as a row: a landing verdict, a failure or a
   STACK_ERROR, never a HARNESS_ERROR;
 - the campaign finishes;
-- no stack process is left (none carries an episode's token) and no stack
-  folder of this process is left in the temporary folder.
+- no stack process is left (no new process carries a stack token, whichever
+  worker started it) and no new stack folder is left in the temporary folder.
 
 It prints the outcomes, the MAVLink messages the vehicle ignored and the
 counts of the three checks, and exits 1 when any check fails.
@@ -19,7 +19,6 @@ counts of the three checks, and exits 1 when any check fails.
 from __future__ import annotations
 
 import collections
-import os
 import sys
 import tempfile
 from pathlib import Path
@@ -51,21 +50,23 @@ def fuzz_campaign(episodes: int, seed: int) -> dict:
         "params": {"start_alt_m": {"uniform": [3.0, 8.0]}, "start_north_m": {"uniform": [-1.0, 1.0]}}}}
 
 
-def _leftover_processes() -> int:
-    """Live processes carrying a stack token of this process (harness.external.process)."""
-    needle = f"{TOKEN_VAR}={os.getpid()}.".encode()
-    n = 0
+def _stack_processes() -> set[int]:
+    """Pids of the live processes that carry a stack token (TOKEN_VAR: every stack process and its
+    descendants, whichever harness process or pool worker started them)."""
+    needle = f"{TOKEN_VAR}=".encode()
+    found = set()
     for d in Path("/proc").iterdir():
         if d.name.isdigit():
             try:
-                n += needle in (d / "environ").read_bytes()
+                if needle in (d / "environ").read_bytes():
+                    found.add(int(d.name))
             except OSError:
                 pass
-    return n
+    return found
 
 
-def _leftover_folders() -> int:
-    return len(list(Path(tempfile.gettempdir()).glob(f"{DIR_PREFIX}{os.getpid()}-*")))
+def _stack_folders() -> set[Path]:
+    return set(Path(tempfile.gettempdir()).glob(f"{DIR_PREFIX}*-*"))
 
 
 def fuzz_stacks(episodes: int, seed: int, out: Path, workers: int = 1) -> dict:
@@ -74,13 +75,14 @@ def fuzz_stacks(episodes: int, seed: int, out: Path, workers: int = 1) -> dict:
     from harness.campaign.spec import campaign_from_dict
 
     spec = campaign_from_dict(fuzz_campaign(episodes, seed), "fuzz-stacks")
+    procs0, folders0 = _stack_processes(), _stack_folders()  # others' (another campaign's), not counted
     run = run_campaign(spec, out, executor="serial" if workers == 1 else "pool", workers=workers, progress=False)
     rows = run.table
     outcomes = collections.Counter(rows["outcome"])
     ignored = int(rows["mavlink_ignored"].fillna(0).sum()) + int(rows["landing_targets_ignored"].fillna(0).sum())
     return {"episodes": len(rows), "outcomes": dict(sorted(outcomes.items())),
             "harness_errors": int(outcomes.get("HARNESS_ERROR", 0)), "mavlink_ignored": ignored,
-            "leftover_processes": _leftover_processes(), "leftover_folders": _leftover_folders()}
+            "leftover_processes": len(_stack_processes() - procs0), "leftover_folders": len(_stack_folders() - folders0)}
 
 
 @click.command("fuzz-stacks")
