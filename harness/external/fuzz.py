@@ -9,8 +9,9 @@ hostile stack must not do to the harness):
 - every episode ends as a row: a landing verdict, a failure or a
   STACK_ERROR, never a HARNESS_ERROR;
 - the campaign finishes;
-- no stack process is left (no new process carries a stack token, whichever
-  worker started it) and no new stack folder is left in the temporary folder.
+- no stack process is left (none carries this run's mark, RUN_VAR, whichever
+  worker started it) and no stack folder of this process or of a dead one is
+  left in the temporary folder.
 
 It prints the outcomes, the MAVLink messages the vehicle ignored and the
 counts of the three checks, and exits 1 when any check fails.
@@ -19,13 +20,15 @@ counts of the three checks, and exits 1 when any check fails.
 from __future__ import annotations
 
 import collections
+import os
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import click
 
-from harness.external.process import DIR_PREFIX, TOKEN_VAR
+from harness.external.process import DIR_PREFIX
 
 #: Chosen here: a fuzzed episode's simulated seconds (a hostile stack ends its way within 6 s of wall time)
 EPISODE_S = 8.0
@@ -37,11 +40,11 @@ CONNECT_S, ANSWER_S = 3.0, 2.0
 NO_VIDEO_PACE = 4.0
 
 
-def fuzz_campaign(episodes: int, seed: int) -> dict:
+def fuzz_campaign(episodes: int, seed: int, run_id: str = "") -> dict:
     """The campaign document of hostile-stack episodes at ``seed``: ``episodes`` per group, one group
     with the raw frame stream (lockstep) and one without video (paced by the wall clock)."""
     stack = {"process": [sys.executable, "-m", "harness.external.hostile_stack"], "name": "hostile",
-             "connect_timeout_s": CONNECT_S, "answer_timeout_s": ANSWER_S}
+             "connect_timeout_s": CONNECT_S, "answer_timeout_s": ANSWER_S, "env": {RUN_VAR: run_id}}
     return {"campaign": {
         "name": "fuzz-stacks", "root_seed": int(seed), "episodes": int(episodes), "sites": ["L3"],
         "timeout_s": EPISODE_S, "stack": stack,
@@ -50,23 +53,34 @@ def fuzz_campaign(episodes: int, seed: int) -> dict:
         "params": {"start_alt_m": {"uniform": [3.0, 8.0]}, "start_north_m": {"uniform": [-1.0, 1.0]}}}}
 
 
-def _stack_processes() -> set[int]:
-    """Pids of the live processes that carry a stack token (TOKEN_VAR: every stack process and its
-    descendants, whichever harness process or pool worker started them)."""
-    needle = f"{TOKEN_VAR}=".encode()
-    found = set()
+#: The variable that marks this run's stack processes (and, by inheritance, their descendants)
+RUN_VAR = "HARNESS_FUZZ_RUN"
+
+
+def _run_processes(run_id: str) -> int:
+    """Live processes that carry this run's mark, whichever worker started them."""
+    needle = f"{RUN_VAR}={run_id}".encode()
+    n = 0
     for d in Path("/proc").iterdir():
         if d.name.isdigit():
             try:
-                if needle in (d / "environ").read_bytes():
-                    found.add(int(d.name))
+                n += needle in (d / "environ").read_bytes()
             except OSError:
                 pass
-    return found
+    return n
 
 
-def _stack_folders() -> set[Path]:
-    return set(Path(tempfile.gettempdir()).glob(f"{DIR_PREFIX}*-*"))
+def _orphan_folders() -> int:
+    """Stack folders left in the temporary folder by this process or by a process no longer alive
+    (a live campaign's own are not this run's business)."""
+    from harness.external.process import _alive
+
+    mine = str(os.getpid())
+    n = 0
+    for d in Path(tempfile.gettempdir()).glob(f"{DIR_PREFIX}*-*"):
+        pid = d.name[len(DIR_PREFIX):].split("-", 1)[0]
+        n += pid.isdigit() and (pid == mine or not _alive(int(pid)))
+    return n
 
 
 def fuzz_stacks(episodes: int, seed: int, out: Path, workers: int = 1) -> dict:
@@ -74,15 +88,15 @@ def fuzz_stacks(episodes: int, seed: int, out: Path, workers: int = 1) -> dict:
     from harness.campaign.runner import run_campaign
     from harness.campaign.spec import campaign_from_dict
 
-    spec = campaign_from_dict(fuzz_campaign(episodes, seed), "fuzz-stacks")
-    procs0, folders0 = _stack_processes(), _stack_folders()  # others' (another campaign's), not counted
+    run_id = f"{os.getpid()}-{time.time_ns()}"
+    spec = campaign_from_dict(fuzz_campaign(episodes, seed, run_id), "fuzz-stacks")
     run = run_campaign(spec, out, executor="serial" if workers == 1 else "pool", workers=workers, progress=False)
     rows = run.table
     outcomes = collections.Counter(rows["outcome"])
     ignored = int(rows["mavlink_ignored"].fillna(0).sum()) + int(rows["landing_targets_ignored"].fillna(0).sum())
     return {"episodes": len(rows), "outcomes": dict(sorted(outcomes.items())),
             "harness_errors": int(outcomes.get("HARNESS_ERROR", 0)), "mavlink_ignored": ignored,
-            "leftover_processes": len(_stack_processes() - procs0), "leftover_folders": len(_stack_folders() - folders0)}
+            "leftover_processes": _run_processes(run_id), "leftover_folders": _orphan_folders()}
 
 
 @click.command("fuzz-stacks")
