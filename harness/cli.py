@@ -49,6 +49,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "Perception error models: the detector's behaviour fitted on rendered frames, flown without rendering."),
     'fuzz-stacks': ('harness.external.fuzz:fuzz_stacks_cmd',
         'Fly hostile external stacks (random traffic, timing and ends) and check that the harness holds.'),
+    'fuzz-specs': ('harness.campaign.spec_fuzz:fuzz_specs_cmd',
+        'Mutate the shipped campaign specs and check that each is explained or refused with one error line.'),
     'nav': ('harness.dynamics.cli:nav_cmd',
         "The vehicle's navigation: fit the fast levels (typical, poor) to EKF2."),
 }
