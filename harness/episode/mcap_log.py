@@ -39,6 +39,7 @@ import numpy as np
 import pandas as pd
 
 from harness import frames as fr
+from harness.episode.media import states_corners
 from harness.types import CameraModel
 
 #: R_map_ned: the NED axes in ENU (map) coordinates, columns north, east, down
@@ -153,12 +154,6 @@ def _outline(t_s: float, corners_px, rgb, thickness: float):
                             outline_color=_color(rgb), thickness=thickness)
 
 
-def _states_corners(xc, yc, w, h, theta) -> np.ndarray | None:
-    if not all(math.isfinite(v) for v in (xc, yc, w, h, theta)):
-        return None
-    return cv2.boxPoints(((xc, yc), (w, h), math.degrees(theta)))
-
-
 def _annotations(t_s: float, truth, det, est):
     """The truth's outline, the detection's corners and the estimate's box (where each is)."""
     from foxglove.messages import ImageAnnotations
@@ -166,8 +161,7 @@ def _annotations(t_s: float, truth, det, est):
     outlines = [_outline(t_s, truth.corners_px, _GREEN, 1.0) if truth is not None else None,
                 _outline(t_s, det.corners_px, _RED, 2.0) if det is not None else None]
     if est is not None and est.valid:
-        s = est.states
-        box = _states_corners(s.xc_px, s.yc_px, s.w_px, s.h_px, s.theta_rad)
+        box = states_corners(est.states)
         outlines.append(None if box is None else _outline(t_s, box, _BLUE, 1.0))
     return ImageAnnotations(points=[o for o in outlines if o is not None])
 

@@ -43,7 +43,7 @@ def _outline(img: np.ndarray, corners_px, rgb, thickness: int) -> None:
     cv2.polylines(img, [fixed], True, rgb, thickness, cv2.LINE_AA, shift=_SHIFT)
 
 
-def _states_corners(s: ImageStates) -> np.ndarray | None:
+def states_corners(s: ImageStates) -> np.ndarray | None:
     """The corners of the box image states describe (centre, W x H turned by theta); None if not finite."""
     vals = (s.xc_px, s.yc_px, s.w_px, s.h_px, s.theta_rad)
     if not all(math.isfinite(v) for v in vals):
@@ -93,14 +93,14 @@ def overlay(image: np.ndarray, truth: FrameTruth | None = None, detection: Detec
                 _outline(img, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)], TRUTH_BOX_RGB, 1)
             text = f"{label} in frame {truth.in_frame_fraction:.2f} visible {truth.visible_fraction:.2f}".strip()
     if isinstance(detection, ImageStates):
-        _outline(img, _states_corners(_scaled(detection, k)), DETECTION_RGB, 2)
+        _outline(img, states_corners(_scaled(detection, k)), DETECTION_RGB, 2)
     elif detection is not None:
         _outline(img, np.asarray(detection.corners_px, dtype=float) * k, DETECTION_RGB, 2)
     if isinstance(estimate, Estimate):
         estimate = estimate.states if estimate.valid else None
     if estimate is not None:
         s = _scaled(estimate, k)
-        box = _states_corners(s)
+        box = states_corners(s)
         if box is not None and max(abs(s.xc_px), abs(s.yc_px)) < _FAR_PX:
             _outline(img, box, ESTIMATE_RGB, 1)
             cv2.drawMarker(img, (int(round(s.xc_px)), int(round(s.yc_px))), ESTIMATE_RGB, cv2.MARKER_CROSS, 12, 1)
