@@ -17,7 +17,7 @@ import json
 
 import click
 
-from harness import plugins
+from harness import determinism, plugins
 from harness.config import ConfigError
 from harness.errors import HarnessError
 from harness.types import Outcome
@@ -29,6 +29,10 @@ CHECK_TIMEOUT_S = 40.0
 PARTNERS = {"detector": {"estimator": "kalman", "controller": "paper"},
             "estimator": {"detector": "oracle", "controller": "paper"},
             "controller": {"detector": "oracle", "estimator": "kalman"}}
+
+
+#: The methods of each role that the episode calls (harness.plugins), watched for habits.
+ROLE_METHODS = {"detector": ("reset", "detect"), "estimator": ("reset", "update"), "controller": ("reset", "step")}
 
 
 class PluginProblem(HarnessError):
@@ -66,21 +70,43 @@ def _resolve(target: str) -> tuple[str, type]:
 
 
 def check_plugin(target: str, options: dict | None = None, site: str = "L3", seed: int = 1) -> tuple[str, dict]:
-    """(role, the episode's row) after flying ``target``; raises ConfigError for
-    bad input and PluginProblem (with the words of the fault) for a broken plug-in."""
-    from harness.episode.loop import run_episode
+    """(role, the first episode's row) after flying ``target``; raises ConfigError for
+    bad input and PluginProblem (with the words of the fault) for a broken plug-in.
+
+    Three episodes of one seed, as Gymnasium's environment checker asks of
+    an environment (harness/determinism.py): a fresh instance, a second fresh
+    instance, and that second instance again. The same seed must give the
+    same row (timing columns aside) each time; where it does not, the fault
+    is named with what the plug-in's calls did that a seeded stack must not
+    (numpy's or Python's global random state, the host's clock)."""
     from harness.episode.spec import EpisodeSpec, StartSpec
 
     role, _ = _resolve(target)
-    plugins.build(role, target, options, source="check-plugin", path=role)  # options validated, constructor run
+    fresh = plugins.build(role, target, options, source="check-plugin", path=role)  # options validated
     roles = {role: target, **PARTNERS[role]}
     spec = EpisodeSpec(site=site, detector=roles["detector"], estimator=roles["estimator"],
                        controller=roles["controller"], **{f"{role}_options": dict(options or {})},
                        start=StartSpec(alt_m=CHECK_ALT_M), timeout_s=CHECK_TIMEOUT_S, root_seed=seed)
-    row = run_episode(spec).row
-    if row["outcome"] == Outcome.STACK_ERROR:
-        raise PluginProblem(_explain(role, target, row))
-    return role, row
+    first, habits = _fly_watched(spec, role, fresh)
+    if first["outcome"] == Outcome.STACK_ERROR:
+        raise PluginProblem(_explain(role, target, first))
+    kept = plugins.build(role, target, options, "check-plugin", role)
+    second, more = _fly_watched(spec, role, kept)
+    again, most = _fly_watched(spec, role, kept)
+    habits |= more | most
+    problem = determinism.problem(first, second, again)
+    if problem:
+        raise PluginProblem(f"{role} {target} {problem}{determinism.habits_sentence(habits)}")
+    return role, {**first, "habits": sorted(habits)}
+
+
+def _fly_watched(spec, role: str, obj) -> tuple[dict, set[str]]:
+    """The row of ``spec`` flown with ``obj`` in ``role``'s place, and what its calls did (determinism.watching)."""
+    from harness.episode.loop import run_episode
+
+    with determinism.watching(obj, ROLE_METHODS[role]) as habits, plugins.given_instances({role: obj}):
+        row = run_episode(spec).row
+    return row, habits
 
 
 def _explain(role: str, target: str, row: dict) -> str:
@@ -118,6 +144,8 @@ def check_plugin_cmd(target, options_json, site, seed):
     verdict = "landed on the pad" if row["success"] else f"did not succeed ({row['outcome']}: {row['verdict_reason']})"
     err = "-" if row["landing_error_m"] is None else f"{row['landing_error_m']:.3f}"
     partners = ", ".join(f"{r} {n}" for r, n in PARTNERS[role].items())
+    for habit in row["habits"]:
+        click.echo(f"warning: {target} {habit}; its rows matched at seed {seed}, but a seeded stack should not")
     click.echo(f"ok: {target} works as {'an' if role[0] in 'aeiou' else 'a'} {role}: {row['frames']} frames from {CHECK_ALT_M:g} m at {site} with the "
                f"built-in {partners}; it {verdict} (landing error {err} m).")
     if not row["success"]:

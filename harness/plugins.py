@@ -49,6 +49,8 @@ step) is a failure of that stack (STACK_ERROR).
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import dataclasses
 import importlib
 from dataclasses import dataclass
@@ -367,7 +369,8 @@ def build(role: str, name: str, options: dict | None = None, source: str = "<spe
     if role == "detector" and getattr(cls, "reference", False) and cls.__module__ not in REFERENCE_MODULES:
         raise ConfigError(source, path or role, f"{name!r} declares reference = True: only the harness's own "
                                                 "reference detectors (oracle, gps, pem) may see the truth")
-    obj = cls(opts) if opts is not None else cls()
+    given = _GIVEN.get()
+    obj = given[role] if given and role in given else (cls(opts) if opts is not None else cls())
     if role == "detector" and not hasattr(obj, "needs_image"):
         raise ConfigError(source, path or role, f"{name!r} is not a detector: it lacks the attribute needs_image")
     if role == "detector" and getattr(obj, "frame_policy", "drop") not in ("drop", "latest"):
@@ -375,6 +378,24 @@ def build(role: str, name: str, options: dict | None = None, source: str = "<spe
                                                 f"got {obj.frame_policy!r}")
     return obj
 
+
+
+#: Instances that ``build`` hands out instead of constructing (``given_instances``); None: construct.
+_GIVEN: contextvars.ContextVar[dict[str, Any] | None] = contextvars.ContextVar("given_instances", default=None)
+
+
+@contextlib.contextmanager
+def given_instances(instances: dict[str, Any]):
+    """Within the block, ``build`` returns ``instances[role]`` for each role
+    given (after checking the spec's name and options as ever) instead of
+    constructing one. Why: ``harness check-plugin`` flies one instance
+    through two episodes, as a vehicle's process keeps its stack, to see that
+    its ``reset`` clears what the first episode left."""
+    token = _GIVEN.set(dict(instances))
+    try:
+        yield
+    finally:
+        _GIVEN.reset(token)
 
 
 def preflight(obj: Any, site_name: str, source: str = "<spec>", path: str = "") -> None:

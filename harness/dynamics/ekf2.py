@@ -85,8 +85,11 @@ class Ekf2Navigation:
     field the compass sees turned by ``magnitude`` deg); EKF2's own checks
     and resets then decide what the estimate does."""
 
-    #: The Flight writes no velocity error before a control step: the per-step hook does (``bind``).
-    velocity_error_ned_mps = None
+    @property
+    def velocity_error_ned_mps(self) -> None:
+        """None: the Flight writes no velocity error before a control step; the
+        per-step hook writes EKF2's own (``bind``)."""
+        return None
 
     def __init__(self, spec, streams, faults=()):
         ecl = _require_extension()
@@ -131,7 +134,15 @@ class Ekf2Navigation:
 
     @property
     def clock_reads(self) -> int:
+        """How many host clock reads ``host_s`` took (two per timed call)."""
         return self._host[1]
+
+    def start_moving(self, velocity_ned_mps: np.ndarray, thrust_accel_ned_mps2: np.ndarray) -> None:
+        """On a moving carrier (before ``bind``): warm up moving at this world
+        velocity, m/s, tilting into the trim of this thrust per unit mass, NED
+        m/s^2 (``_warm_up``)."""
+        self.start_velocity_ned_mps = np.array(velocity_ned_mps, dtype=float)
+        self.start_thrust_accel_ned_mps2 = np.array(thrust_accel_ned_mps2, dtype=float)
 
     # --- the per-physics-step IMU -------------------------------------------------------
     def bind(self, vehicle, steps_per_control: int):
@@ -150,11 +161,11 @@ class Ekf2Navigation:
         if self.flow_on:
             fs = self.flow_spec
             self.ekf.set_optical_flow_limits(fs.max_rate_rps, fs.min_m, fs.max_m)
+        self._steps_per_control = steps_per_control
         self._t0_s = self._warm_up(np.array(vehicle.pos_ned_m()), vehicle.euler_rad()[2])
         (rp, rq, rr, nx, ny, nz, vn, ve, vd, phi, theta, psi), k, out = vehicle.imu_io()
         kx, ky, kz, kv = k[3], k[4], k[5], k[6]
         step = self.ekf.step
-        self._steps_per_control = steps_per_control
         self.ekf.set_imu_errors(self.imu.errors(steps_per_control))
         clock, host = time.perf_counter, self._host
 
@@ -314,9 +325,10 @@ class Ekf2Navigation:
         imu_rows[:, 2:5], imu_rows[:, 5:8] = rates, f_body
         self.ekf.set_imu_errors(self.imu.errors(n))
         events = [imu_rows]
-        control = max(1, int(round(0.05 / self.dt_s)))  # the slow sensors at 20 Hz, as in the episode
+        control = self._steps_per_control  # the slow sensors at the control rate, as in the episode
         for k in range(control - 1, n, control):
-            events.append(self._warm_up_sensors(t[k], pos[k], vel[k], R[k], on_ground=t[k] < WARMUP_GROUND_S))
+            events.append(self._warm_up_sensors(t[k], control * self.dt_s, pos[k], vel[k], R[k],
+                                                on_ground=t[k] < WARMUP_GROUND_S))
         for arrive_us, msg in self._gnss_arrived(int(round(total_s * 1e6))):
             row = np.zeros((1, _EVENT_WIDTH))
             row[0, :2 + len(msg)] = (arrive_us, _GPS, *msg)
@@ -327,15 +339,15 @@ class Ekf2Navigation:
         self.ekf.feed(rows[order])
         return total_s
 
-    def _warm_up_sensors(self, t: float, pos, vel, R_WB, on_ground: bool) -> np.ndarray:
+    def _warm_up_sensors(self, t: float, dt: float, pos, vel, R_WB, on_ground: bool) -> np.ndarray:
+        """The slow sensors' events of one warm-up control period of ``dt`` s ending at ``t`` s."""
         out = []
         t_us = round(t * 1e6)
-        dt = 0.05
         agl = -float(pos[2])
         out.append((t_us, _IN_AIR, 0.0 if on_ground else 1.0))
         # the motors are off on the ground at home: no ground effect there; in the climb, near the ground
         out.append((t_us, _GND_EFFECT, 1.0 if (not on_ground and agl < self.baro.spec.ground_effect_height_m) else 0.0))
-        h = self.baro.measure(agl, agl if not on_ground else 10.0, dt)
+        h = self.baro.measure(agl, agl if not on_ground else math.inf, dt)  # motors off at home: no ground effect
         out.append((t_us, _BARO, h))
         out.append((t_us, _MAG, *self.mag.measure(R_WB)))
         self._gnss(t, dt, pos, vel)

@@ -306,9 +306,8 @@ class Flight:
             depth_m = -float(self.vehicle.pos_ned_m()[2]) - self._ground_world_m
             self.start_trim = self.vehicle.start_trimmed(self.vehicle.frame_acc_ned_mps2, depth_m)
             self._carrier_ground()  # what lies below where it now is
-            if hasattr(navigation, "start_velocity_ned_mps"):
-                navigation.start_velocity_ned_mps = np.array(self.vehicle.vel_ned_mps())
-                navigation.start_thrust_accel_ned_mps2 = self.start_trim.thrust_accel_ned_mps2
+            if navigation is not None:
+                navigation.start_moving(np.array(self.vehicle.vel_ned_mps()), self.start_trim.thrust_accel_ned_mps2)
 
     # --- public -----------------------------------------------------------
     @property

@@ -362,10 +362,23 @@ class Navigation:
         self._t_prev: float | None = None
         self._last: NavState | None = None
 
+    @property
+    def status(self) -> dict:
+        """No filter, so no status flags (harness.dynamics.nav_interface)."""
+        return {}
+
+    #: Not timed apart: its few microseconds a step stay in the physics stage.
+    host_s = 0.0
+    clock_reads = 0
+
     def bind(self, vehicle, steps_per_control: int) -> None:
         """No per-physics-step hook: this navigation's velocity error is
         written by the Flight before each control step."""
         return None
+
+    def start_moving(self, velocity_ned_mps: np.ndarray, thrust_accel_ned_mps2: np.ndarray) -> None:
+        """Nothing to do on a moving carrier: the error processes are the same
+        in a frame moving at a constant velocity, and there is no warm-up."""
 
     @property
     def velocity_error_ned_mps(self) -> np.ndarray:

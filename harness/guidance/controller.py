@@ -161,9 +161,9 @@ class PaperController:
         o = self.opt
         return _clamp(o.kz_per_s * (h_m - self.z_target_m), -o.max_descent_mps, o.max_descent_mps)
 
-    def step(self, t_s: float, estimate: Estimate, state: NavState) -> Setpoint:
+    def step(self, t_s: float, estimate: Estimate, nav: NavState) -> Setpoint:
         o = self.opt
-        h_m = state.alt_m - self.ctx.cg_height_m
+        h_m = nav.alt_m - self.ctx.cg_height_m
         if self.z_target_m is None:
             self.z_target_m = h_m
         if self.landing:
@@ -190,7 +190,7 @@ class PaperController:
         z_e = o.k_alt_m_per_px * abs(s.w_px - s.h_px)
         if aligned and h_m > z_e and abs(h_m - self.z_target_m) < o.z_reached_m:
             self.z_target_m = max(h_m - o.z_step_m, 0.0)  # Z_pos = Z_i - Z_f
-        vn, ve = body_to_ned(v_fwd, v_right, state.yaw_rad)
+        vn, ve = body_to_ned(v_fwd, v_right, nav.yaw_rad)
         return Setpoint(np.array([vn, ve, self._vertical(h_m)]), yaw_rate)
 
 
@@ -433,7 +433,7 @@ class ImprovedController:
             v *= limit_mps / speed
         return v + b if self.opt.feed_forward else v
 
-    def _measure(self, estimate: Estimate, state: NavState, h_cam_m: float) -> None:
+    def _measure(self, estimate: Estimate, nav: NavState, h_cam_m: float) -> None:
         """Fuse a fresh estimate's pad offset into the tracker: whole where the
         box lies inside the image; where the image edge cuts it, while
         approaching, whole with ``cut_box_sigma`` more noise, and while
@@ -447,19 +447,19 @@ class ImprovedController:
         # a box whose size says the pad is far nearer or farther than the
         # navigation's height is not the pad (a cut box is smaller, so only
         # "far farther" is checked for it)
-        h_nav = max(state.alt_m - self.pad_top_m, 0.05)
+        h_nav = max(nav.alt_m - self.pad_top_m, 0.05)
         h_box = self.f * math.sqrt(self.pad_area_m2 / max(s.w_px * s.h_px, 1.0)) if s.w_px > 0 and s.h_px > 0 else math.inf
         if h_box > o.size_ratio_max * h_nav or (all(inside) and h_box < h_nav / o.size_ratio_max):
             return
-        err = self.pad_offset_ned_m(s.xc_px, s.yc_px, state, h_cam_m)
+        err = self.pad_offset_ned_m(s.xc_px, s.yc_px, nav, h_cam_m)
         sigma = o.meas_sigma_m + o.meas_sigma_per_m * h_cam_m + o.meas_sigma_rel * float(np.hypot(*err))
         if self.moving and not all(inside):
-            z = self._cut_box_offset(s, state, h_cam_m, inside)
+            z = self._cut_box_offset(s, nav, h_cam_m, inside)
             if z is not None:
                 self.tracker.update(z, sigma + o.edge_anchor_sigma_m)
             return
         if self.landing and self.short_axis is not None:
-            R_WC = self._R_WC(state)
+            R_WC = self._R_WC(nav)
             u = self.short_axis
             # the image axis nearer to the pad's short axis must not cut the box
             nearer = 0 if abs(float(u @ R_WC[:2, 0])) >= abs(float(u @ R_WC[:2, 1])) else 1
@@ -471,14 +471,14 @@ class ImprovedController:
         elif not self.landing and o.cut_box_sigma >= 0:
             self.tracker.update(err, sigma + o.cut_box_sigma * self.pad_long_m)  # a cut box's centre is off
         else:
-            R_WC = self._R_WC(state)
+            R_WC = self._R_WC(nav)
             for axis in (0, 1):  # image x, image y
                 u = R_WC[:2, axis]  # that image axis on the ground, NED
                 n = float(np.hypot(*u))
                 if inside[axis] and n > 1e-6:
                     self.tracker.update_along(float(u @ err) / n, u / n, sigma)
 
-    def _cut_box_offset(self, s, state: NavState, h_cam_m: float, inside: tuple[bool, bool]) -> np.ndarray | None:
+    def _cut_box_offset(self, s, nav: NavState, h_cam_m: float, inside: tuple[bool, bool]) -> np.ndarray | None:
         """On a moving carrier, the pad centre's offset (north, east, m) from
         a box the image edge cuts along one image axis: the box's edge inside
         the image, moved by half the pad's side along that axis towards the
@@ -503,8 +503,8 @@ class ImprovedController:
         else:
             toward = -1.0 if s.xc_px - ex < EDGE_MARGIN_PX + 1.0 else 1.0
             x_px, y_px, across_px = s.xc_px - toward * ex, s.yc_px, 2.0 * ey
-        edge = self.pad_offset_ned_m(x_px, y_px, state, h_cam_m)
-        R_WC = self._R_WC(state)
+        edge = self.pad_offset_ned_m(x_px, y_px, nav, h_cam_m)
+        R_WC = self._R_WC(nav)
         u = toward * (R_WC[:2, 1] if cut_y else R_WC[:2, 0])
         n = float(np.hypot(*u))
         if n < 1e-6:
@@ -537,7 +537,7 @@ class ImprovedController:
             ts, hs = np.array(self.heading_log).T
             self.turn_rate_rps = float(np.polyfit(ts - ts[0], np.unwrap(hs), 1)[0])
 
-    def _view_lead_m(self, state: NavState, h_cam_m: float, h_m: float) -> np.ndarray:
+    def _view_lead_m(self, nav: NavState, h_cam_m: float, h_m: float) -> np.ndarray:
         """On a moving carrier, where the vehicle stands off the pad while high
         (north, east, m): where its camera's optical axis meets the pad's
         plane. Why: flying with a fast carrier tilts the vehicle, and with it
@@ -550,25 +550,25 @@ class ImprovedController:
         # the tilt it flies at on average (lead_tilt_tau_s), not this step's: the lead must not chase the tilt
         # its own commands cause
         a = min(1.0, self.ctx.control_dt_s / o.lead_tilt_tau_s)
-        tilt = np.asarray(state.euler_rad[:2], float)
+        tilt = np.asarray(nav.euler_rad[:2], float)
         self.mean_tilt = tilt.copy() if self.mean_tilt is None else self.mean_tilt + a * (tilt - self.mean_tilt)
         share = _clamp((h_m - o.lead_zero_alt_m) / max(o.lead_full_alt_m - o.lead_zero_alt_m, 1e-6), 0.0, 1.0)
         if share <= 0.0:
             return np.zeros(2)
         K = self.ctx.camera.K
-        level = dataclasses.replace(state, euler_rad=np.array([*self.mean_tilt, state.euler_rad[2]]))
+        level = dataclasses.replace(nav, euler_rad=np.array([*self.mean_tilt, nav.euler_rad[2]]))
         return share * self.pad_offset_ned_m(float(K[0, 2]), float(K[1, 2]), level, h_cam_m)
 
-    def _R_WC(self, state: NavState) -> np.ndarray:
+    def _R_WC(self, nav: NavState) -> np.ndarray:
         """The camera's axes in the world (NED) at the navigation's attitude."""
-        return R_WB_from_euler(*state.euler_rad) @ self.R_BC
+        return R_WB_from_euler(*nav.euler_rad) @ self.R_BC
 
-    def _long_pad_short_axis(self, s, state: NavState) -> np.ndarray | None:
+    def _long_pad_short_axis(self, s, nav: NavState) -> np.ndarray | None:
         """The pad's short axis on the ground (unit north, east) from a whole
         box's edges, or None for a pad that is not long (``long_pad_aspect``)."""
         if not self.long_pad or not all(_axes_in_view(s, self.ctx.camera)):
             return None
-        R_WC = self._R_WC(state)
+        R_WC = self._R_WC(nav)
         # the W edge's direction in the image, then on the ground
         w_dir = math.cos(s.theta_rad) * R_WC[:2, 0] + math.sin(s.theta_rad) * R_WC[:2, 1]
         h_dir = -math.sin(s.theta_rad) * R_WC[:2, 0] + math.cos(s.theta_rad) * R_WC[:2, 1]
@@ -576,19 +576,19 @@ class ImprovedController:
         n = float(np.hypot(*short))
         return short / n if n > 1e-6 else None
 
-    def _landing(self, estimate: Estimate, state: NavState, h_cam_m: float) -> Setpoint:
+    def _landing(self, estimate: Estimate, nav: NavState, h_cam_m: float) -> Setpoint:
         o = self.opt
         if o.freeze_vel_error_landing or (self.moving and o.carrier_freeze_landing):
             self.tracker.freeze_vel_error()
-        self._measure(estimate, state, h_cam_m)
-        v = self._command(state, o.land_max_speed_mps)
+        self._measure(estimate, nav, h_cam_m)
+        v = self._command(nav, o.land_max_speed_mps)
         return Setpoint(np.array([v[0], v[1], o.land_speed_mps]), 0.0, land=True)
 
-    def pad_offset_ned_m(self, xc: float, yc: float, state: NavState, h_cg_m: float) -> np.ndarray:
+    def pad_offset_ned_m(self, xc: float, yc: float, nav: NavState, h_cg_m: float) -> np.ndarray:
         """Horizontal (north, east) offset of the pad centre from the vehicle's
         CG, m, for a CG ``h_cg_m`` above the pad's top; the camera's mounting
         offset (t_BC_m, body FRD) rotated by the attitude is added."""
-        R_WB = R_WB_from_euler(*state.euler_rad)
+        R_WB = R_WB_from_euler(*nav.euler_rad)
         ray_w = R_WB @ (self.R_BC @ (self.Kinv @ np.array([xc, yc, 1.0])))
         if ray_w[2] <= 1e-6:
             return np.zeros(2)
@@ -603,25 +603,25 @@ class ImprovedController:
         self.blocked_in_a_row = 0 if estimate.zone_clear else self.blocked_in_a_row + 1
         return self.blocked_in_a_row >= self.opt.abort_when_blocked
 
-    def step(self, t_s: float, estimate: Estimate, state: NavState) -> Setpoint:
+    def step(self, t_s: float, estimate: Estimate, nav: NavState) -> Setpoint:
         o = self.opt
         if self._blocked(estimate):
             return Setpoint(np.zeros(3), 0.0, abort=True)
         if self.moving and not self.tracker.ready:  # the pad moves as the vehicle does, until seen otherwise
-            self.tracker.start_moving(state.vel_ned_mps, self.carrier_prior_sigma_mps)
+            self.tracker.start_moving(nav.vel_ned_mps, self.carrier_prior_sigma_mps)
         if self.on_road:
             self._follow_turn(t_s)
-        self.tracker.predict(state.vel_ned_mps)
-        h_cam = state.alt_m - self.pad_top_m  # the CG above the pad's top (the camera is t_BC_m from it)
+        self.tracker.predict(nav.vel_ned_mps)
+        h_cam = nav.alt_m - self.pad_top_m  # the CG above the pad's top (the camera is t_BC_m from it)
         h_m = h_cam - self.ctx.cg_height_m  # the skids above the pad's top
         if self.landing:
-            return self._landing(estimate, state, h_cam)
+            return self._landing(estimate, nav, h_cam)
         if not estimate.valid or estimate.age_s > o.hold_after_s:
             if h_m < o.blind_commit_alt_m and self.was_centred:
                 self.landing = True  # the pad outgrew the view right above it
-                return self._landing(estimate, state, h_cam)
+                return self._landing(estimate, nav, h_cam)
             self.hold_alt_m = h_m if self.hold_alt_m is None else self.hold_alt_m
-            v = self._command(state, o.max_speed_xy_mps)
+            v = self._command(nav, o.max_speed_xy_mps)
             return Setpoint(np.array([v[0], v[1], _clamp(0.8 * (h_m - self.hold_alt_m), -0.5, 0.5)]), 0.0)
         self.hold_alt_m = None
         s = estimate.states
@@ -635,13 +635,13 @@ class ImprovedController:
         # on a carrier, a box far larger than the pad can look from the navigation's height (the bare edge of
         # a deck or bed boxed as the pad) commits no landing by its fill
         fill_ok = not self.moving or h_box >= o.carrier_commit_size_ratio * h_nav
-        self._measure(estimate, state, h_cam)
-        axis = self._long_pad_short_axis(s, state)
+        self._measure(estimate, nav, h_cam)
+        axis = self._long_pad_short_axis(s, nav)
         self.short_axis = axis if axis is not None else self.short_axis
         if not self.tracker.ready:  # a valid estimate that was never accepted cannot happen; be safe
             return Setpoint.hold()
-        lead = self._view_lead_m(state, h_cam, h_m) if self.moving else None
-        v = self._command(state, o.max_speed_xy_mps, kd=o.kd_pos, lead_m=lead)
+        lead = self._view_lead_m(nav, h_cam, h_m) if self.moving else None
+        v = self._command(nav, o.max_speed_xy_mps, kd=o.kd_pos, lead_m=lead)
         yaw_rate = self.yaw_pid(s.theta_rad)
         e = float(np.hypot(*(self.tracker.offset_m - (lead if lead is not None else 0.0))))
         cone = max(o.cone_min_m, o.cone_m_per_m * h_m)
@@ -650,7 +650,7 @@ class ImprovedController:
         low = h_m < o.final_alt_m or (fill >= o.commit_fill and fill_ok)
         if low and e < max(o.land_tol_m, cone) and abs(s.theta_rad) < 0.15:
             self.landing = True
-            return self._landing(Estimate(None), state, h_cam)  # this step's estimate is fused already
+            return self._landing(Estimate(None), nav, h_cam)  # this step's estimate is fused already
         base = o.descent_high_mps if h_m > o.slow_alt_m else o.descent_low_mps
         # below the final-landing height an unaligned vehicle holds and re-centres
         vz = base * max(0.0, 1.0 - e / cone) if h_m > o.final_alt_m else 0.0

@@ -3,8 +3,12 @@ contract tests. They are stacks under test (not reference detectors): they
 see only the Frame, so the working part reports a fixed box at the image
 centre, as if the pad were always right below."""
 
+import dataclasses
+import time
+
 import numpy as np
 
+from harness.guidance.controller import PaperController
 from harness.plugins import DetectorBase
 from harness.types import Detection
 
@@ -111,3 +115,36 @@ class WavePeekingController:
 
     def step(self, t_s, estimate, nav):
         raise AssertionError("never reached")
+
+
+class GlobalRandomController(PaperController):
+    """The paper's controller with a little noise on its commands, drawn from
+    numpy's global state instead of the episode's stream: two episodes of one
+    seed differ."""
+
+    def step(self, t_s, estimate, nav):
+        sp = super().step(t_s, estimate, nav)
+        return dataclasses.replace(sp, vel_ned_mps=sp.vel_ned_mps + np.random.normal(0.0, 0.05, 3))
+
+
+class ForgetfulController(PaperController):
+    """The paper's controller with a trim learned over its life that ``reset``
+    does not clear: a fresh instance flies as another, a reused one does not."""
+
+    def __init__(self, options=None):
+        super().__init__(options)
+        self.steps_flown = 0
+
+    def step(self, t_s, estimate, nav):
+        self.steps_flown += 1
+        sp = super().step(t_s, estimate, nav)
+        trim = 0.05 if self.steps_flown > 300 else 0.0  # after 15 s of its life, not of the episode
+        return dataclasses.replace(sp, vel_ned_mps=sp.vel_ned_mps + np.array([trim, 0.0, 0.0]))
+
+
+class ClockReadingController(PaperController):
+    """The paper's controller that reads the host's clock without steering by it."""
+
+    def step(self, t_s, estimate, nav):
+        self.last_wall_s = time.perf_counter()
+        return super().step(t_s, estimate, nav)
