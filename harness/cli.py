@@ -39,7 +39,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "Two-stage detector training (the paper's): stage1 on the dataset, stage2 on one site."),
     'scenes': ('harness.camera.cli:scenes_cmd',
         'Landing sites: list them, render sample frames with their ground truth.'),
-    'docs': ('harness.docs:docs_cmd',
+    'docs': ('harness.docs.cli:docs_cmd',
         "The README's figures and the model card, generated from committed measurements."),
     'check-plugin': ('harness.plugin_check:check_plugin_cmd',
         'Fly plug-in MODULE:CLASS through a short episode and say what is wrong with it.'),

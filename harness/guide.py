@@ -2,8 +2,8 @@
 generated from the code, never typed.
 
 Each reference page holds one generated block (``<!-- generated: NAME -->``,
-harness.docs), which ``harness docs --write`` fills and ``harness docs
---check`` (run by the test suite) compares, like the README's measurement
+harness.docs.engine), which ``harness docs write`` fills and ``harness docs
+check`` (run by the test suite) compares, like the README's measurement
 blocks:
 
 - ``ref-parameters``: every campaign parameter, from harness.campaign.params
@@ -109,6 +109,8 @@ def render_cli(_sources=None) -> str:
     for name, (target, _) in COMMANDS.items():
         cmd = load(target)
         if isinstance(cmd, click.Group):
+            if any(not getattr(p, "hidden", False) for p in cmd.params):  # a group that runs alone too (docs)
+                lines += _command_rows(name, cmd)
             for sub, subcmd in cmd.commands.items():
                 lines += _command_rows(f"{name} {sub}", subcmd)
         else:

@@ -16,9 +16,25 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from harness import docs
 from harness.cli import main
+from harness.docs.bench import load_bench, render_bench, stage_table
+from harness.docs.calm import render_generalisation_calm
+from harness.docs.constants import render_constants
+from harness.docs.engine import document_blocks, readme_blocks, render_blocks
+from harness.docs.generalisation import (
+    GEN_COLUMNS,
+    GEN_TARGET_SITES,
+    GEN_TARGETS,
+    load_generalisation,
+    render_generalisation,
+)
+from harness.docs.moving import MOVING_TARGETS, judge_moving_target
+from harness.docs.paper import aggregate_detector, failure_upper95, load_paper, render_paper
+from harness.docs.recording import record_generalisation, record_paper
+from harness.docs.rows import MIN_TARGET_EPISODES
+from harness.docs.sources import Sources
 from harness.errors import HarnessError
+from harness.measured import machine_text
 
 REPO = Path(__file__).resolve().parents[1]
 ALL_BLOCKS = {"bench", "constants", "paper", "paper-gnss-denied", "detector", "generalisation", "generalisation-calm",
@@ -29,7 +45,7 @@ GUIDE_BLOCKS = {"ref-parameters", "ref-cli", "ref-columns", "ref-data", "ref-sea
 def _committed_blocks() -> dict[str, str]:
     """Every generated block of the README and the guide's pages, name -> body."""
     out = {}
-    for blocks in docs.document_blocks(docs.Sources()).values():
+    for blocks in document_blocks(Sources()).values():
         out.update(blocks)
     return out
 
@@ -39,14 +55,14 @@ def _committed_blocks() -> dict[str, str]:
 
 def test_the_readme_and_the_guide_have_every_generated_block():
     assert set(_committed_blocks()) == ALL_BLOCKS | GUIDE_BLOCKS
-    assert {"paper", "detector"} <= set(docs.readme_blocks((REPO / "README.md").read_text()))  # the headline figures
+    assert {"paper", "detector"} <= set(readme_blocks((REPO / "README.md").read_text()))  # the headline figures
 
 
 @pytest.mark.parametrize("name", sorted(ALL_BLOCKS - {"constants", "verify"}))
 def test_every_measured_block_names_its_machine(name):
     """The CPU model, the CPU count and the SIMD level of the numeric platform, from the measurement's own
     metadata, or in words that the metadata does not record them."""
-    body = docs.render_blocks(docs.Sources(), [name])[name]
+    body = render_blocks(Sources(), [name])[name]
     m = re.search(r"\(machine: ([^)]*)\)|; machine: ([^)]*)\)", body)
     assert m, f"block {name!r} names no machine"
     text = m.group(1) or m.group(2)
@@ -55,26 +71,26 @@ def test_every_measured_block_names_its_machine(name):
 
 
 def test_machine_text_from_a_manifest():
-    assert docs.machine_text({"cpu_model": "AMD EPYC 7B13", "cpus": 2, "numeric_platform":
+    assert machine_text({"cpu_model": "AMD EPYC 7B13", "cpus": 2, "numeric_platform":
                               "x86_64 avx2+fma [e23db164]; numpy 2.4.6"}) == "AMD EPYC 7B13, 2 CPUs, x86_64 avx2+fma [e23db164]"
-    assert docs.machine_text({}) == "CPU model not recorded, numeric platform not recorded"
+    assert machine_text({}) == "CPU model not recorded, numeric platform not recorded"
 
 
 @pytest.mark.parametrize("name", sorted(ALL_BLOCKS | GUIDE_BLOCKS))
 def test_every_block_equals_what_the_committed_files_and_the_code_give(name):
     """Fails if reports/baselines/bench.json, reports/baselines/paper/ or a checkpoint is missing."""
     current = _committed_blocks()[name]
-    assert current == docs.render_blocks(docs.Sources(), [name])[name], \
-        f"block {name!r} is stale: run `harness docs --write`"
+    assert current == render_blocks(Sources(), [name])[name], \
+        f"block {name!r} is stale: run `harness docs write`"
 
 
 def test_paper_aggregation_agrees_with_the_runs_own_table_iii():
     """The per-detector figures recomputed from summary.csv equal Table III, which the run pooled from its rows."""
-    paper_dir = docs.Sources().paper_dir
-    summary, _ = docs.load_paper(paper_dir)
+    paper_dir = Sources().paper_dir
+    summary, _ = load_paper(paper_dir)
     table = pd.read_csv(paper_dir / "table_iii.csv").dropna(subset=["detector"])
     for _, row in table[table["episodes"] > 0].iterrows():
-        a = docs.aggregate_detector(summary[summary["detector"] == row["detector"]])
+        a = aggregate_detector(summary[summary["detector"] == row["detector"]])
         assert a["flown"] == row["episodes"]
         for ours, theirs in (("landing_error_mean_m", "accuracy_m"), ("descent_speed_mean_mps", "landing_speed_mps"),
                              ("landing_time_mean_s", "time_s"), ("success_rate", "success_rate")):
@@ -157,7 +173,7 @@ tail
 
 
 @pytest.fixture
-def sources(tmp_path) -> docs.Sources:
+def sources(tmp_path) -> Sources:
     """A README with bench and paper blocks, and their measurement files, all in tmp_path."""
     baselines = tmp_path / "baselines"
     (baselines / "paper").mkdir(parents=True)
@@ -171,10 +187,10 @@ def sources(tmp_path) -> docs.Sources:
     shutil.copytree(REPO / "models" / "stage2", models / "stage2")
     shutil.copyfile(REPO / "models" / "MODEL_CARD.md", models / "MODEL_CARD.md")
     (tmp_path / "README.md").write_text(README)
-    return docs.Sources(tmp_path / "README.md", baselines, models, tmp_path / "docs")
+    return Sources(tmp_path / "README.md", baselines, models, tmp_path / "docs")
 
 
-def _cli(sources: docs.Sources, *args: str) -> int:
+def _cli(sources: Sources, *args: str) -> int:
     """``harness docs ARGS`` on ``sources``; its exit status."""
     try:
         return main(["docs", *args, "--readme", str(sources.readme), "--baselines", str(sources.baselines),
@@ -184,7 +200,7 @@ def _cli(sources: docs.Sources, *args: str) -> int:
 
 
 def test_bench_block_states_date_command_and_figures():
-    text = docs.render_bench(_bench_doc())
+    text = render_bench(_bench_doc())
     assert "Measured on 2027-01-02 by `harness bench all --json --out reports/baselines/bench.json`" in text
     assert "commit 0123456" in text
     for figure in ("438x real time", "105,123 steps/s", "745x", "14.4 ms per 640x480", "PBR shader: 43.1 ms",
@@ -200,7 +216,7 @@ def test_bench_block_names_both_detector_runtimes_when_measured():
     doc["benches"]["detector"].update({"ms_per_frame": 8.2, "runtime": "onnx", "onnx_ms_per_frame": 8.2,
                                        "torch_ms_per_frame": 22.6, "onnx_speedup_vs_torch": 2.76,
                                        "runtime_accepted_agree": "30/30", "export_s": 1.4})
-    text = docs.render_bench(doc)
+    text = render_bench(doc)
     for figure in ("8.2 ms per frame (CLAHE + Faster R-CNN on the onnx runtime, 1 thread)", "ONNX export at load 1.4 s",
                    "the torch runtime: 22.6 ms (onnx 2.76x faster, the same boxes on 30/30 frames)", "95.5 ms"):
         assert figure in text, figure
@@ -210,7 +226,7 @@ def test_bench_block_judges_the_speed_targets_from_the_file():
     """Each speed target is met or NOT met by the measured figure, on its side of the target; a target whose
     figure the file does not hold (a bench.json measured before the bench reported it) is left out."""
     doc = _bench_doc()  # 1.34x full, 17.8 ms detector, 1.94 with two workers; no warp or JSBSim ratio yet
-    text = docs.render_bench(doc)
+    text = render_bench(doc)
     assert "full perception 1.34x real time (NOT met, target >= 4x real time)" in text
     assert "detector 17.8 ms per frame (NOT met, target <= 6 ms per frame)" in text
     assert "two workers against one 1.94x (met, target >= 1.9x)" in text
@@ -221,7 +237,7 @@ def test_bench_block_judges_the_speed_targets_from_the_file():
     r["ratio_to_warp"], r["warp_ms"] = 5.16, 2.8
     r["stages_ms"] = {"gl": 11.0, "rgba_to_image": 0.5, "truth": 0.1, "visible_fraction": 0.2, "develop": 2.6,
                       "other": 0.04}
-    text = docs.render_bench(doc)
+    text = render_bench(doc)
     assert "full perception 4.00x real time (met" in text and "detector 6.0 ms per frame (met" in text
     assert "two workers against one 1.80x (NOT met, target >= 1.9x)" in text
     assert "render against the ground texture's warpPerspective 5.16x (NOT met, target <= 2x)" in text
@@ -235,12 +251,12 @@ def test_bench_file_missing_a_bench_is_a_clear_error(tmp_path):
     del doc["benches"]["episode"]
     (tmp_path / "bench.json").write_text(json.dumps(doc))
     with pytest.raises(HarnessError, match="no 'episode' bench"):
-        docs.load_bench(tmp_path / "bench.json")
+        load_bench(tmp_path / "bench.json")
 
 
 def test_aggregate_recomputes_rates_from_counts_and_weights_means():
     summary = pd.DataFrame(_summary_rows())
-    a = docs.aggregate_detector(summary[summary["detector"] == "frcnn"])
+    a = aggregate_detector(summary[summary["detector"] == "frcnn"])
     assert (a["flown"], a["successes"], a["landed"], a["errors"]) == (10, 7, 8, 1)
     assert a["success_rate"] == pytest.approx(0.7)  # not the mean of 1.0 and 0.25
     assert a["landing_error_mean_m"] == pytest.approx((6 * 0.1 + 2 * 0.5) / 8)  # weighted by landed
@@ -252,19 +268,19 @@ def test_aggregate_recomputes_rates_from_counts_and_weights_means():
 
 
 def test_failure_bound_with_no_failures_is_the_rule_of_three_exact():
-    assert docs.failure_upper95(0, 30) == pytest.approx(1 - 0.05 ** (1 / 30))
-    assert math.isnan(docs.failure_upper95(0, 0))
+    assert failure_upper95(0, 30) == pytest.approx(1 - 0.05 ** (1 / 30))
+    assert math.isnan(failure_upper95(0, 0))
 
 
 def test_aggregate_without_landings_has_no_means():
     summary = pd.DataFrame(_summary_rows())
-    a = docs.aggregate_detector(summary[summary["detector"] == "aruco"])
+    a = aggregate_detector(summary[summary["detector"] == "aruco"])
     assert math.isnan(a["landing_error_mean_m"]) and a["detection_accuracy_pct"] == 50.0
 
 
 def test_paper_block_per_detector_beside_the_paper(sources):
-    summary, measured = docs.load_paper(sources.paper_dir)
-    text = docs.render_paper(summary, measured)
+    summary, measured = load_paper(sources.paper_dir)
+    text = render_paper(summary, measured)
     assert "Measured on 2027-01-02 by `harness campaign scenes/campaigns/paper.toml`" in text
     lines = text.splitlines()
     frcnn = next(line for line in lines if line.startswith("| `frcnn`"))
@@ -281,51 +297,98 @@ def test_old_summary_without_the_verdict_columns_is_a_clear_error(sources):
     path = sources.paper_dir / "summary.csv"
     pd.read_csv(path).drop(columns=["successes", "failure_rate_upper95"]).to_csv(path, index=False)
     with pytest.raises(HarnessError, match="'successes', 'failure_rate_upper95'.*older harness"):
-        docs.load_paper(sources.paper_dir)
+        load_paper(sources.paper_dir)
 
 
 def test_missing_measurement_file_fails_not_skips(sources):
     (sources.baselines / "bench.json").unlink()
     with pytest.raises(HarnessError, match="bench.json: missing"):
-        docs.render_blocks(sources, ["bench"])
+        render_blocks(sources, ["bench"])
 
 
 def test_write_then_check_passes_and_keeps_the_rest(sources):
-    assert _cli(sources, "--check") == 1  # the blocks say "old"
-    assert _cli(sources, "--write") == 0
+    assert _cli(sources, "check") == 1  # the blocks say "old"
+    assert _cli(sources, "write") == 0
     text = sources.readme.read_text()
     assert text.startswith("# x\n\nintro\n\n<!-- generated: bench -->\nMeasured on")
     assert "\ntext between\n" in text and text.endswith("<!-- /generated -->\n\ntail\n")
-    assert _cli(sources, "--check") == 0
-    assert _cli(sources, "--write") == 0 and sources.readme.read_text() == text  # idempotent
+    assert _cli(sources, "check") == 0
+    assert _cli(sources, "write") == 0 and sources.readme.read_text() == text  # idempotent
 
 
 def test_check_names_a_block_with_one_number_edited_by_hand(sources, capsys):
-    _cli(sources, "--write")
+    _cli(sources, "write")
     text = sources.readme.read_text()
     assert "464 oracle episodes/min" in text
     sources.readme.write_text(text.replace("464 oracle episodes/min", "465 oracle episodes/min"))
     capsys.readouterr()
-    assert _cli(sources, "--check") == 1
+    assert _cli(sources, "check") == 1
     err = capsys.readouterr().err
     assert "block 'bench'" in err and "block 'paper'" not in err
 
 
 def test_check_names_a_stale_model_card(sources, capsys):
-    _cli(sources, "--write")
+    _cli(sources, "write")
     card = sources.models / "MODEL_CARD.md"
     text = card.read_text()
     stale = re.sub(r"\| L4 \| (\d+\.\d) \|", lambda m: f"| L4 | {float(m.group(1)) - 1.0:.1f} |", text, count=1)
     assert stale != text
     card.write_text(stale)
     capsys.readouterr()
-    assert _cli(sources, "--check") == 1
+    assert _cli(sources, "check") == 1
     assert "MODEL_CARD.md" in capsys.readouterr().err
+
+
+def test_the_old_flags_do_what_their_subcommands_do_after_one_deprecation_line(sources, capsys):
+    """--check and --write (the form before the subcommands) still work for one version: the same exit
+    status and output as `check` and `write`, after one line on stderr naming the subcommand."""
+    assert _cli(sources, "--check") == 1
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == "note: `harness docs --check` is deprecated; use `harness docs check`"
+    assert len(err) > 1 and all(line.startswith("differs from its measurement: ") for line in err[1:])
+    assert _cli(sources, "check") == 1
+    assert capsys.readouterr().err.splitlines() == err[1:]
+    assert _cli(sources, "--write") == 0
+    cap = capsys.readouterr()
+    assert cap.err == "note: `harness docs --write` is deprecated; use `harness docs write`\n"
+    assert cap.out.startswith("regenerated: README.md block 'bench'")
+    assert _cli(sources, "--check") == 0 and _cli(sources, "check") == 0
+    cap = capsys.readouterr()
+    assert cap.out == "docs agree with their measurements\n" * 2
+    assert cap.err == "note: `harness docs --check` is deprecated; use `harness docs check`\n"
+
+
+def test_an_old_flag_with_a_subcommand_or_another_old_flag_is_one_usage_error(sources, capsys):
+    assert _cli(sources, "--check", "--write") == 2
+    assert _cli(sources, "--check", "write") == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 2 and err[0].startswith("error: harness docs: give one of --check, --write, ")
+    assert err[1] == ("error: harness docs: --check goes without a subcommand (it is the old form of "
+                      "`harness docs check`)")
+    assert sources.readme.read_text() == README  # nothing written
+
+
+def test_the_source_options_go_before_or_after_the_subcommand(sources, capsys):
+    where = ["--readme", str(sources.readme), "--baselines", str(sources.baselines), "--models",
+             str(sources.models), "--guide", str(sources.guide)]
+    assert main(["docs", *where, "write"]) == 0
+    assert "regenerated: README.md block 'bench'" in capsys.readouterr().out
+    assert main(["docs", *where, "check"]) == 0 and _cli(sources, "check") == 0
+    capsys.readouterr()
+    assert main(["docs", "--baselines", str(sources.baselines / "nowhere"), "check", *where[:2], *where[4:]]) == 2
+    assert "/nowhere/" in capsys.readouterr().err  # the group's --baselines, where check gave none
+
+
+def test_docs_alone_prints_the_readme_blocks_as_rendered_now(sources, capsys):
+    assert _cli(sources) == 0
+    out = capsys.readouterr().out
+    assert [m.group(1) for m in re.finditer(r"<!-- generated: (\S+) -->", out)] == ["bench", "paper"]
+    assert "464 oracle episodes/min" in out and sources.readme.read_text() == README
 
 
 def test_unknown_block_is_an_error():
     with pytest.raises(HarnessError, match="unknown"):
-        docs.readme_blocks("<!-- generated: nope -->\nx\n<!-- /generated -->\n")
+        readme_blocks("<!-- generated: nope -->\nx\n<!-- /generated -->\n")
 
 
 def _finished_run(tmp_path: Path, n: int = 2) -> Path:
@@ -347,36 +410,36 @@ def test_record_paper_copies_the_run_and_writes_its_metadata(tmp_path, sources):
                   "success": [True, False], "landing_error_m": [0.1, None], "site": ["L1", "L2"]}).to_csv(
         run / "episodes.csv", index=False)
     paper = tmp_path / "out" / "paper"
-    measured = json.loads(docs.record_paper(run, paper).read_text())
-    # the rows harness docs --verify compares with, reduced to the compared columns
+    measured = json.loads(record_paper(run, paper).read_text())
+    # the rows harness docs verify compares with, reduced to the compared columns
     assert list(pd.read_csv(paper / "episodes.csv").columns) == ["episode_id", "outcome", "success", "landing_error_m"]
     assert (paper / "summary.csv").read_bytes() == (run / "summary.csv").read_bytes()
     assert (paper / "table_iii.csv").is_file()
     assert measured["date"] == "2027-01-01"  # the run's own start, from its manifest
     assert measured["command"] == "harness campaign scenes/campaigns/paper.toml"
     assert {"git_commit", "version", "host", "campaign_hash"} <= set(measured)
-    summary, m = docs.load_paper(paper)
-    assert "Measured on 2027-01-01" in docs.render_paper(summary, m)
+    summary, m = load_paper(paper)
+    assert "Measured on 2027-01-01" in render_paper(summary, m)
 
 
 def test_record_paper_refuses_an_unfinished_run(tmp_path):
     run = _finished_run(tmp_path)
     (run / "rows" / "1-00000.json").unlink()
     with pytest.raises(HarnessError, match="1 of 2 episodes stored"):
-        docs.record_paper(run, tmp_path / "paper")
+        record_paper(run, tmp_path / "paper")
 
 
 def test_record_paper_refuses_an_old_summary(tmp_path):
     run = _finished_run(tmp_path)
     pd.read_csv(run / "summary.csv").drop(columns=["successes"]).to_csv(run / "summary.csv", index=False)
     with pytest.raises(HarnessError, match="'successes'"):
-        docs.record_paper(run, tmp_path / "paper")
+        record_paper(run, tmp_path / "paper")
     assert not (tmp_path / "paper").exists()
 
 
 def test_every_builtin_constant_says_where_it_comes_from():
     """Each option of the built-in filter and controllers is the paper's, ours or chosen here, with a reason."""
-    text = docs.render_constants()
+    text = render_constants()
     rows = [line for line in text.splitlines() if line.startswith("| `")]
     assert len(rows) > 30
     for row in rows:
@@ -386,10 +449,10 @@ def test_every_builtin_constant_says_where_it_comes_from():
 
 
 def test_stage_table_appears_only_with_the_stage_figures():
-    assert docs.stage_table({"oracle_real_time_factor": 100.0}) == []
+    assert stage_table({"oracle_real_time_factor": 100.0}) == []
     stages = {"render": 0.0, "truth": 0.05, "preprocess": None, "detect": 0.02}
     full = {"render": 15.0, "truth": 0.0, "preprocess": 1.2, "detect": 20.0}
-    lines = docs.stage_table({"oracle_stage_ms_per_step": stages, "full_stage_ms_per_step": full,
+    lines = stage_table({"oracle_stage_ms_per_step": stages, "full_stage_ms_per_step": full,
                               "full_real_time_factor_without_detector": 2.5,
                               "full_real_time_factor_at_detect_10ms": 1.9, "projected_detect_ms": 10.0})
     assert "| preprocess | - | 1.200 |" in lines and "| render | 0.000 | 15.000 |" in lines
@@ -402,7 +465,7 @@ def test_stage_table_appears_only_with_the_stage_figures():
 def _gen_run(tmp_path: Path, campaign: str = "generalisation") -> Path:
     """A finished run of ``campaign`` made of the committed generalisation rows (with an extra column
     that a recorded run drops)."""
-    rows = pd.read_csv(docs.Sources().generalisation_dir / "episodes.csv")
+    rows = pd.read_csv(Sources().generalisation_dir / "episodes.csv")
     run = tmp_path / "genrun"
     (run / "rows").mkdir(parents=True)
     (run / "manifest.json").write_text(json.dumps({
@@ -419,7 +482,7 @@ def _gen_run(tmp_path: Path, campaign: str = "generalisation") -> Path:
 def _gen_rows(wind_mps: float = 0.5, occlusion: float = 0.1) -> pd.DataFrame:
     """Synthetic rows: one episode per L1-L5 site and illumination 1-10, all successes, detection 0.99."""
     rows = []
-    for site in docs.GEN_TARGET_SITES:
+    for site in GEN_TARGET_SITES:
         for ill in range(1, 11):
             rows.append({"episode_id": f"1-{len(rows):05d}", "site": site, "detector": "frcnn",
                          "estimator": "kalman", "controller": "improved", "illumination": float(ill),
@@ -436,35 +499,35 @@ def _target_lines(text: str) -> list[str]:
 def test_record_generalisation_keeps_the_needed_columns_and_the_runs_metadata(tmp_path):
     run = _gen_run(tmp_path)
     out = tmp_path / "out" / "generalisation"
-    measured = json.loads(docs.record_generalisation(run, out).read_text())
+    measured = json.loads(record_generalisation(run, out).read_text())
     rows = pd.read_csv(out / "episodes.csv")
-    assert tuple(rows.columns) == docs.GEN_COLUMNS
+    assert tuple(rows.columns) == GEN_COLUMNS
     assert len(rows) == len(pd.read_csv(run / "episodes.csv"))
     assert measured["date"] == "2027-01-01"
     assert measured["command"] == "harness campaign scenes/campaigns/generalisation.toml"
     assert measured["git_commit"].startswith("0123456") and measured["campaign"] == "generalisation"
-    assert "Measured on 2027-01-01" in docs.render_generalisation(*docs.load_generalisation(out))
+    assert "Measured on 2027-01-01" in render_generalisation(*load_generalisation(out))
 
 
 def test_record_generalisation_refuses_another_campaign_and_an_unfinished_run(tmp_path, sources, capsys):
     paper_run = _gen_run(tmp_path / "a", campaign="paper")
     with pytest.raises(HarnessError, match="campaign 'paper', not 'generalisation'"):
-        docs.record_generalisation(paper_run, tmp_path / "gen")
-    assert _cli(sources, "--record-generalisation", str(paper_run)) == 2
+        record_generalisation(paper_run, tmp_path / "gen")
+    assert _cli(sources, "record", "generalisation", str(paper_run)) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error:")
     run = _gen_run(tmp_path / "b")
     next((run / "rows").glob("*.json")).unlink()
     with pytest.raises(HarnessError, match="episodes stored"):
-        docs.record_generalisation(run, tmp_path / "gen")
+        record_generalisation(run, tmp_path / "gen")
     assert not (tmp_path / "gen").exists() and not sources.generalisation_dir.exists()
 
 
 def test_generalisation_block_numbers_equal_a_recomputation_from_the_rows():
     from harness.report.metrics import wilson_interval
 
-    rows, measured = docs.load_generalisation(docs.Sources().generalisation_dir)
-    text = docs.render_generalisation(rows, measured)
+    rows, measured = load_generalisation(Sources().generalisation_dir)
+    text = render_generalisation(rows, measured)
     flown = rows[rows["outcome"] != "HARNESS_ERROR"]
     ok = flown["success"].astype(str).str.lower() == "true"
     lo, hi = wilson_interval(int(ok.sum()), len(flown))
@@ -482,31 +545,31 @@ def test_generalisation_block_numbers_equal_a_recomputation_from_the_rows():
     assert "| success | " + " | ".join(f"{int(ok[g.index].sum())}/{len(g)}" for _, g in by_ill) + " |" in text
     assert "| detection accuracy (%) | " + " | ".join(f"{100 * g['detection_accuracy'].mean():.1f}"
                                                      for _, g in by_ill) + " |" in text
-    assert len(_target_lines(text)) == len(docs.GEN_TARGETS)
+    assert len(_target_lines(text)) == len(GEN_TARGETS)
 
 
 def test_a_target_line_flips_to_not_met_when_a_row_fails():
     measured = {**MEASURED, "command": "harness campaign scenes/campaigns/generalisation.toml"}
     rows = _gen_rows()
-    assert [line.endswith("**met**") for line in _target_lines(docs.render_generalisation(rows, measured))] \
+    assert [line.endswith("**met**") for line in _target_lines(render_generalisation(rows, measured))] \
         == [True, True, True]
     rows.loc[rows.index[3], ["outcome", "success"]] = ["LANDED_OFF_PAD", False]
-    lines = _target_lines(docs.render_generalisation(rows, measured))
+    lines = _target_lines(render_generalisation(rows, measured))
     assert lines[0].endswith("**NOT met**") and "L1 at 4" in lines[0]
     assert lines[1].endswith("**met**")
     rows.loc[rows.index[:10], "detection_accuracy"] = 0.5
-    assert _target_lines(docs.render_generalisation(rows, measured))[1].endswith("**NOT met**")
+    assert _target_lines(render_generalisation(rows, measured))[1].endswith("**NOT met**")
 
 
 def test_a_target_without_episodes_in_its_condition_says_not_measured():
     measured = {**MEASURED, "command": "harness campaign scenes/campaigns/generalisation.toml"}
     windy = _gen_rows(wind_mps=3.0)
-    lines = _target_lines(docs.render_generalisation(windy, measured))
+    lines = _target_lines(render_generalisation(windy, measured))
     assert "not measured by this run: no L1-L5 episode with wind <= 1 m/s" in lines[0]
     assert lines[2].endswith("**met**")
     some = _gen_rows()
     some.loc[some["illumination"] == 10.0, "wind_speed_mps"] = 3.0
-    line = _target_lines(docs.render_generalisation(some, measured))[0]
+    line = _target_lines(render_generalisation(some, measured))[0]
     assert "not measured by this run: 5 of 50 cells" in line and "met**" not in line
 
 
@@ -515,22 +578,46 @@ def test_calm_block_judges_only_the_per_cell_targets_and_shows_every_cell():
     its to judge) and lists each site x illumination cell's successes; a failed cell flips its target."""
     measured = {**MEASURED, "command": "harness campaign scenes/campaigns/generalisation_calm.toml"}
     rows = _gen_rows()
-    text = docs.render_generalisation_calm(rows, measured)
+    text = render_generalisation_calm(rows, measured)
     assert text.startswith("The calm-air generalisation campaign (`scenes/campaigns/generalisation_calm.toml`")
     lines = _target_lines(text)
     assert len(lines) == 2 and all(line.endswith("**met**") for line in lines)
     assert "| L3 | " + " | ".join(["1/1"] * 10) + " |" in text
     rows.loc[(rows["site"] == "L2") & (rows["illumination"] == 7.0), ["outcome", "success"]] = ["CRASHED", False]
-    text = docs.render_generalisation_calm(rows, measured)
+    text = render_generalisation_calm(rows, measured)
     assert _target_lines(text)[0].endswith("**NOT met**") and "L2 at 7" in _target_lines(text)[0]
     assert "| L2 | " + " | ".join(["1/1"] * 6 + ["0/1"] + ["1/1"] * 3) + " |" in text
 
 
 def test_record_generalisation_puts_a_calm_run_in_its_own_folder(tmp_path, sources):
     run = _gen_run(tmp_path, campaign="generalisation-calm")
-    assert _cli(sources, "--record-generalisation", str(run)) == 0
+    assert _cli(sources, "record", "generalisation", str(run)) == 0
     assert (sources.baselines / "generalisation_calm" / "episodes.csv").is_file()
     assert not sources.generalisation_dir.exists()
+
+
+def test_the_old_record_flag_records_the_same_after_its_deprecation_line(tmp_path, sources, capsys):
+    run = _gen_run(tmp_path)
+    assert _cli(sources, "--record-generalisation", str(run), "--command", "harness campaign x.toml") == 0
+    cap = capsys.readouterr()
+    assert cap.err == ("note: `harness docs --record-generalisation` is deprecated; use "
+                       "`harness docs record generalisation RUN_DIR`\n")
+    assert cap.out == f"wrote {sources.generalisation_dir / 'measured.json'}\n"
+    old = json.loads((sources.generalisation_dir / "measured.json").read_text())
+    assert old["command"] == "harness campaign x.toml"
+    kept = (sources.generalisation_dir / "episodes.csv").read_bytes()
+    assert _cli(sources, "record", "generalisation", str(run), "--command", "harness campaign x.toml") == 0
+    assert capsys.readouterr().err == ""
+    assert (sources.generalisation_dir / "episodes.csv").read_bytes() == kept
+    assert json.loads((sources.generalisation_dir / "measured.json").read_text()) == old
+
+
+def test_record_names_only_the_recordings_it_has(tmp_path, sources, capsys):
+    run = _gen_run(tmp_path)
+    assert _cli(sources, "record", "nope", str(run)) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: harness docs record: Invalid value for")
+    assert "'paper', 'generalisation', 'moving', 'external', 'obstacles'" in err[0]
 
 
 def _moving_rows(k: int, n: int, speed: float = 10.0) -> pd.DataFrame:
@@ -539,12 +626,12 @@ def _moving_rows(k: int, n: int, speed: float = 10.0) -> pd.DataFrame:
 
 
 def test_a_moving_target_is_judged_only_on_enough_episodes():
-    target = next(t for t in docs.MOVING_TARGETS if t.hi == 10.0)
-    few = docs.MIN_TARGET_EPISODES - 1
-    measured, verdict = docs.judge_moving_target(_moving_rows(few, few), target)
+    target = next(t for t in MOVING_TARGETS if t.hi == 10.0)
+    few = MIN_TARGET_EPISODES - 1
+    measured, verdict = judge_moving_target(_moving_rows(few, few), target)
     assert verdict.startswith("not judged") and measured.startswith(f"{few}/{few} ")
-    n = docs.MIN_TARGET_EPISODES
-    assert docs.judge_moving_target(_moving_rows(n, n), target)[1] == "met"
-    assert docs.judge_moving_target(_moving_rows(int(0.8 * n), n), target)[1] == "NOT met"
+    n = MIN_TARGET_EPISODES
+    assert judge_moving_target(_moving_rows(n, n), target)[1] == "met"
+    assert judge_moving_target(_moving_rows(int(0.8 * n), n), target)[1] == "NOT met"
     # another speed is another target's episodes
-    assert docs.judge_moving_target(_moving_rows(n, n, speed=12.0), target)[1] == "not measured by this run"
+    assert judge_moving_target(_moving_rows(n, n, speed=12.0), target)[1] == "not measured by this run"

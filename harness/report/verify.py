@@ -1,4 +1,4 @@
-"""``harness docs --verify NAME``: re-fly a sample of a recorded campaign and
+"""``harness docs verify NAME``: re-fly a sample of a recorded campaign and
 say how far its committed figures hold on this machine.
 
 A recorded campaign (the CI baseline, the generalisation runs, a paper run
@@ -53,7 +53,7 @@ class Recorded:
 def load_recorded(name: str, baselines: Path, folders: dict[str, str]) -> Recorded:
     """The recording of ``name`` under ``baselines``: ``folders`` maps each
     recorded campaign's name to its file (the CI baseline, ``ci.toml``) or
-    folder (measured.json and episodes.csv; harness.docs.recorded_folders).
+    folder (measured.json and episodes.csv; harness.docs.verify.recorded_folders).
     An unknown name, a recording without per-episode rows or a missing file
     is a HarnessError."""
     import json
@@ -61,7 +61,7 @@ def load_recorded(name: str, baselines: Path, folders: dict[str, str]) -> Record
     from harness import paths
 
     if name not in folders:
-        raise HarnessError(f"--verify {name!r}: not a recorded campaign (known: {', '.join(folders)})")
+        raise HarnessError(f"docs verify {name!r}: not a recorded campaign (known: {', '.join(folders)})")
     if folders[name].endswith(".toml"):
         from harness.report.regress import load_baseline
 
@@ -76,7 +76,7 @@ def load_recorded(name: str, baselines: Path, folders: dict[str, str]) -> Record
     folder = baselines / folders[name]
     rows_path, meta_path = folder / "episodes.csv", folder / "measured.json"
     if not meta_path.is_file():
-        raise HarnessError(f"{meta_path}: missing; record a run first (harness docs --record-...)")
+        raise HarnessError(f"{meta_path}: missing; record a run first (harness docs record NAME RUN_DIR)")
     if not rows_path.is_file():
         raise HarnessError(f"{name}: its recording ({folder}) keeps no per-episode rows, only its summary; "
                            "record a run again with this version to verify it")
@@ -209,7 +209,7 @@ def compare_sample(rec: Recorded, flown: dict[str, dict], env: dict[str, str] | 
 
 
 def format_verify(r: dict) -> str:
-    """The result as the lines ``harness docs --verify`` prints."""
+    """The result as the lines ``harness docs verify`` prints."""
     where = "under other numerics on this CPU (" + " ".join(f"{k}={v}" for k, v in r["other_numerics"].items()) \
         + ")" if r["other_numerics"] else ("on the recording's numeric platform" if r["same_platform"]
                                            else "on another numeric platform than the recording's")
