@@ -42,9 +42,9 @@ def render_verify(results: list[dict]) -> str:
     """The verify block: per saved ``harness docs verify`` run, how many of
     the re-flown rows were identical and how many verdicts flipped."""
     if not results:
-        return ("No recording has been flown again yet: `harness docs --verify NAME --sample K --save` writes "
+        return ("No recording has been flown again yet: `harness docs verify NAME --sample K --save` writes "
                 "reports/baselines/verify/NAME.json.\n")
-    lines = ["Recorded episodes flown again from the same spec and seeds (`harness docs --verify NAME --sample K`; "
+    lines = ["Recorded episodes flown again from the same spec and seeds (`harness docs verify NAME --sample K`; "
              "rows compare outcome, verdict and metrics bit for bit; a verdict flip is a success lost or gained, "
              "with the exact paired test of the flips):", "",
              "| campaign | flown again | on | identical rows | outcomes flipped | verdicts flipped (p) | "
