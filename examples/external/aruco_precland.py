@@ -2,8 +2,10 @@
 
 It runs as its own process, as a stack on a companion computer would, and
 knows the vehicle only through what the harness gives any external stack
-(docs/external.md): the MAVLink port (HARNESS_MAVLINK_PORT), the raw-frame
-stream (HARNESS_VIDEO_PORT), the camera's model (HARNESS_CAMERA_INFO) and
+(docs/external.md): the MAVLink port (HARNESS_MAVLINK_PORT), the camera
+(HARNESS_VIDEO: "raw", the raw-frame stream on HARNESS_VIDEO_PORT, answered
+per frame; or "rtp", H.264 over RTP described by the SDP file HARNESS_VIDEO_SDP,
+as PX4's simulation sends it), the camera's model (HARNESS_CAMERA_INFO) and
 which autopilot it talks to (HARNESS_AUTOPILOT).
 
 For each frame: read the latest attitude, position and height the vehicle
@@ -11,7 +13,8 @@ sent, find the marker (OpenCV ArUco), cast the ray through its centre to the
 ground below, and send the target as each autopilot takes it
 (PX4: MAV_FRAME_LOCAL_NED with position_valid, the target's absolute
 position; ArduPilot: MAV_FRAME_BODY_FRD with distance > 0), stamped with the
-frame's capture time. On the first sighting it switches the vehicle to its
+frame's capture time (over RTP, which carries no such time, the vehicle's
+time of its latest ATTITUDE, as a stack in PX4's simulation does). On the first sighting it switches the vehicle to its
 precision landing (PX4 AUTO.PRECLAND, ArduPilot LAND); then it answers the
 frame. ``--frame body_ned`` sends PX4 a frame it ignores (a test of that rule).
 
@@ -74,12 +77,16 @@ class Stack:
         params.minDistanceToBorder = 0
         self.aruco = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50), params)
         self.att = self.pos = self.height_m = None
+        self.vehicle_us = 0  # the vehicle's boot clock at its latest ATTITUDE, us
         self.landing = False
 
-    def connect(self) -> socket.socket:
+    def hello(self) -> None:
         if self.link.wait_heartbeat(timeout=30) is None:
             sys.exit("no heartbeat from the vehicle")
         self.link.mav.heartbeat_send(18, 8, 0, 0, 4)  # an onboard controller, no autopilot, active
+
+    def connect(self) -> socket.socket:
+        self.hello()
         return socket.create_connection(("127.0.0.1", int(os.environ["HARNESS_VIDEO_PORT"])))
 
     def drain(self) -> None:
@@ -87,6 +94,7 @@ class Stack:
             kind = msg.get_type()
             if kind == "ATTITUDE":
                 self.att = (msg.roll, msg.pitch, msg.yaw)
+                self.vehicle_us = int(msg.time_boot_ms) * 1000
             elif kind == "LOCAL_POSITION_NED":
                 self.pos = np.array([msg.x, msg.y, msg.z])
             elif kind == "ALTITUDE":
@@ -127,12 +135,34 @@ class Stack:
             self.landing = True
 
 
+def rtp_frames(sdp_path: str):
+    """The decoded frames (RGB, rows top to bottom) of the H.264/RTP stream the SDP file describes,
+    until it stops (FFmpeg's demuxer through PyAV, as OpenCV's or GStreamer's readers would)."""
+    import av
+
+    stream = av.open(sdp_path, format="sdp", options={"protocol_whitelist": "file,udp,rtp"}, timeout=(30, 5))
+    try:
+        for packet in stream.demux(video=0):
+            for frame in packet.decode():
+                yield frame.to_ndarray(format="rgb24")
+    except av.error.ExitError:  # no packet for the read timeout: the episode is over
+        return
+    finally:
+        stream.close()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frame", choices=sorted(MAV_FRAME), default=None,
                     help="LANDING_TARGET's frame (default: the one the autopilot takes)")
     args = ap.parse_args()
     stack = Stack(os.environ.get("HARNESS_AUTOPILOT", "px4"), args.frame)
+    if os.environ.get("HARNESS_VIDEO") == "rtp":
+        stack.hello()
+        for image in rtp_frames(os.environ["HARNESS_VIDEO_SDP"]):
+            stack.drain()
+            stack.answer(stack.vehicle_us, image)
+        return
     video = stack.connect()
     while True:
         try:

@@ -17,6 +17,7 @@ from harness.docs import (
     detector,
     external,
     generalisation,
+    modules,
     moving,
     obstacles,
     paper,
@@ -25,7 +26,8 @@ from harness.docs import (
 )
 
 #: The block families, in the order their blocks are listed (in an unknown block's error, for one).
-FAMILIES = (constants, bench, paper, generalisation, calm, detector, verify, moving, external, obstacles, pem)
+FAMILIES = (constants, bench, paper, generalisation, calm, detector, verify, moving, external, obstacles, pem,
+            modules)
 
 
 def _renderers() -> dict:
