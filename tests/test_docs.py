@@ -635,3 +635,19 @@ def test_a_moving_target_is_judged_only_on_enough_episodes():
     assert judge_moving_target(_moving_rows(int(0.8 * n), n), target)[1] == "NOT met"
     # another speed is another target's episodes
     assert judge_moving_target(_moving_rows(n, n, speed=12.0), target)[1] == "not measured by this run"
+
+
+def test_the_modules_block_lists_each_module_with_its_docstring_and_leaves_the_vendored_out(tmp_path, monkeypatch):
+    from harness.docs import modules
+
+    pkg = tmp_path / "harness"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "_vendor").mkdir()
+    (pkg / "a.py").write_text('"""A thing | with a bar,\n    on two lines.\n\nMore that is not listed."""\n')
+    (pkg / "sub" / "b.py").write_text("x = 1\n")
+    (pkg / "_vendor" / "c.py").write_text('"""vendored"""\n')
+    monkeypatch.setattr(modules, "PACKAGE", pkg)
+    rows = [line for line in modules.render_modules().splitlines() if line.startswith("| `")]
+    assert rows == ["| `harness/a.py` | A thing \\| with a bar, on two lines. |", "| `harness/sub/b.py` | (no docstring) |"]
+    real = modules.module_paths(modules.Path(__file__).resolve().parents[1] / "harness")
+    assert any(p.name == "determinism.py" for p in real) and not any("_vendor" in p.parts for p in real)

@@ -31,8 +31,10 @@ def summary(path: Path) -> str:
     return text.replace("|", "\\|")
 
 
-def module_paths(package: Path = PACKAGE) -> list[Path]:
-    """Every .py file of the package but the vendored renderer's, subpackages after the top level."""
+def module_paths(package: Path | None = None) -> list[Path]:
+    """Every .py file of ``package`` (PACKAGE where None) but the vendored renderer's, subpackages after
+    the top level."""
+    package = PACKAGE if package is None else package
     files = [p for p in package.rglob("*.py") if "_vendor" not in p.relative_to(package).parts]
     return sorted(files, key=lambda p: (len(p.relative_to(package).parts), str(p.relative_to(package))))
 
