@@ -86,7 +86,7 @@ def judge(
 ) -> tuple[bool, str]:
     """(success, why not): the verdict of one episode; why not is "" on success.
 
-    pad_blocked: an obstacle stands on the pad (harness.episode.loop.pad_blocked):
+    pad_blocked: an obstacle stands on the pad (harness.episode.score.pad_blocked):
     then aborting is right, and so is a landing on a clear part of the pad
     (one on the obstacle's top is LANDED_ON_OBSTACLE, a touch CRASHED_OBSTACLE);
     over a clear pad an abort is a failure.

@@ -10,7 +10,7 @@ depth cameras and PX4's depth topics report for no return).
 What it sees is what the harness holds solid: the ground plane, the pad (a
 box from the ground to its top) and the obstacles (harness.dynamics.
 obstacles), each intersected analytically per pixel ray. The site's
-distractors and clutter are pictures, not solids (harness.episode.loop.
+distractors and clutter are pictures, not solids (harness.episode.build.
 pad_surfaces), so the depth image does not show them.
 
 The figures, chosen here after two real sensors: 64 x 48 px and a range of

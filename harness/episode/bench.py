@@ -5,7 +5,7 @@ the renderer's threads pinned to it), both on the default navigation (EKF2),
 and of the same oracle episode on the fast ``typical`` navigation (the ratio
 of the two is what EKF2 costs), the oracle loop against bare JSBSim's F450
 flown in the same process (``oracle_to_jsbsim_rtf_ratio``), with the wall time
-per control step of each stage of the loop (harness.episode.loop.STAGES) and the
+per control step of each stage of the loop (harness.episode.timing.STAGES) and the
 full loop's projected real-time factor with a detector of PROJECTED_DETECT_MS.
 """
 
@@ -82,7 +82,7 @@ def _episode_figures(name: str, det: str, out, pre: _Timed, read_s: float) -> di
     real-time factor, per-step stage times (the detector's preprocessing split
     off), set-up and timer overhead; for the full loop, the projection at
     PROJECTED_DETECT_MS."""
-    from harness.episode.loop import STAGES
+    from harness.episode.timing import STAGES
 
     res = {}
     row, st = out.row, out.stages

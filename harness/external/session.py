@@ -16,7 +16,10 @@ bound to it when the episode is built (``bind``). Per control step:
 3. ``release``: when the pipeline releases that frame's result (its
    latency later, in simulated time) what the stack sent about it reaches
    the autopilot, so a deterministic stack gives the same rows on a rerun
-   however fast the host is;
+   however fast the host is; each target the autopilot used is kept as the
+   stack saw it, relative to the vehicle (``targets_seen``), for the
+   harness to score against the truth (harness.episode.stack), which the
+   session never reads;
 4. the controller's face: what the stack sent outside a frame's answer
    (heartbeats, commands of a stack without video) reaches the autopilot
    now, and the autopilot's mode gives the Setpoint the FCS flies.
@@ -31,8 +34,12 @@ with video, connected to the video stream, whichever comes first (the first
 frame goes out at once, so a stack that listens for a frame before it speaks
 is not left waiting). A stack that does neither within ``connect_timeout_s``, does not answer
 a frame in time, exits with a non-zero status, or breaks the stream's
-framing ends the episode as STACK_ERROR with the last lines it printed. A
-stack that exits with status 0 has left the vehicle to its autopilot.
+framing ends the episode as STACK_ERROR with the last lines it printed (a
+StackProcessFault, harness.episode.contract). A stack that exits with
+status 0 has left the vehicle to its autopilot.
+
+The loop sees the session through one adapter (harness.episode.stack.
+ExternalStackAdapter), as it sees a stack of plug-ins.
 """
 
 from __future__ import annotations
@@ -47,6 +54,7 @@ from pathlib import Path
 import numpy as np
 
 from harness.config import spec_field
+from harness.episode.contract import HarnessSide, StackProcessFault
 from harness.external.autopilot import Autopilot
 from harness.external.endpoint import Endpoint
 from harness.external.modes import AUTOPILOTS
@@ -55,17 +63,10 @@ from harness.external.video import FrameServer, StreamClosed, camera_info
 from harness.types import Estimate, FlightPhase, NavState, Setpoint
 
 VIDEO_MODES = ("raw", "none")
-#: The row's columns of an external stack (None for a stack of plug-ins)
-EXTERNAL_COLUMNS = ("landing_targets", "landing_targets_ignored", "landing_target_error_m", "mavlink_ignored",
-                    "autopilot_modes")
-
-
-class StackFault(Exception):
-    """The external stack failed (harness.episode.loop turns it into STACK_ERROR)."""
-
-    def __init__(self, message: str, tail: str = ""):
-        super().__init__(message)
-        self.tail = tail
+#: The row's columns of an external stack (None for a stack of plug-ins): ``columns`` gives them but
+#: ``landing_target_error_m``, which the harness scores against the truth (harness.episode.stack)
+EXTERNAL_ROW_COLUMNS = ("landing_targets", "landing_targets_ignored", "landing_target_error_m", "mavlink_ignored",
+                        "autopilot_modes")
 
 
 def free_udp_port() -> int:
@@ -75,7 +76,7 @@ def free_udp_port() -> int:
         return s.getsockname()[1]
 
 
-class ExternalStack:
+class ExternalStack(HarnessSide):
     """The session of one episode's external stack (see the module docstring)."""
 
     reference = False
@@ -125,7 +126,7 @@ class ExternalStack:
         self.options = options or ExternalStack.Options()
         self.needs_image = self.options.video == "raw"
         self.frame_policy = self.options.frame_policy
-        self.estimator_role = _EstimatorFace()
+        self.estimator_role = _EstimatorFace(self)
         self.controller_role = _ControllerFace(self)
         self.flight = None
         self.pilot: Autopilot | None = None
@@ -133,8 +134,9 @@ class ExternalStack:
         self.video: FrameServer | None = None
         self.endpoint: Endpoint | None = None
         self._dir: Path | None = None
-        self._answers: dict[float, tuple] = {}  # capture time -> (messages, nav position, true position)
-        self._target_err: list[float] = []
+        self._answers: dict[float, tuple] = {}  # capture time, s -> (messages, nav position at detection, NED m)
+        # (capture time s, the target's north-east position relative to the vehicle, m) of each target used
+        self.targets_seen: list[tuple[float, np.ndarray]] = []
         self._published_t: float | None = None
         self._wall0 = 0.0
         self.files: dict[str, bytes] = {}  # what the episode keeps of the stack (``close``)
@@ -147,14 +149,12 @@ class ExternalStack:
             if why is not None:
                 raise ValueError(why)
 
-    def bind(self, flight, rangefinder: bool, pad_centre_at, depth_camera: bool = False) -> None:
-        """Attach the episode's flight (its navigation and land detector) before ``reset``; ``depth_camera``:
-        the frames carry a depth image, streamed after each colour frame (harness.external.video);
-        ``pad_centre_at(t_s)``: the pad's true centre (NED, m), for the row's target error only: the
-        horizontal error of the target relative to the vehicle (the target less the navigation's position
-        at capture) against the truth's (the pad less the true position), so the navigation's own error,
-        which moves target and vehicle alike, is not counted against the stack's perception."""
-        self.flight, self._rangefinder, self._pad_centre_at = flight, rangefinder, pad_centre_at
+    def bind(self, flight, rangefinder: bool, depth_camera: bool = False) -> None:
+        """Attach the episode's flight before ``reset``: its navigation (what the streams send), its land
+        detector (the autopilot's landed state), never its truth; ``rangefinder``: the vehicle streams
+        DISTANCE_SENSOR; ``depth_camera``: the frames carry a depth image, streamed after each colour
+        frame (harness.external.video)."""
+        self.flight, self._rangefinder = flight, rangefinder
         self._depth_camera = depth_camera
 
     def reset(self, ctx) -> None:
@@ -194,10 +194,10 @@ class ExternalStack:
         while not self.endpoint.heard and not (self.video is not None and self.video.accept(0.0)):
             self._check_alive()
             if self.proc is not None and self.proc.returncode() == 0:
-                raise StackFault("the stack process exited (status 0) before it said anything over MAVLink",
+                raise StackProcessFault("the stack process exited (status 0) before it said anything over MAVLink",
                                  self._tail())
             if time.monotonic() > deadline:
-                raise StackFault(f"the stack did not connect over MAVLink within {self.options.connect_timeout_s:g} s "
+                raise StackProcessFault(f"the stack did not connect over MAVLink within {self.options.connect_timeout_s:g} s "
                                  "(no message from it" + (", no video connection" if self.video else "") + ")",
                                  self._tail())
             self.endpoint.publish(nav, self.pilot)
@@ -208,7 +208,7 @@ class ExternalStack:
             while not self.video.accept(0.05):
                 self._check_alive()
                 if time.monotonic() > deadline:
-                    raise StackFault("the stack did not connect to the video stream within "
+                    raise StackProcessFault("the stack did not connect to the video stream within "
                                      f"{self.options.connect_timeout_s:g} s", self._tail())
 
     def _tail(self) -> str:
@@ -219,7 +219,7 @@ class ExternalStack:
         if rc not in (None, 0):
             tail = self._tail()
             why = self.proc.limits.hint(rc, tail, self.proc.output_bytes())
-            raise StackFault(f"the stack process exited with status {rc}{why}", tail)
+            raise StackProcessFault(f"the stack process exited with status {rc}{why}", tail)
 
     def _publish(self, nav: NavState) -> None:
         if self._published_t != nav.t_s:
@@ -239,15 +239,14 @@ class ExternalStack:
             seq = self.video.send(frame.t_s, frame.image, frame.depth_m)
             deadline = time.monotonic() + self.options.answer_timeout_s
             if not self.video.wait_ack(seq, deadline, lambda: kept.extend(self._poll())):
-                raise StackFault(f"the stack did not answer the frame captured at t = {frame.t_s:.2f} s within "
+                raise StackProcessFault(f"the stack did not answer the frame captured at t = {frame.t_s:.2f} s within "
                                  f"{self.options.answer_timeout_s:g} s (wall clock)", self._tail())
         except StreamClosed as e:
             self._check_alive()
             if self.proc is None or self.proc.returncode() != 0:
-                raise StackFault(str(e), self._tail()) from None
+                raise StackProcessFault(str(e), self._tail()) from None
         kept.extend(self.endpoint.receive())
-        truth = self.flight.state
-        self._answers[frame.t_s] = (kept, np.asarray(nav.pos_ned_m, float), np.asarray(truth.pos_ned_m, float))
+        self._answers[frame.t_s] = (kept, np.asarray(nav.pos_ned_m, float))
         return None
 
     def _poll(self) -> list:
@@ -255,22 +254,22 @@ class ExternalStack:
         return self.endpoint.receive()
 
     def release(self, res) -> None:
-        """The perception pipeline's step result: what the stack sent about a released frame reaches the autopilot."""
+        """The perception pipeline's step result: what the stack sent about a released frame reaches the
+        autopilot; a target it used is kept in ``targets_seen`` as the stack saw it, relative to the
+        vehicle (the target less the navigation's position when the frame was detected, north-east, m)."""
         if res.released is None:
             return
         t_cap = res.released.capture_t_s
         nav = self.flight.nav_state
         for t in [t for t in self._answers if t <= t_cap]:
-            msgs, nav_pos, true_pos = self._answers.pop(t)
+            msgs, nav_pos = self._answers.pop(t)
             if t != t_cap:
                 continue
             used = self.pilot.counters.landing_targets
             for msg in msgs:
                 self.endpoint.handle(msg, nav, self.pilot)
-            if self.pilot.counters.landing_targets > used:  # scored as the stack saw it: relative to the vehicle
-                seen = self.pilot.target.pos_ned_m[:2] - nav_pos[:2]
-                true = self._pad_centre_at(t)[:2] - true_pos[:2]
-                self._target_err.append(float(np.hypot(*(seen - true))))
+            if self.pilot.counters.landing_targets > used:
+                self.targets_seen.append((t, self.pilot.target.pos_ned_m[:2] - nav_pos[:2]))
 
     def control(self, nav: NavState) -> Setpoint:
         """The controller's place: the rest of what the stack sent, then the autopilot's setpoint."""
@@ -294,12 +293,10 @@ class ExternalStack:
         return Setpoint(sp.vel_ned_mps, sp.yaw_rate_rps, sp.land, abort=True) if self.pilot.aborted else sp
 
     def columns(self) -> dict:
-        """The row's columns of an external stack."""
+        """The row's columns of an external stack but the target error (harness.episode.stack scores it)."""
         c = self.pilot.counters if self.pilot is not None else None
-        err = self._target_err
         return {"landing_targets": None if c is None else c.landing_targets,
                 "landing_targets_ignored": None if c is None else c.landing_targets_ignored,
-                "landing_target_error_m": float(np.median(err)) if err else None,
                 "mavlink_ignored": None if c is None else c.ignored + self.endpoint.foreign + self.endpoint.flooded,
                 "autopilot_modes": None if self.pilot is None else ">".join(self.pilot.modes)}
 
@@ -341,17 +338,32 @@ def _priors(priors) -> dict:
             for n in PRIOR_NAMES if n in priors}
 
 
-class _EstimatorFace:
-    """The estimator's place: the estimate is the stack's own, inside its process."""
+class _EstimatorFace(HarnessSide):
+    """The estimator's place: the estimate is the stack's own, inside its process, so the harness sees no
+    states (``Estimate.valid`` is False). ``accepted`` is what the harness can see truthfully: the
+    autopilot used a LANDING_TARGET of the stack since the last control step (released with a frame, or
+    sent outside one and handled by the controller's face).
+
+    What ends an external episode for a lost target: not the TARGET_LOST rule, which the harness does
+    not judge for an external stack (harness.episode.stack.ExternalStackAdapter: a stack may land on its
+    own estimate and send no target at all), but what its autopilot then flies: a landing off the pad, a
+    fly-away, the stack's abort, or the episode's timeout."""
+
+    def __init__(self, session: ExternalStack):
+        self.session = session
+        self._used = 0  # the autopilot's count of landing targets used, at the last update
 
     def reset(self, ctx) -> None:
-        pass
+        self._used = 0
 
     def update(self, t_s: float, detection, nav: NavState) -> Estimate:
-        return Estimate(None, accepted=True)  # the harness cannot see whether the stack sees the pad
+        pilot = self.session.pilot
+        used = pilot.counters.landing_targets if pilot is not None else 0
+        accepted, self._used = used > self._used, used
+        return Estimate(None, accepted=accepted)
 
 
-class _ControllerFace:
+class _ControllerFace(HarnessSide):
     """The controller's place: the autopilot flying what the stack asked for."""
 
     def __init__(self, session: ExternalStack):
@@ -364,11 +376,17 @@ class _ControllerFace:
         return self.session.control(nav)
 
 
-class ExternalEstimator(_EstimatorFace):
+class ExternalEstimator(HarnessSide):
     """The name "external" in the estimator's role: replaced by the session's face when the episode is built."""
 
+    def reset(self, ctx) -> None:
+        pass
 
-class ExternalController:
+    def update(self, t_s: float, detection, nav: NavState) -> Estimate:
+        raise RuntimeError("the external estimator flies only with the external detector (campaign.stack)")
+
+
+class ExternalController(HarnessSide):
     """The name "external" in the controller's role: replaced by the session's face when the episode is built."""
 
     def reset(self, ctx) -> None:
@@ -377,7 +395,3 @@ class ExternalController:
     def step(self, t_s: float, estimate: Estimate, nav: NavState) -> Setpoint:
         raise RuntimeError("the external controller flies only with the external detector (campaign.stack)")
 
-
-#: The harness's own code in an external stack's three places: an exception raised in them, other than a
-#: StackFault (what the stack did), is a fault of the harness (harness.episode.loop._stack_call)
-HARNESS_SIDE = (ExternalStack, _EstimatorFace, _ControllerFace, ExternalController)

@@ -197,12 +197,16 @@ class DetectionPipeline:
     spec: the LatencySpec. rng: a numpy Generator (the episode's "sensor"
     stream); used only when spec.jitter_ms > 0. dt_s: the control period, s.
     policy: "drop" or "latest" (``frame_policy(detector)``). faults: FaultSpecs
-    of kinds in CAMERA_FAULTS. Call ``step`` once per control step, in time
-    order. Counters: n_runs, n_released, n_dropped, n_lost.
+    of kinds in CAMERA_FAULTS. clock: the host clock that times each
+    detect() (s; the episode loop passes its counting clock,
+    harness.episode.timing.LoopClock); reported only, never scheduled on.
+    Call ``step`` once per control step, in time order. Counters: n_runs,
+    n_released, n_dropped, n_lost.
     """
 
     def __init__(self, spec: LatencySpec, rng: np.random.Generator | None, dt_s: float,
-                 policy: str = "drop", faults: Sequence[FaultSpec] = ()):
+                 policy: str = "drop", faults: Sequence[FaultSpec] = (),
+                 clock: Callable[[], float] = time.perf_counter):
         if policy not in FRAME_POLICIES:
             raise ValueError(f"frame_policy must be one of {', '.join(FRAME_POLICIES)}, got {policy!r}")
         if not dt_s > 0:
@@ -213,6 +217,7 @@ class DetectionPipeline:
         if spec.jitter_ms > 0 and rng is None:
             raise ValueError("a latency jitter needs a random generator (the episode's 'sensor' stream)")
         self.spec, self.rng, self.dt_s, self.policy = spec, rng, float(dt_s), policy
+        self._clock = clock
         self._mean_ms, self._jitter_ms = spec.effective_latency_ms, float(spec.jitter_ms)
         self._clocks = [FaultClock(f) for f in faults]
         self._job: Run | None = None
@@ -295,9 +300,9 @@ class DetectionPipeline:
         lat_ms = self._mean_ms
         if self._jitter_ms > 0:
             lat_ms = max(0.0, float(self.rng.normal(lat_ms, self._jitter_ms)))
-        w0 = time.perf_counter()
+        w0 = self._clock()
         out = self._detect(frame)
-        wall_ms = (time.perf_counter() - w0) * 1e3
+        wall_ms = (self._clock() - w0) * 1e3
         self._job = Run(capture_t, start, start + lat_ms / 1e3, lat_ms, wall_ms, frame, out, frozen)
         acc.runs.append(self._job)
 

@@ -3,7 +3,7 @@ error against the truck's speed and the ship's sea state, per stack.
 
 Units: speed in m/s (the carrier's over the ground at the start, the row's
 ``platform_speed_mps``), sea state as WMO code 3700 (``sea_state``), landing
-error in m in the carrier's frame (harness.episode.loop._score). Success bars
+error in m in the carrier's frame (harness.episode.score.score_flight). Success bars
 are Wilson 95 % intervals (harness.report.metrics.wilson_interval).
 """
 

@@ -7,10 +7,9 @@ from __future__ import annotations
 import pytest
 
 from harness.cli import main
-from harness.episode.loop import StackFault, _stack_call
+from harness.episode.contract import StackFault, StackProcessFault, stack_call
 from harness.external.fuzz import fuzz_stacks
 from harness.external.session import ExternalStack
-from harness.external.session import StackFault as ExternalFault
 
 pytestmark = pytest.mark.slow
 
@@ -38,17 +37,18 @@ def test_an_exception_of_the_harness_s_own_side_is_the_harness_s_not_the_stack_s
 
     session.control = broken
     with pytest.raises(ValueError, match="autopilot model"):
-        _stack_call("controller", session.controller_role.step, 0.0, None, None)
+        stack_call("controller", session.controller_role.step, 0.0, None, None)
 
     def stack_did(nav):
-        raise ExternalFault("the stack process exited with status 3", "its last words")
+        raise StackProcessFault("the stack process exited with status 3", "its last words")
 
     session.control = stack_did
-    with pytest.raises(StackFault, match="external stack: the stack process exited"):
-        _stack_call("controller", session.controller_role.step, 0.0, None, None)
+    with pytest.raises(StackFault, match="external stack: the stack process exited") as fault:
+        stack_call("controller", session.controller_role.step, 0.0, None, None)
+    assert fault.value.role == "stack" and fault.value.traceback == "its last words"  # the process's, not ours
 
     def plugin(t, est, nav):  # a plug-in's own code: whatever it raises is the stack's
         raise ValueError("a plug-in's bug")
 
     with pytest.raises(StackFault, match="controller raised ValueError"):
-        _stack_call("controller", plugin, 0.0, None, None)
+        stack_call("controller", plugin, 0.0, None, None)
