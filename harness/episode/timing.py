@@ -50,10 +50,13 @@ class StageTimes:
     Why always on: each control step reads the clock about a dozen times
     (some 0.1 us each; ``harness bench episode`` measures it and reports the
     share, well under 1 % of an oracle step), so there is no switch to forget
-    and no second code path to keep equal. ``clock_reads``: the reads the
-    loop's stage timers made (LoopClock) and the navigation's own (an EKF2's
-    two around each physics step's IMU and two around its control-rate
-    sensors). Never in the row: rows are machine-independent, these are not."""
+    and no second code path to keep equal. ``clock_reads``: the wall-clock
+    reads the loop's stage timers made (LoopClock: the step's, the physics
+    step's, the capture's or truth's, and two pairs around each detector
+    run) and the navigation's own (an EKF2's two around each physics step's
+    IMU and two around its control-rate sensors); the detector's CPU clock
+    (two reads a run, for ``cpu_percent``) is another clock and not counted.
+    Never in the row: rows are machine-independent, these are not."""
 
     steps: int = 0
     setup_s: float = 0.0
