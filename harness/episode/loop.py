@@ -96,8 +96,7 @@ def step_episode(ep: BuiltEpisode, state: VehicleState, record_frames: bool, sta
     c2 = clock()
     truth = perception.truth_now(state)
     c3 = clock()
-    ep.telemetry.append(state, nav, truth, det, est, sp, res, flight.ground_below_m,
-                        getattr(flight.navigation, "status", None))
+    ep.telemetry.append(state, nav, truth, det, est, sp, res, flight.ground_below_m, flight.navigation.status)
     c4 = clock()
     stage_s["estimate"] += c1 - c0
     stage_s["control"] += c2 - c1

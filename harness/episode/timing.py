@@ -10,6 +10,8 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
+from harness.dynamics.nav_interface import NavigationModel
+
 #: The stages of one control step, in loop order, as StageTimes reports them.
 #: render: the camera image with its truth (Renderer.render); truth: the
 #: analytic ground truth of an image-free step (Scene.truth); detect: the
@@ -70,17 +72,17 @@ class StageTimes:
         n = max(self.steps, 1)
         return {k: 1e3 * v / n for k, v in self.stage_s.items()}
 
-    def account(self, known: dict, navigation, steps: int, clock: LoopClock) -> None:
+    def account(self, known: dict, navigation: NavigationModel, steps: int, clock: LoopClock) -> None:
         """Fill in the stages from the loop's own timers: ``known``, s per stage
         measured (render, truth, detect, estimate, control, telemetry and
         physics); the navigation's share is split off physics (it is timed
         inside it) and "other" is the rest of ``loop_s``. ``clock``: the
         episode's stage clock, whose reads are counted with the navigation's."""
         known = dict(known)
-        nav_s = float(getattr(navigation, "host_s", 0.0))  # timed inside the physics stage: split off
+        nav_s = float(navigation.host_s)  # timed inside the physics stage: split off (NavigationModel)
         known["nav"] = nav_s
         known["physics"] = max(0.0, known["physics"] - nav_s)
         known["other"] = max(0.0, self.loop_s - sum(known.values()))
         self.stage_s.update(known)
         self.steps = steps
-        self.clock_reads = clock.reads + int(getattr(navigation, "clock_reads", 0))
+        self.clock_reads = clock.reads + int(navigation.clock_reads)
