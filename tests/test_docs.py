@@ -40,6 +40,8 @@ REPO = Path(__file__).resolve().parents[1]
 ALL_BLOCKS = {"bench", "constants", "paper", "paper-gnss-denied", "detector", "generalisation", "generalisation-calm",
               "verify", "moving", "moving-targets", "external", "pem", "obstacles"}
 GUIDE_BLOCKS = {"ref-parameters", "ref-cli", "ref-columns", "ref-data", "ref-sea", "ref-camera-json"}
+#: read from the source, not a measurement (harness/docs/modules.py)
+CODE_BLOCKS = {"modules"}
 
 
 def _committed_blocks() -> dict[str, str]:
@@ -54,7 +56,7 @@ def _committed_blocks() -> dict[str, str]:
 
 
 def test_the_readme_and_the_guide_have_every_generated_block():
-    assert set(_committed_blocks()) == ALL_BLOCKS | GUIDE_BLOCKS
+    assert set(_committed_blocks()) == ALL_BLOCKS | GUIDE_BLOCKS | CODE_BLOCKS
     assert {"paper", "detector"} <= set(readme_blocks((REPO / "README.md").read_text()))  # the headline figures
 
 
@@ -76,7 +78,7 @@ def test_machine_text_from_a_manifest():
     assert machine_text({}) == "CPU model not recorded, numeric platform not recorded"
 
 
-@pytest.mark.parametrize("name", sorted(ALL_BLOCKS | GUIDE_BLOCKS))
+@pytest.mark.parametrize("name", sorted(ALL_BLOCKS | GUIDE_BLOCKS | CODE_BLOCKS))
 def test_every_block_equals_what_the_committed_files_and_the_code_give(name):
     """Fails if reports/baselines/bench.json, reports/baselines/paper/ or a checkpoint is missing."""
     current = _committed_blocks()[name]

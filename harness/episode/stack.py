@@ -72,7 +72,9 @@ class ExternalStackAdapter(PluginStack):
     target less the navigation's position at the frame's detection, from the session) and the truth's
     (the pad's true centre at the frame's capture time less the true position when the frame was
     detected), so the navigation's own error, which moves target and vehicle alike, is not counted against
-    the stack's perception."""
+    the stack's perception. Without lockstep video (``rtp``, ``none``) a target reaches the autopilot
+    when it arrives, not with a frame's answer: it is scored against the pad and the vehicle at the
+    step it arrived."""
 
     lost_timeout_s = None
 
@@ -82,6 +84,8 @@ class ExternalStackAdapter(PluginStack):
         self._scene = None
         self._true_pos: dict[float, np.ndarray] = {}  # capture time, s -> true position at its detection, NED m
         self._target_err: list[float] = []  # m, one per target the autopilot used
+        self._scored = 0  # the session's targets_seen scored so far
+        self._step_truth: dict[float, np.ndarray] = {}  # the last step's time, s -> true position, NED m
 
     @property
     def files(self) -> dict[str, bytes]:
@@ -100,15 +104,20 @@ class ExternalStackAdapter(PluginStack):
         autopilot (the session's ``release``) and score the targets it used against the truth."""
         for run in res.runs:
             self._true_pos[run.frame.t_s] = np.asarray(state.pos_ned_m, float)
-        if res.released is None:
-            return
-        used = len(self.session.targets_seen)
-        self.session.release(res)
-        t_cap = res.released.capture_t_s
-        truth = {t: self._true_pos.pop(t) for t in [t for t in self._true_pos if t <= t_cap]}
-        for t, seen_ne in self.session.targets_seen[used:]:
-            true = self._scene.pad_at(t)[0][:2] - truth[t][:2]
-            self._target_err.append(float(np.hypot(*(seen_ne - true))))
+        self._score(self._step_truth)  # those that arrived at the last step's control (no lockstep video)
+        if res.released is not None:
+            self.session.release(res)
+            t_cap = res.released.capture_t_s
+            self._score({t: self._true_pos.pop(t) for t in [t for t in self._true_pos if t <= t_cap]})
+        self._step_truth = {float(state.t_s): np.asarray(state.pos_ned_m, float)}
+
+    def _score(self, truth: dict[float, np.ndarray]) -> None:
+        """Score the session's new targets, each against the pad's true centre at its time less ``truth[t]``."""
+        for t, seen_ne in self.session.targets_seen[self._scored:]:
+            if t in truth:
+                true = self._scene.pad_at(t)[0][:2] - truth[t][:2]
+                self._target_err.append(float(np.hypot(*(seen_ne - true))))
+        self._scored = len(self.session.targets_seen)
 
     def columns(self) -> dict:
         """The link's columns, the target error scored here, and None for what the harness cannot see."""

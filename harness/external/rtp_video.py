@@ -34,7 +34,6 @@ What differs from the raw stream (harness.external.video), and why:
 from __future__ import annotations
 
 import fractions
-import socket
 from pathlib import Path
 
 import numpy as np
@@ -51,13 +50,6 @@ PX4_VIDEO_PORT = 5600
 KEYFRAME_INTERVAL_S = 1.0
 #: RTP packets within a 1500-byte Ethernet MTU with room for IP, UDP and RTP headers (FFmpeg's default is 1472)
 PACKET_BYTES = 1200
-
-
-def free_udp_port(host: str = "127.0.0.1") -> int:
-    """A UDP port nothing on ``host`` is bound to now, for a stack started per episode."""
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind((host, 0))
-        return int(s.getsockname()[1])
 
 
 def sdp_text(port: int, host: str = "127.0.0.1") -> str:

@@ -27,7 +27,11 @@ bound to it when the episode is built (``bind``). Per control step:
 Without video (``video = "none"``) there is no frame to answer: the loop is
 paced at ``realtime_factor`` times the wall clock, as a stack that runs on
 its own timers (MAVSDK's offboard loop) expects, and its rows are as
-repeatable as its timing is.
+repeatable as its timing is. With ``video = "rtp"`` the frames go out as
+PX4's simulation sends them (H.264 over RTP on UDP, an SDP file in
+HARNESS_VIDEO_SDP; harness.external.rtp_video), unanswered, so the loop is
+paced the same way and what the stack sends reaches the autopilot when it
+arrives.
 
 The episode starts once the stack has sent its first MAVLink message or,
 with video, connected to the video stream, whichever comes first (the first
@@ -59,10 +63,11 @@ from harness.external.autopilot import Autopilot
 from harness.external.endpoint import Endpoint
 from harness.external.modes import AUTOPILOTS
 from harness.external.process import Limits, StackProcess, command_problem, stack_dir, sweep_stale_dirs
+from harness.external.rtp_video import RtpCamera
 from harness.external.video import FrameServer, StreamClosed, camera_info
 from harness.types import Estimate, FlightPhase, NavState, Setpoint
 
-VIDEO_MODES = ("raw", "none")
+VIDEO_MODES = ("raw", "rtp", "none")
 #: The row's columns of an external stack (None for a stack of plug-ins): ``columns`` gives them but
 #: ``landing_target_error_m``, which the harness scores against the truth (harness.episode.stack)
 EXTERNAL_ROW_COLUMNS = ("landing_targets", "landing_targets_ignored", "landing_target_error_m", "mavlink_ignored",
@@ -87,9 +92,12 @@ class ExternalStack(HarnessSide):
                                                       "empty: connect to a stack already running")
         autopilot: str = spec_field("px4", choices=AUTOPILOTS, doc="the autopilot the vehicle speaks as")
         video: str = spec_field("raw", choices=VIDEO_MODES,
-                                doc="raw: frames over TCP, answered (lockstep); none: no camera, real-time pacing")
+                                doc="raw: frames over TCP, answered (lockstep); rtp: H.264 over RTP on UDP with an "
+                                    "SDP file, as PX4's simulation sends its camera, paced by the wall clock "
+                                    "(harness.external.rtp_video); none: no camera, real-time pacing")
         mavlink_port: int = spec_field(0, lo=0, hi=65535, doc="UDP port the stack listens on; 0: a free one")
-        video_port: int = spec_field(0, lo=0, hi=65535, doc="TCP port of the raw frames; 0: a free one")
+        video_port: int = spec_field(0, lo=0, hi=65535, doc="TCP port of the raw frames, or the UDP port the "
+                                     "RTP video is sent to (PX4's simulation: 5600); 0: a free one")
         answer_timeout_s: float = spec_field(20.0, lo=0.1, hi=600.0,
                                              doc="wall time a stack has to answer a frame, s")
         connect_timeout_s: float = spec_field(60.0, lo=0.1, hi=600.0,
@@ -111,7 +119,8 @@ class ExternalStack(HarnessSide):
                                               "printed output included, MiB. Chosen here: a GiB, so two workers' "
                                               "stacks printing without end cannot fill the temporary disk")
         realtime_factor: float = spec_field(1.0, lo=0.1, hi=100.0,
-                                            doc="without video: simulated seconds per wall second")
+                                            doc="without lockstep video (rtp, none): simulated seconds per wall "
+                                                "second")
         frame_policy: str = spec_field("drop", choices=("drop", "latest"),
                                        doc="frames offered while the stack is busy: dropped or the latest kept")
         env: dict[str, str] = spec_field(default_factory=dict, doc="more environment variables for the process")
@@ -119,12 +128,13 @@ class ExternalStack(HarnessSide):
                                doc="the stack's name in the report and summary; empty: its program's file name")
 
         def __post_init__(self):
-            if self.video_port and self.process:
-                raise ValueError("video_port is for a stack already running (process = [])")
+            if self.video_port and self.process and self.video == "raw":
+                raise ValueError("video_port is for a stack already running (process = []) on the raw stream")
 
     def __init__(self, options: ExternalStack.Options | None = None):
         self.options = options or ExternalStack.Options()
-        self.needs_image = self.options.video == "raw"
+        self.needs_image = self.options.video in ("raw", "rtp")
+        self.lockstep = self.options.video == "raw"  # a frame waits for its answer; otherwise the wall clock paces
         self.frame_policy = self.options.frame_policy
         self.estimator_role = _EstimatorFace(self)
         self.controller_role = _ControllerFace(self)
@@ -132,6 +142,7 @@ class ExternalStack(HarnessSide):
         self.pilot: Autopilot | None = None
         self.proc: StackProcess | None = None
         self.video: FrameServer | None = None
+        self.rtp: RtpCamera | None = None
         self.endpoint: Endpoint | None = None
         self._dir: Path | None = None
         self._answers: dict[float, tuple] = {}  # capture time, s -> (messages, nav position at detection, NED m)
@@ -177,9 +188,15 @@ class ExternalStack(HarnessSide):
                "HARNESS_AUTOPILOT": o.autopilot, "HARNESS_STACK_SEED": str(ctx.streams.int_seed("stack")),
                "HARNESS_CAMERA_INFO": str(info),
                "HARNESS_PRIORS": json.dumps(_priors(ctx.priors)), **o.env}
-        if self.needs_image:
+        env["HARNESS_VIDEO"] = o.video
+        if self.lockstep:
             self.video = FrameServer(o.video_port, send_timeout_s=o.answer_timeout_s)
             env["HARNESS_VIDEO_PORT"] = str(self.video.port)
+        elif o.video == "rtp":
+            self.rtp = RtpCamera(o.video_port or free_udp_port(), ctx.camera.width_px, ctx.camera.height_px,
+                                 ctx.camera.rate_hz)
+            env["HARNESS_VIDEO_PORT"] = str(self.rtp.port)
+            env["HARNESS_VIDEO_SDP"] = str(self.rtp.write_sdp(self._dir / "camera.sdp"))
         if o.process:
             self.proc = StackProcess(o.process, env, self._dir / "stack.log",
                                      limits=Limits(o.memory_limit_mb, o.open_files_limit, o.cpu_limit_s,
@@ -233,6 +250,9 @@ class ExternalStack(HarnessSide):
         nav = self.flight.nav_state
         self._publish(nav)
         kept: list = []
+        if self.rtp is not None:  # sent, not answered: what the stack makes of it comes over MAVLink
+            self.rtp.send(frame.t_s, frame.image)
+            return None
         if self.video is None or (self.proc is not None and self.proc.returncode() == 0):
             return None  # no camera stream, or the stack has finished: nobody reads the camera
         try:
@@ -274,12 +294,15 @@ class ExternalStack(HarnessSide):
     def control(self, nav: NavState) -> Setpoint:
         """The controller's place: the rest of what the stack sent, then the autopilot's setpoint."""
         self._publish(nav)
-        if not self.needs_image:  # paced by the wall clock: wait until this step's simulated time is due
+        if not self.lockstep:  # paced by the wall clock: wait until this step's simulated time is due
             due = self._wall0 + nav.t_s / self.options.realtime_factor
             while True:
                 left = due - time.monotonic()
+                used = self.pilot.counters.landing_targets
                 for msg in self.endpoint.receive(max(0.0, min(left, 0.02))):
                     self.endpoint.handle(msg, nav, self.pilot)
+                if self.pilot.counters.landing_targets > used:  # as the stack saw it, now (no frame to refer to)
+                    self.targets_seen.append((nav.t_s, self.pilot.target.pos_ned_m[:2] - np.asarray(nav.pos_ned_m)[:2]))
                 self._check_alive()
                 if left <= 0:
                     break
@@ -310,7 +333,7 @@ class ExternalStack(HarnessSide):
             if self.endpoint is not None:
                 self.files["mavlink.tlog"] = self.endpoint.tlog.data()
         finally:
-            for part in (self.video, self.endpoint):
+            for part in (self.video, self.rtp, self.endpoint):
                 if part is not None:
                     part.close()
             if self._dir is not None:

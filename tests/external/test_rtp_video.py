@@ -16,7 +16,8 @@ import pytest
 
 pytest.importorskip("av")
 
-from harness.external.rtp_video import RTP_CLOCK_HZ, RtpCamera, free_udp_port, sdp_text  # noqa: E402
+from harness.external.rtp_video import RTP_CLOCK_HZ, RtpCamera, sdp_text  # noqa: E402
+from harness.external.session import free_udp_port  # noqa: E402
 
 RECEIVER = textwrap.dedent("""
     import json, sys
