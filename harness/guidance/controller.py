@@ -454,7 +454,7 @@ class ImprovedController:
         err = self.pad_offset_ned_m(s.xc_px, s.yc_px, nav, h_cam_m)
         sigma = o.meas_sigma_m + o.meas_sigma_per_m * h_cam_m + o.meas_sigma_rel * float(np.hypot(*err))
         if self.moving and not all(inside):
-            z = self._cut_box_offset(s, nav, h_cam_m, inside)
+            z = self._cut_box_offset(s, nav, h_cam_m, inside, o.carrier_edge_margin_px)
             if z is not None:
                 self.tracker.update(z, sigma + o.edge_anchor_sigma_m)
             return
@@ -478,7 +478,8 @@ class ImprovedController:
                 if inside[axis] and n > 1e-6:
                     self.tracker.update_along(float(u @ err) / n, u / n, sigma)
 
-    def _cut_box_offset(self, s, nav: NavState, h_cam_m: float, inside: tuple[bool, bool]) -> np.ndarray | None:
+    def _cut_box_offset(self, s, nav: NavState, h_cam_m: float, inside: tuple[bool, bool],
+                        margin_px: float) -> np.ndarray | None:
         """On a moving carrier, the pad centre's offset (north, east, m) from
         a box the image edge cuts along one image axis: the box's edge inside
         the image, moved by half the pad's side along that axis towards the
@@ -487,7 +488,15 @@ class ImprovedController:
         and a cut box's centre, biased towards the image, would say the pad is
         nearer than it is (the vehicle lags and lands behind). The side is
         the one of the pad's known sides (a prior) that the uncut extent is
-        not. None where the box is cut along both axes."""
+        not. The cut edge is the one nearer the image's border, and a box
+        with both ends within ``margin_px`` of it (the margin that judged it
+        cut, ``carrier_edge_margin_px``) has no edge to go by. Why the
+        nearer one: a filtered box's edge at a border that the pad has
+        outgrown stops a few pixels inside it, and the fixed 4 px test this
+        replaced took such an edge, 4-12 px in, for the pad's own and
+        placed the centre half a side the wrong way (development seeds
+        37001 and 37101). None where the box is cut along both axes, or at
+        both ends of one."""
         if inside[0] == inside[1]:
             return None
         c, sn = abs(math.cos(s.theta_rad)), abs(math.sin(s.theta_rad))
@@ -495,13 +504,12 @@ class ImprovedController:
         cut_y = not inside[1]
         lo, hi = (s.yc_px - ey, s.yc_px + ey) if cut_y else (s.xc_px - ex, s.xc_px + ex)
         size = self.ctx.camera.height_px if cut_y else self.ctx.camera.width_px
-        if lo < EDGE_MARGIN_PX + 1.0 and hi > size - 2.0 - EDGE_MARGIN_PX:  # cut at both ends: no edge to go by
+        if lo < margin_px + 1.0 and hi > size - 2.0 - margin_px:  # cut at both ends: no edge to go by
             return None
+        toward = -1.0 if lo < size - 1.0 - hi else 1.0  # towards the cut edge: the one nearer the border
         if cut_y:
-            toward = -1.0 if s.yc_px - ey < EDGE_MARGIN_PX + 1.0 else 1.0  # towards the cut edge: up or down
             x_px, y_px, across_px = s.xc_px, s.yc_px - toward * ey, 2.0 * ex
         else:
-            toward = -1.0 if s.xc_px - ex < EDGE_MARGIN_PX + 1.0 else 1.0
             x_px, y_px, across_px = s.xc_px - toward * ex, s.yc_px, 2.0 * ey
         edge = self.pad_offset_ned_m(x_px, y_px, nav, h_cam_m)
         R_WC = self._R_WC(nav)

@@ -139,3 +139,28 @@ def test_a_box_a_few_pixels_short_of_the_edge_counts_as_cut_on_a_carrier_only():
     margin = ImprovedController.Options().carrier_edge_margin_px
     assert margin > 9.0 > EDGE_MARGIN_PX
     assert _axes_in_view(s, cam, margin) == (False, True)
+
+
+def test_on_a_carrier_a_box_cut_at_one_end_is_read_from_its_other_end(ctx):
+    """A pad that outgrows the view at the image's top: the filtered box's top edge stops 8 px inside the border
+    (within carrier_edge_margin_px, so the box counts as cut there) while its bottom edge is the pad's. The pad's
+    centre is half its length up from the bottom edge, not half its length down from the edge at the border."""
+    from harness.plugins import EpisodeContext, Priors
+
+    truck = EpisodeContext(camera=ctx.camera, control_dt_s=0.05, streams=ctx.streams, cg_height_m=0.1,
+                           priors=Priors("truck", {"pad_size_m": (1.2, 1.0), "carrier_kind": "truck",
+                                                   "carrier_max_speed_mps": 12.0}))
+    c = ImprovedController()
+    c.reset(truck)
+    h = 1.2  # m above the pad: its 1.2 m length spans f * 1.2 / 1.2 = f px, more than the image's 480
+    f = float(ctx.camera.K[0, 0])
+    across_px = f * 1.0 / h  # its 1.0 m width across the image, inside it
+    top_px, bottom_px = 8.0, 400.0
+    s = ImageStates(320.0, 0.5 * (top_px + bottom_px), 0.0, across_px, bottom_px - top_px)
+    nav = state(alt=h)
+    c._measure(Estimate(s, np.zeros(5), 0.0, True), nav, h)
+    centre_px = bottom_px - 0.5 * f * 1.2 / h
+    want = c.pad_offset_ned_m(320.0, centre_px, nav, h)
+    wrong = c.pad_offset_ned_m(320.0, top_px + 0.5 * f * 1.2 / h, nav, h)
+    assert np.linalg.norm(c.tracker.offset_m - want) < 0.01, (c.tracker.offset_m, want)
+    assert np.linalg.norm(want - wrong) > 0.3  # the wrong end would put it a third of a metre off
