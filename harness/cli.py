@@ -42,7 +42,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     'docs': ('harness.docs.cli:docs_cmd',
         "The README's figures and the model card, generated from committed measurements."),
     'check-plugin': ('harness.plugin_check:check_plugin_cmd',
-        'Fly plug-in MODULE:CLASS through a short episode and say what is wrong with it.'),
+        'Fly plug-in MODULE:CLASS through a short episode, three times on one seed, and say what is wrong with it.'),
     'doctor': ('harness.doctor:doctor_cmd',
         'Check that this installation can render, detect and fly; say what to install or set for each failure.'),
     'pem': ('harness.perception.pem.cli:pem_cmd',

@@ -131,7 +131,7 @@ def _explain(role: str, target: str, row: dict) -> str:
 @click.option("--site", default="L3", show_default=True, help="Site to fly.")
 @click.option("--seed", default=1, show_default=True, type=int)
 def check_plugin_cmd(target, options_json, site, seed):
-    """Fly plug-in MODULE:CLASS through a short episode and say what is wrong with it."""
+    """Fly plug-in MODULE:CLASS through a short episode, three times on one seed, and say what is wrong with it."""
     options = None
     if options_json:
         try:
