@@ -8,7 +8,10 @@ base class (harness.plugins.DetectorBase ...) or the method it defines
 estimator with the oracle and the paper's controller; a controller with the
 oracle and the Kalman filter), from CHECK_ALT_M above the pad in calm air,
 for at most CHECK_TIMEOUT_S of simulated time: long enough to exercise
-reset, many frames and the descent, short enough to run in seconds.
+reset, many frames and the descent, short enough to run in seconds. It
+flies that episode three times, by two fresh instances and by the second one
+again, and fails a plug-in whose rows differ, naming what its calls did that
+a seeded stack must not (harness/determinism.py).
 """
 
 from __future__ import annotations
