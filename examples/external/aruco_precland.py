@@ -4,7 +4,7 @@ It runs as its own process, as a stack on a companion computer would, and
 knows the vehicle only through what the harness gives any external stack
 (docs/external.md): the MAVLink port (HARNESS_MAVLINK_PORT), the camera
 (HARNESS_VIDEO: "raw", the raw-frame stream on HARNESS_VIDEO_PORT, answered
-per frame; or "rtp", H.264 over RTP described by the SDP file HARNESS_VIDEO_SDP,
+per frame; or "rtp-paced", H.264 over RTP described by the SDP file HARNESS_VIDEO_SDP,
 as PX4's simulation sends it), the camera's model (HARNESS_CAMERA_INFO) and
 which autopilot it talks to (HARNESS_AUTOPILOT).
 
@@ -13,8 +13,9 @@ sent, find the marker (OpenCV ArUco), cast the ray through its centre to the
 ground below, and send the target as each autopilot takes it
 (PX4: MAV_FRAME_LOCAL_NED with position_valid, the target's absolute
 position; ArduPilot: MAV_FRAME_BODY_FRD with distance > 0), stamped with the
-frame's capture time (over RTP, which carries no such time, the vehicle's
-time of its latest ATTITUDE, as a stack in PX4's simulation does). On the first sighting it switches the vehicle to its
+frame's capture time (over RTP, the time the frame carries in its SEI user
+data; failing that, the vehicle's time of its latest ATTITUDE, as a stack
+in PX4's simulation stamps its arrival). On the first sighting it switches the vehicle to its
 precision landing (PX4 AUTO.PRECLAND, ArduPilot LAND); then it answers the
 frame. ``--frame body_ned`` sends PX4 a frame it ignores (a test of that rule).
 
@@ -135,16 +136,23 @@ class Stack:
             self.landing = True
 
 
+#: The UUID of the SEI user data that carries a frame's capture time (docs/external.md)
+CAPTURE_TIME_UUID = bytes.fromhex("6861726e657373206361707475726531")
+
+
 def rtp_frames(sdp_path: str):
-    """The decoded frames (RGB, rows top to bottom) of the H.264/RTP stream the SDP file describes,
-    until it stops (FFmpeg's demuxer through PyAV, as OpenCV's or GStreamer's readers would)."""
+    """(image RGB rows top to bottom, capture time us or None) of each frame of the H.264/RTP stream the SDP
+    file describes, until it stops (FFmpeg's demuxer through PyAV); the time from the frame's SEI user data."""
     import av
 
     stream = av.open(sdp_path, format="sdp", options={"protocol_whitelist": "file,udp,rtp"}, timeout=(30, 5))
     try:
         for packet in stream.demux(video=0):
             for frame in packet.decode():
-                yield frame.to_ndarray(format="rgb24")
+                sei = frame.side_data.get(av.sidedata.sidedata.Type.SEI_UNREGISTERED)
+                data = bytes(sei) if sei is not None else b""
+                t_us = struct.unpack_from("<Q", data, 16)[0] if data[:16] == CAPTURE_TIME_UUID else None
+                yield frame.to_ndarray(format="rgb24"), t_us
     except av.error.ExitError:  # no packet for the read timeout: the episode is over
         return
     finally:
@@ -157,11 +165,11 @@ def main() -> None:
                     help="LANDING_TARGET's frame (default: the one the autopilot takes)")
     args = ap.parse_args()
     stack = Stack(os.environ.get("HARNESS_AUTOPILOT", "px4"), args.frame)
-    if os.environ.get("HARNESS_VIDEO") == "rtp":
+    if os.environ.get("HARNESS_VIDEO") == "rtp-paced":
         stack.hello()
-        for image in rtp_frames(os.environ["HARNESS_VIDEO_SDP"]):
+        for image, capture_us in rtp_frames(os.environ["HARNESS_VIDEO_SDP"]):
             stack.drain()
-            stack.answer(stack.vehicle_us, image)
+            stack.answer(capture_us if capture_us is not None else stack.vehicle_us, image)
         return
     video = stack.connect()
     while True:

@@ -72,7 +72,7 @@ class ExternalStackAdapter(PluginStack):
     target less the navigation's position at the frame's detection, from the session) and the truth's
     (the pad's true centre at the frame's capture time less the true position when the frame was
     detected), so the navigation's own error, which moves target and vehicle alike, is not counted against
-    the stack's perception. Without lockstep video (``rtp``, ``none``) a target reaches the autopilot
+    the stack's perception. Without lockstep video (``rtp-paced``, ``none``) a target reaches the autopilot
     when it arrives, not with a frame's answer: it is scored against the pad and the vehicle at the
     step it arrived."""
 

@@ -7,7 +7,7 @@ localhost, where QGroundControl and the precision-landing stacks written for
 PX4 SITL listen (a GStreamer ``udpsrc port=5600 ! application/x-rtp ...
 ! rtph264depay ! avdec_h264`` pipeline, or OpenCV's and FFmpeg's readers of an
 SDP file). ``RtpCamera`` does the same with FFmpeg's libx264 encoder and RTP
-muxer through PyAV, so such a stack runs unchanged (``video = "rtp"`` in its
+muxer through PyAV, so such a stack runs unchanged (``video = "rtp-paced"`` in its
 ``stack`` options, ``video_port = 5600``).
 
 What differs from the raw stream (harness.external.video), and why:
@@ -22,10 +22,16 @@ What differs from the raw stream (harness.external.video), and why:
 - The RTP timestamps (90 kHz, from RTP's random base) step as the frames'
   capture times on the vehicle's boot clock do, 50 ms a frame at 20 Hz:
   a receiver (FFmpeg's demuxer counts from where it joined) sees the time
-  between captures, not the host's encoding jitter. Where a stack needs a
-  frame's capture time on the vehicle's clock it takes the arrival, as with
-  Gazebo, whose plugin stamps the wall clock; the raw stream carries it
-  exactly.
+  between captures, not the host's encoding jitter.
+- Each frame's capture time itself rides in the frame: an H.264 SEI message
+  of type 5 (user data unregistered, ITU-T H.264 D.2.7) with the UUID
+  ``CAPTURE_TIME_UUID`` and the time in microseconds of the vehicle's boot
+  clock (u64 little-endian), the clock of the MAVLink messages the stack
+  gets. FFmpeg hands it to a receiver as the frame's
+  ``SEI_UNREGISTERED`` side data (PyAV: ``frame.side_data``), so a stack can
+  stamp its LANDING_TARGET with its frame's capture time, as on the raw
+  stream. A receiver that does not read it (OpenCV's VideoCapture) takes
+  the arrival, as with Gazebo, whose plugin stamps the wall clock.
 - A keyframe each second (GOP of ``KEYFRAME_INTERVAL_S``) with its SPS and
   PPS in band: a stack that starts listening late decodes within a second.
   Chosen here, as a receiver joining a live RTP stream needs.
@@ -34,6 +40,7 @@ What differs from the raw stream (harness.external.video), and why:
 from __future__ import annotations
 
 import fractions
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -50,6 +57,41 @@ PX4_VIDEO_PORT = 5600
 KEYFRAME_INTERVAL_S = 1.0
 #: RTP packets within a 1500-byte Ethernet MTU with room for IP, UDP and RTP headers (FFmpeg's default is 1472)
 PACKET_BYTES = 1200
+#: The SEI user-data UUID of a frame's capture time (module docstring). Chosen here: any fixed UUID serves
+CAPTURE_TIME_UUID = bytes.fromhex("6861726e657373206361707475726531")  # b"harness capture1"
+
+
+def capture_time_sei(t_us: int) -> bytes:
+    """The SEI NAL unit (Annex B, with its start code) that carries a capture time of ``t_us`` microseconds:
+    payload type 5, user data unregistered, CAPTURE_TIME_UUID then the time as u64 little-endian."""
+    payload = CAPTURE_TIME_UUID + struct.pack("<Q", int(t_us))
+    rbsp, zeros = bytearray(), 0
+    for b in bytes([5, len(payload)]) + payload:  # emulation prevention (H.264 7.4.1): no 00 00 0x in a NAL
+        if zeros >= 2 and b <= 3:
+            rbsp.append(3)
+            zeros = 0
+        rbsp.append(b)
+        zeros = zeros + 1 if b == 0 else 0
+    return b"\x00\x00\x00\x01\x06" + bytes(rbsp) + b"\x80"
+
+
+def with_capture_time(access_unit: bytes, t_us: int) -> bytes:
+    """An encoded frame (Annex B) with the capture-time SEI before its first slice, after the
+    encoder's own SEI (so a receiver that keeps one SEI of a kind per frame keeps this one)."""
+    i = 0
+    while (j := access_unit.find(b"\x00\x00\x01", i)) >= 0 and j + 3 < len(access_unit):
+        if access_unit[j + 3] & 0x1F in (1, 5):  # a coded slice: non-IDR or IDR
+            start = j - 1 if j > 0 and access_unit[j - 1] == 0 else j
+            return access_unit[:start] + capture_time_sei(t_us) + access_unit[start:]
+        i = j + 3
+    return access_unit + capture_time_sei(t_us)
+
+
+def capture_time_us(sei_payload: bytes) -> int | None:
+    """The capture time (us) in a user-data-unregistered SEI payload (UUID then data), or None for another UUID."""
+    if len(sei_payload) < 24 or sei_payload[:16] != CAPTURE_TIME_UUID:
+        return None
+    return int(struct.unpack_from("<Q", sei_payload, 16)[0])
 
 
 def sdp_text(port: int, host: str = "127.0.0.1") -> str:
@@ -68,7 +110,7 @@ class RtpCamera:
     and keyframe interval)."""
 
     def __init__(self, port: int, width_px: int, height_px: int, rate_hz: float, host: str = "127.0.0.1"):
-        av = require_extra("av", "external", 'video = "rtp" (H.264 over RTP)')
+        av = require_extra("av", "external", 'video = "rtp-paced" (H.264 over RTP)')
         self.port, self.host = int(port), host
         self._av = av
         self._out = av.open(f"rtp://{host}:{self.port}", mode="w", format="rtp",
@@ -92,8 +134,12 @@ class RtpCamera:
         pts = max(int(round(t_s * RTP_CLOCK_HZ)), self._last_pts + 1)  # strictly increasing, as the muxer needs
         frame.pts, frame.time_base = pts, fractions.Fraction(1, RTP_CLOCK_HZ)
         self._last_pts = pts
-        for packet in self._stream.encode(frame):
-            self._out.mux(packet)
+        t_us = int(round(t_s * 1e6))
+        for packet in self._stream.encode(frame):  # zerolatency: this frame's access unit, at once
+            stamped = self._av.Packet(with_capture_time(bytes(packet), t_us))
+            stamped.pts, stamped.dts, stamped.time_base = packet.pts, packet.dts, packet.time_base
+            stamped.stream, stamped.is_keyframe = packet.stream, packet.is_keyframe
+            self._out.mux(stamped)
         self.frames_sent += 1
 
     def close(self) -> None:

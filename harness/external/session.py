@@ -27,7 +27,7 @@ bound to it when the episode is built (``bind``). Per control step:
 Without video (``video = "none"``) there is no frame to answer: the loop is
 paced at ``realtime_factor`` times the wall clock, as a stack that runs on
 its own timers (MAVSDK's offboard loop) expects, and its rows are as
-repeatable as its timing is. With ``video = "rtp"`` the frames go out as
+repeatable as its timing is. With ``video = "rtp-paced"`` the frames go out as
 PX4's simulation sends them (H.264 over RTP on UDP, an SDP file in
 HARNESS_VIDEO_SDP; harness.external.rtp_video), unanswered, so the loop is
 paced the same way and what the stack sends reaches the autopilot when it
@@ -67,7 +67,7 @@ from harness.external.rtp_video import RtpCamera
 from harness.external.video import FrameServer, StreamClosed, camera_info
 from harness.types import Estimate, FlightPhase, NavState, Setpoint
 
-VIDEO_MODES = ("raw", "rtp", "none")
+VIDEO_MODES = ("raw", "rtp-paced", "none")
 #: The row's columns of an external stack (None for a stack of plug-ins): ``columns`` gives them but
 #: ``landing_target_error_m``, which the harness scores against the truth (harness.episode.stack)
 EXTERNAL_ROW_COLUMNS = ("landing_targets", "landing_targets_ignored", "landing_target_error_m", "mavlink_ignored",
@@ -92,7 +92,7 @@ class ExternalStack(HarnessSide):
                                                       "empty: connect to a stack already running")
         autopilot: str = spec_field("px4", choices=AUTOPILOTS, doc="the autopilot the vehicle speaks as")
         video: str = spec_field("raw", choices=VIDEO_MODES,
-                                doc="raw: frames over TCP, answered (lockstep); rtp: H.264 over RTP on UDP with an "
+                                doc="raw: frames over TCP, answered (lockstep); rtp-paced: H.264 over RTP on UDP with an "
                                     "SDP file, as PX4's simulation sends its camera, paced by the wall clock "
                                     "(harness.external.rtp_video); none: no camera, real-time pacing")
         mavlink_port: int = spec_field(0, lo=0, hi=65535, doc="UDP port the stack listens on; 0: a free one")
@@ -119,7 +119,7 @@ class ExternalStack(HarnessSide):
                                               "printed output included, MiB. Chosen here: a GiB, so two workers' "
                                               "stacks printing without end cannot fill the temporary disk")
         realtime_factor: float = spec_field(1.0, lo=0.1, hi=100.0,
-                                            doc="without lockstep video (rtp, none): simulated seconds per wall "
+                                            doc="without lockstep video (rtp-paced, none): simulated seconds per wall "
                                                 "second")
         frame_policy: str = spec_field("drop", choices=("drop", "latest"),
                                        doc="frames offered while the stack is busy: dropped or the latest kept")
@@ -133,7 +133,7 @@ class ExternalStack(HarnessSide):
 
     def __init__(self, options: ExternalStack.Options | None = None):
         self.options = options or ExternalStack.Options()
-        self.needs_image = self.options.video in ("raw", "rtp")
+        self.needs_image = self.options.video in ("raw", "rtp-paced")
         self.lockstep = self.options.video == "raw"  # a frame waits for its answer; otherwise the wall clock paces
         self.frame_policy = self.options.frame_policy
         self.estimator_role = _EstimatorFace(self)
@@ -192,7 +192,7 @@ class ExternalStack(HarnessSide):
         if self.lockstep:
             self.video = FrameServer(o.video_port, send_timeout_s=o.answer_timeout_s)
             env["HARNESS_VIDEO_PORT"] = str(self.video.port)
-        elif o.video == "rtp":
+        elif o.video == "rtp-paced":
             self.rtp = RtpCamera(o.video_port or free_udp_port(), ctx.camera.width_px, ctx.camera.height_px,
                                  ctx.camera.rate_hz)
             env["HARNESS_VIDEO_PORT"] = str(self.rtp.port)

@@ -384,10 +384,10 @@ def test_a_stack_already_running_is_connected_to(tmp_path):
 
 
 def test_the_example_lands_on_h264_over_rtp_as_px4_s_simulation_sends_it(tmp_path):
-    """video = "rtp": the frames go out as H.264/RTP with an SDP file (harness.external.rtp_video), unanswered;
+    """video = "rtp-paced": the frames go out as H.264/RTP with an SDP file (harness.external.rtp_video), unanswered;
     the example decodes them with FFmpeg's SDP demuxer, lands through PX4, and its targets are scored."""
     pytest.importorskip("av")
-    doc = campaign({"process": ["python", ARUCO_STACK], "video": "rtp"},
+    doc = campaign({"process": ["python", ARUCO_STACK], "video": "rtp-paced"},
                    params={"start_north_m": 1.0, "start_east_m": -1.0, "start_alt_m": 5.0})
     row = fly(tmp_path, doc).iloc[0]
     assert row.success and row.landing_error_m < 0.5, (row.outcome, row.reason, row.traceback)

@@ -24,16 +24,19 @@ RECEIVER = textwrap.dedent("""
     import av
     import numpy as np
     c = av.open(sys.argv[1], format="sdp", options={"protocol_whitelist": "file,udp,rtp"}, timeout=(20, 1))
-    pts, frames = [], []
+    from harness.external.rtp_video import capture_time_us
+    pts, stamps, frames = [], [], []
     try:
         for packet in c.demux(video=0):
             for fr in packet.decode():
                 pts.append(None if fr.pts is None else int(fr.pts))
+                sei = fr.side_data.get(av.sidedata.sidedata.Type.SEI_UNREGISTERED)
+                stamps.append(None if sei is None else capture_time_us(bytes(sei)))
                 frames.append(fr.to_ndarray(format="rgb24"))
     except av.error.ExitError:  # the stream stopped: the timeout ends the read
         pass
     np.save(sys.argv[2], np.array(frames))
-    print(json.dumps(pts))
+    print(json.dumps([pts, stamps]))
 """)
 
 
@@ -65,7 +68,7 @@ def test_frames_arrive_decodable_close_to_what_was_sent_stepping_as_their_captur
             camera.send(t_s, _scene(i))
             time.sleep(0.05)
         camera.close()
-        pts = json.loads(receiver.communicate(timeout=30)[0].strip().splitlines()[-1])
+        pts, stamps = json.loads(receiver.communicate(timeout=30)[0].strip().splitlines()[-1])
     finally:
         receiver.kill()
     got = np.load(tmp_path / "got.npy")
@@ -79,3 +82,50 @@ def test_frames_arrive_decodable_close_to_what_was_sent_stepping_as_their_captur
     for p, img in stamped:
         psnr = 10 * math.log10(255.0**2 / max(float(np.mean((img.astype(float) - sent[p + offset]) ** 2)), 1e-9))
         assert psnr > 30.0, psnr  # lossy, but the frame of that capture time
+    # each frame carries its capture time on the vehicle's clock (the SEI), exactly, whenever the receiver joined
+    ticks = [None if t is None else t * RTP_CLOCK_HZ // 1_000_000 for t in stamps]  # us to the 90 kHz clock
+    assert len(ticks) == len(got) and all(t in sent for t in ticks), stamps[:3]
+    assert all(t == p + offset for t, p in zip(ticks, pts) if p is not None)
+
+
+OPENCV_RECEIVER = textwrap.dedent("""
+    import os, sys
+    os.environ["OPENCV_FFMPEG_CAPTURE_OPTIONS"] = "protocol_whitelist;file,rtp,udp"
+    import cv2
+    import numpy as np
+    cap = cv2.VideoCapture(sys.argv[1], cv2.CAP_FFMPEG,
+                           [cv2.CAP_PROP_OPEN_TIMEOUT_MSEC, 20000, cv2.CAP_PROP_READ_TIMEOUT_MSEC, 2000])
+    frames = []
+    while cap.isOpened():
+        ok, bgr = cap.read()
+        if not ok:
+            break
+        frames.append(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB))
+    np.save(sys.argv[2], np.array(frames))
+""")
+
+
+def test_opencv_s_ffmpeg_reader_decodes_the_stream_from_the_sdp_file(tmp_path):
+    """How a stack written with PyPI's OpenCV reads PX4's camera: VideoCapture on the SDP file through FFmpeg,
+    with the protocol whitelist set. It joins the live stream, decodes every frame after its first keyframe,
+    and the last frame it gives is the last one sent (nothing held back)."""
+    pytest.importorskip("cv2")
+    port = free_udp_port()
+    camera = RtpCamera(port, 640, 480, 20.0)
+    sdp = camera.write_sdp(tmp_path / "camera.sdp")
+    receiver = subprocess.Popen([sys.executable, "-c", OPENCV_RECEIVER, str(sdp), str(tmp_path / "got.npy")])
+    sent = []
+    try:
+        for i in range(60):
+            sent.append(_scene(i))
+            camera.send(2.0 + 0.05 * i, sent[-1])
+            time.sleep(0.05)
+        camera.close()
+        assert receiver.wait(timeout=60) == 0
+    finally:
+        receiver.kill()
+    got = np.load(tmp_path / "got.npy")
+    assert len(got) >= 30, len(got)
+    for k, img in enumerate(got[::-1]):  # aligned at the end: the k-th last received is the k-th last sent
+        psnr = 10 * math.log10(255.0**2 / max(float(np.mean((img.astype(float) - sent[-1 - k]) ** 2)), 1e-9))
+        assert psnr > 30.0, (k, psnr)
