@@ -18,14 +18,14 @@ from __future__ import annotations
 import contextlib
 import datetime
 import functools
-import math
 import random
 import sys
 import time
 
 import numpy as np
 
-from harness.episode.result import TIMING_COLUMNS
+from harness.campaign import store
+from harness.episode.result import comparable
 
 #: The host clocks a seeded stack must not steer by (wall, monotonic and CPU time).
 _CLOCKS = {fn: f"time.{fn.__name__}" for fn in (
@@ -103,15 +103,7 @@ def watching(obj, methods: tuple[str, ...]):
 
 def differing_columns(a: dict, b: dict) -> list[str]:
     """The columns of two rows that differ, timing columns aside (NaN equals NaN)."""
-    out = []
-    for key in sorted(set(a) | set(b)):
-        if key in TIMING_COLUMNS:
-            continue
-        x, y = a.get(key), b.get(key)
-        same = x == y or (isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y))
-        if not same:
-            out.append(key)
-    return out
+    return store.differing_columns(comparable(a), comparable(b))
 
 
 def _listed(columns: list[str]) -> str:

@@ -156,14 +156,22 @@ def rows_frame(rows: list[dict]) -> pd.DataFrame:
     return df
 
 
-def rows_equal(a: dict, b: dict) -> bool:
-    """Equality of two rows where NaN equals NaN (floats compared bit-exactly)."""
-    if a.keys() != b.keys():
-        return False
-    for k in a:
+def differing_columns(a: dict, b: dict) -> list[str]:
+    """The columns two rows differ in, sorted: those only one has, and those whose values differ
+    (NaN equals NaN; floats compared bit-exactly)."""
+    out = []
+    for k in sorted(a.keys() | b.keys()):
+        if k not in a or k not in b:
+            out.append(k)
+            continue
         x, y = a[k], b[k]
         if isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y):
             continue
         if x != y:
-            return False
-    return True
+            out.append(k)
+    return out
+
+
+def rows_equal(a: dict, b: dict) -> bool:
+    """Equality of two rows where NaN equals NaN (floats compared bit-exactly)."""
+    return not differing_columns(a, b)
